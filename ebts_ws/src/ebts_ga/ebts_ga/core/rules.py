@@ -1,0 +1,50 @@
+"""Readable rules: each actuator field as a minimised Boolean expression of the sensors.
+
+For every actuator field and each value it takes, the sum-of-products
+minimisation (Quine-McCluskey, sympy's ``SOPform``) of the rows that choose
+that value, over the sensor bit names. Rows that were never used (given a
+row-usage count) are don't-cares: whatever they hold cannot have mattered, so
+the minimiser may use them to shorten the expression.
+
+Notation of the expressions: ``&`` and, ``|`` or, ``~`` not.
+"""
+from __future__ import annotations
+
+import numpy as np
+from sympy import symbols
+from sympy.logic import SOPform
+
+from .table import BehaviorTable
+
+
+def _bits_of(row: int, n: int) -> list[int]:
+    return [(row >> k) & 1 for k in range(n - 1, -1, -1)]
+
+
+def readable_rules(table: BehaviorTable,
+                   row_usage: np.ndarray | None = None) -> dict[str, dict[str, str]]:
+    """``{field: {value label: expression}}`` for each actuator field of ``table``.
+
+    A 1-bit field gets the expression for value 1 only (0 is its complement on
+    the used rows). A value no used row chooses is left out. ``True`` means
+    every used row chooses the value.
+    """
+    spec = table.spec
+    sensor_symbols = symbols(list(spec.sensors.names))
+    if spec.n == 1:
+        sensor_symbols = [sensor_symbols]
+    used = (np.ones(spec.rows, dtype=bool) if row_usage is None
+            else np.asarray(row_usage) > 0)
+    dontcares = [_bits_of(r, spec.n) for r in np.flatnonzero(~used)]
+    values = spec.actuators.field_values(table.rows)
+    rules: dict[str, dict[str, str]] = {}
+    for f in spec.actuators.fields:
+        by_value = {}
+        wanted = [1] if f.bits == 1 else range(2 ** f.bits)
+        for v in wanted:
+            minterms = [_bits_of(r, spec.n) for r in np.flatnonzero(used & (values[f.name] == v))]
+            if not minterms:
+                continue
+            by_value[f.label(v)] = str(SOPform(sensor_symbols, minterms, dontcares))
+        rules[f.name] = by_value
+    return rules

@@ -1,0 +1,286 @@
+"""Goldberg's simple GA as the paper runs it, with an ask/tell interface.
+
+One generation (paper section IV.c, steps 3-8):
+
+1. the elites are the best ``elites`` individuals of the current population;
+2. ``population`` parents are drawn by roulette wheel (eq. 1) from it;
+3. consecutive parents are paired and crossed with probability ``crossover_rate``
+   (uniform crossover by default, one-point and multi-point also available);
+4. every child bit flips with probability ``mutation_rate``;
+5. the ``population`` children are evaluated (``ask`` hands them out, ``tell``
+   or ``report`` brings their fitness back); elites are not re-evaluated;
+6. the next population is the best ``population`` of elites + children, in
+   descending fitness (ties: elites first, then children in order).
+
+Generation 0 is the random initial population. A run of ``g`` generations
+therefore spends ``population * g`` evaluations: the paper's 10 x 2,000 =
+20,000 trials.
+
+Unusable fitness (NaN, +-inf, negative) is recorded as reported but ranks
+below every usable value, is never elite and never wins the roulette wheel;
+see :mod:`ebts_ga.core.operators`.
+
+Reproducibility: all randomness comes from one PCG64 generator seeded by
+``seed`` and is drawn only in ``ask``, so the order in which fitness values
+arrive cannot change anything. ``to_dict``/``from_dict`` capture the whole
+state (population, fitness, generation, RNG state, the batch in flight) as
+plain JSON-able data: a restored GA continues exactly as the original would.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from .operators import CROSSOVERS, bit_flip_mutation, crossover, rank_best_first, roulette_select, usable_fitness
+from .search_space import SearchSpace
+
+STATE_VERSION = 1
+
+
+@dataclass(frozen=True, kw_only=True)
+class GAConfig:
+    """Parameters of a simple GA run (paper defaults: N = 10, 2 elites, uniform crossover)."""
+
+    genome_length: int
+    population: int = 10
+    elites: int = 2
+    crossover: str = 'uniform'
+    crossover_rate: float = 1.0
+    crossover_points: int = 2
+    mutation_rate: float = 0.01
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        problems = []
+        if self.genome_length < 2:
+            problems.append(f'genome_length must be >= 2, got {self.genome_length}')
+        if self.population < 2:
+            problems.append(f'population must be >= 2, got {self.population}')
+        if not 0 <= self.elites <= self.population:
+            problems.append(f'elites must be 0..population ({self.population}), got {self.elites}')
+        if self.crossover not in CROSSOVERS:
+            problems.append(f'crossover must be one of {CROSSOVERS}, got {self.crossover!r}')
+        if self.crossover == 'multi_point' and not 1 <= self.crossover_points < self.genome_length:
+            problems.append(f'crossover_points must be 1..{self.genome_length - 1}')
+        for name in ('crossover_rate', 'mutation_rate'):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+                problems.append(f'{name} must be in [0, 1], got {value!r}')
+        if not isinstance(self.seed, int) or self.seed < 0:
+            problems.append(f'seed must be a non-negative integer, got {self.seed!r}')
+        if problems:
+            raise ValueError('; '.join(problems))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class GenerationRecord:
+    """Statistics of one completed generation (over usable fitness values)."""
+
+    generation: int
+    best: float
+    mean: float
+    worst: float
+    std: float
+    evaluations: int
+    unusable: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        return asdict(self)
+
+
+def _float_out(x: float) -> float | str:
+    return float(x) if math.isfinite(x) else repr(float(x))
+
+
+def _float_in(x: float | str) -> float:
+    return float(x)
+
+
+def _genomes_out(genomes: np.ndarray) -> list[str]:
+    return [''.join('1' if b else '0' for b in g) for g in genomes]
+
+
+def _genomes_in(rows: list[str]) -> np.ndarray:
+    return np.array([np.frombuffer(r.encode(), dtype=np.uint8) - ord('0') for r in rows],
+                    dtype=np.uint8)
+
+
+class SimpleGA:
+    """The simple GA with explicit state; see the module docstring for the procedure."""
+
+    def __init__(self, config: GAConfig):
+        self.config = config
+        self.rng = np.random.Generator(np.random.PCG64(config.seed))
+        self.generation = -1            # last completed generation (-1: none yet)
+        self.population: np.ndarray | None = None   # (N, G), best first
+        self.fitness: np.ndarray | None = None      # (N,), as reported
+        self.evaluations = 0
+        self.history: list[GenerationRecord] = []
+        self._pending: np.ndarray | None = None
+        self._pending_fitness: np.ndarray | None = None
+        self._pending_known: np.ndarray | None = None
+
+    # -- ask / tell ------------------------------------------------------------
+    def ask(self) -> np.ndarray:
+        """The genomes of the next generation to evaluate, (N, G) uint8.
+
+        Asking again before the batch is complete returns the same batch.
+        """
+        if self._pending is None:
+            cfg = self.config
+            if self.population is None:
+                batch = self.rng.integers(0, 2, (cfg.population, cfg.genome_length), dtype=np.uint8)
+            else:
+                batch = self._breed()
+            self._pending = batch
+            self._pending_fitness = np.full(len(batch), np.nan)
+            self._pending_known = np.zeros(len(batch), dtype=bool)
+        return self._pending.copy()
+
+    @property
+    def missing(self) -> np.ndarray:
+        """Indices of the asked genomes whose fitness has not been reported."""
+        if self._pending_known is None:
+            return np.zeros(0, dtype=np.int64)
+        return np.flatnonzero(~self._pending_known)
+
+    def report(self, index: int, fitness: float) -> GenerationRecord | None:
+        """Fitness of asked genome ``index``; completes the generation when it is the last.
+
+        A second report for the same index is ignored (the first one counts).
+        """
+        if self._pending is None:
+            raise RuntimeError('nothing was asked')
+        if not 0 <= index < len(self._pending):
+            raise IndexError(f'index {index} is outside the batch of {len(self._pending)}')
+        if not self._pending_known[index]:
+            self._pending_fitness[index] = float(fitness)
+            self._pending_known[index] = True
+        if self._pending_known.all():
+            return self._complete()
+        return None
+
+    def tell(self, fitness: np.ndarray) -> GenerationRecord:
+        """Fitness of the whole asked batch, in ``ask`` order; completes the generation."""
+        fitness = np.asarray(fitness, dtype=np.float64)
+        if self._pending is None:
+            raise RuntimeError('nothing was asked')
+        if fitness.shape != (len(self._pending),):
+            raise ValueError(f'expected {len(self._pending)} fitness values, got shape {fitness.shape}')
+        self._pending_fitness = fitness.copy()
+        self._pending_known[:] = True
+        return self._complete()
+
+    # -- internals -------------------------------------------------------------
+    def _breed(self) -> np.ndarray:
+        cfg = self.config
+        pairs = (cfg.population + 1) // 2
+        parents = roulette_select(self.fitness, 2 * pairs, self.rng)
+        a, b = self.population[parents[0::2]], self.population[parents[1::2]]
+        c, d = crossover(a, b, cfg.crossover, cfg.crossover_rate, self.rng, cfg.crossover_points)
+        children = np.stack([c, d], axis=1).reshape(2 * pairs, cfg.genome_length)[:cfg.population]
+        return bit_flip_mutation(children, cfg.mutation_rate, self.rng)
+
+    def _complete(self) -> GenerationRecord:
+        cfg = self.config
+        children, child_fitness = self._pending, self._pending_fitness
+        self.evaluations += len(children)
+        if self.population is None:
+            pool, pool_fitness = children, child_fitness
+        else:
+            elite = [i for i in range(cfg.population) if usable_fitness(self.fitness[i])][:cfg.elites]
+            pool = np.concatenate([self.population[elite], children])
+            pool_fitness = np.concatenate([self.fitness[elite], child_fitness])
+        order = rank_best_first(pool_fitness)[:cfg.population]
+        self.population, self.fitness = pool[order], pool_fitness[order]
+        self.generation += 1
+        self._pending = self._pending_fitness = self._pending_known = None
+        record = self._record()
+        self.history.append(record)
+        return record
+
+    def _record(self) -> GenerationRecord:
+        ok = usable_fitness(self.fitness)
+        f = self.fitness[ok]
+        if f.size:
+            stats = (float(f.max()), float(f.mean()), float(f.min()), float(f.std()))
+        else:
+            stats = (math.nan,) * 4
+        return GenerationRecord(self.generation, *stats, self.evaluations, int((~ok).sum()))
+
+    # -- results ---------------------------------------------------------------
+    def best(self) -> tuple[np.ndarray, float]:
+        """The best genome found so far and its fitness."""
+        if self.population is None:
+            raise RuntimeError('no generation has been completed')
+        return self.population[0].copy(), float(self.fitness[0])
+
+    def search_space(self) -> SearchSpace:
+        """2^G possible tables versus the evaluations (trials) spent so far."""
+        return SearchSpace(self.config.genome_length, self.evaluations)
+
+    # -- state -----------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """The whole state as plain JSON-able data."""
+        pending = None
+        if self._pending is not None:
+            pending = {'genomes': _genomes_out(self._pending),
+                       'fitness': [_float_out(x) for x in self._pending_fitness],
+                       'known': [bool(k) for k in self._pending_known]}
+        return {
+            'state_version': STATE_VERSION,
+            'config': self.config.to_dict(),
+            'generation': self.generation,
+            'evaluations': self.evaluations,
+            'population': None if self.population is None else _genomes_out(self.population),
+            'fitness': None if self.fitness is None else [_float_out(x) for x in self.fitness],
+            'rng': self.rng.bit_generator.state,
+            'pending': pending,
+            'history': [r.to_dict() for r in self.history],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> 'SimpleGA':
+        """Restore a GA saved by ``to_dict``."""
+        if data.get('state_version') != STATE_VERSION:
+            raise ValueError(f'unsupported GA state version {data.get("state_version")!r}')
+        ga = cls(GAConfig(**data['config']))
+        ga.generation = int(data['generation'])
+        ga.evaluations = int(data['evaluations'])
+        if data['population'] is not None:
+            ga.population = _genomes_in(data['population'])
+            ga.fitness = np.array([_float_in(x) for x in data['fitness']])
+        ga.rng.bit_generator.state = data['rng']
+        if data['pending'] is not None:
+            ga._pending = _genomes_in(data['pending']['genomes'])
+            ga._pending_fitness = np.array([_float_in(x) for x in data['pending']['fitness']])
+            ga._pending_known = np.array(data['pending']['known'], dtype=bool)
+        ga.history = [GenerationRecord(**r) for r in data['history']]
+        return ga
+
+
+def evolve(fitness_fn: Callable[[np.ndarray], np.ndarray], config: GAConfig, generations: int,
+           on_generation: Callable[[SimpleGA, GenerationRecord], None] | None = None) -> SimpleGA:
+    """Run ``generations`` generations in-process (generation 0 included).
+
+    ``fitness_fn`` maps a (k, G) batch of genomes to k fitness values.
+    ``on_generation`` is called after each generation (progress, logging).
+    """
+    if generations < 1:
+        raise ValueError(f'generations must be >= 1, got {generations}')
+    ga = SimpleGA(config)
+    while ga.generation + 1 < generations:
+        batch = ga.ask()
+        record = ga.tell(np.asarray(fitness_fn(batch), dtype=np.float64))
+        if on_generation is not None:
+            on_generation(ga, record)
+    return ga

@@ -1,0 +1,1 @@
+"""Command-line tools of EBTS (thin verbs over plain functions)."""

@@ -1,0 +1,30 @@
+"""ament_python build of ebts_ga: the EBTS core and its ROS nodes and tools."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'ebts_ga'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/hook', glob('hook/*')),
+        ('share/' + PACKAGE + '/config', glob('config/*')),
+        ('share/' + PACKAGE + '/fallback/bin', glob('fallback/*')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='EBTS developers',
+    maintainer_email='ebts@example.com',
+    description='EBTS core and the coordinator, agent and tool nodes.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'table = ebts_ga.tools.table_cli:main',
+        ],
+    },
+)

@@ -1,0 +1,6 @@
+# Outcome of one episode (one goal or one initial object position) of an evaluation.
+uint32 episode         # episode index, 0..7 for the paper's 8 goals / positions
+float64 e1             # transport accuracy K1 / max(d, d_min)
+float64 e2             # transport efficiency K2 / t, 0 when not delivered or not kept in the goal
+int32 delivery_frame   # frame at which the object entered the goal area; -1 if it did not count
+float64 final_distance # object-to-goal distance at the end of the evaluation frames [px]

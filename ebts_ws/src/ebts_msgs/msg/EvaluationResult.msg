@@ -1,0 +1,6 @@
+# A worker's answer to one EvaluationRequest.
+string run_id          # the run
+string worker_id       # the worker that evaluated
+uint64 request_id      # the request answered
+Fitness[] results      # one per genome of the request, same order
+float64 eval_seconds   # wall time the worker spent simulating this request

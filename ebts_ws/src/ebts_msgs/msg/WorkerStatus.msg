@@ -1,0 +1,14 @@
+# Heartbeat of a simulator worker.
+uint8 STATE_IDLE = 0
+uint8 STATE_BUSY = 1
+uint8 STATE_STOPPING = 2
+
+builtin_interfaces/Time stamp  # when the heartbeat was sent
+string worker_id       # unique id of the worker (host:pid:random unless set)
+string hostname        # host the worker runs on
+uint32 pid             # process id on that host
+string[] tasks         # task names this worker can simulate
+string run_id          # run whose parameters the worker holds ('' = none)
+uint8 state            # one of STATE_*
+uint32 queued          # genomes received and not yet answered
+uint64 evaluated       # genomes evaluated since the worker started

@@ -1,0 +1,1 @@
+"""EBTS simulation: PyBullet tasks and the nodes that run them."""

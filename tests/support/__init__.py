@@ -1,0 +1,1 @@
+"""Helpers shared by the EBTS test suite: processes, ROS domains, sockets."""
