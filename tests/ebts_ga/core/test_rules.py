@@ -1,0 +1,46 @@
+"""Readable rules reproduce the table on every used row; unused rows are don't-cares."""
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sympy import symbols, sympify
+
+from ebts_ga.core import COLLECTIVE, HAND, BehaviorTable, readable_rules
+
+
+def evaluate(expr: str, spec, row: int) -> bool:
+    names = spec.sensors.names
+    env = {s: bool((row >> (spec.n - 1 - i)) & 1) for i, s in enumerate(names)}
+    value = sympify(expr, locals={n: symbols(n) for n in names}).subs(
+        {symbols(k): v for k, v in env.items()})
+    return bool(value)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.sampled_from([COLLECTIVE, HAND]), st.integers(0, 2**32 - 1), st.floats(0.0, 0.9))
+def test_rules_reproduce_every_used_row(spec, seed, unused_share):
+    rng = np.random.default_rng(seed)
+    table = BehaviorTable(spec, rng.integers(0, 2, spec.genome_length))
+    usage = (rng.random(spec.rows) >= unused_share).astype(int)
+    rules = readable_rules(table, usage)
+    values = spec.actuators.field_values(table.rows)
+    for f in spec.actuators.fields:
+        for row in np.flatnonzero(usage):
+            chosen = [label for label, expr in rules[f.name].items() if evaluate(expr, spec, row)]
+            want = f.label(int(values[f.name][row]))
+            if f.bits == 1:
+                assert (want == f.label(1)) == bool(chosen)
+            else:
+                assert want in chosen
+
+
+def test_unused_rows_shorten_rules():
+    # a table whose left wheel is fast exactly when ir_front, except on two rows never visited
+    def rule(s):
+        return {'left_wheel': 3 if s['ir_front'] else 0, 'right_wheel': 0}
+    rows = BehaviorTable.from_function(COLLECTIVE, rule).rows.copy()
+    rows[0, :2] = [1, 1]   # row 0 (nothing sensed) also says fast...
+    table = BehaviorTable.from_rows(COLLECTIVE, rows)
+    assert readable_rules(table)['left_wheel']['fast'] != 'ir_front'
+    usage = np.ones(32, dtype=int)
+    usage[0] = 0            # ...but row 0 was never used: a don't-care
+    assert readable_rules(table, usage)['left_wheel']['fast'] == 'ir_front'
