@@ -1,0 +1,147 @@
+"""The batched evaluation loop shared by the tasks.
+
+An evaluation of one genome is ``goal_count`` episodes; a batch of K genomes
+is K x episodes *arenas*, all simulated side by side, frame by frame, in one
+physics world: per frame, every arena's sensors are read at once (vectorised),
+every agent's table row is looked up at once, every actuator command is
+applied, and the world steps once. A task supplies the physics (sense, act,
+reset, object-to-goal distance); this module owns the frames, the goal
+bookkeeping, row usage and scoring, so both tasks score the same way.
+
+Determinism: a task must make each arena's physics independent of every other
+arena and of earlier episodes (see each task's world module); the loop itself
+does nothing that depends on the batch.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ebts_ga.core import TableSpec
+from ebts_ga.core.table import validate_genome
+
+from .scoring import Evaluation, ScoringParams, score_episode, total
+
+
+@dataclass
+class EpisodeTrace:
+    """Per-frame record of one arena, for pictures (only when asked for)."""
+
+    genome_index: int
+    episode: int
+    frames: list[dict[str, np.ndarray]] = field(default_factory=list)
+
+
+@dataclass
+class BatchResult:
+    """Evaluations of a batch, with the rows each genome's agents used."""
+
+    evaluations: list[Evaluation]
+    row_usage: np.ndarray              # (K, 2^n) frames x agents per row
+    traces: list[EpisodeTrace]         # empty unless record=True
+
+
+class BatchTask(ABC):
+    """A task whose episodes run as arenas of one physics world."""
+
+    spec: TableSpec
+    scoring: ScoringParams
+    goal_radius: float
+    episodes_per_evaluation: int
+    agents: int
+    max_arenas: int = 160
+
+    # -- what a task implements -----------------------------------------------------
+    @abstractmethod
+    def _begin(self, episodes: Sequence[int]) -> None:
+        """Lay out arenas 0..len(episodes)-1 for these episodes, at their start state."""
+
+    @abstractmethod
+    def _sense(self) -> np.ndarray:
+        """Sensor bits of every agent of every active arena, (A, agents, n) uint8."""
+
+    @abstractmethod
+    def _act(self, actuators: np.ndarray) -> None:
+        """Apply actuator bits (A, agents, m) and advance the world one frame."""
+
+    @abstractmethod
+    def _goal_distance(self) -> np.ndarray:
+        """Object-to-goal distance of every active arena, (A,) [px]."""
+
+    def _snapshot(self) -> list[dict[str, np.ndarray]]:
+        """Per-arena state for traces (tasks override to add what they draw)."""
+        return [{} for _ in range(self._active)]
+
+    # -- the loop ---------------------------------------------------------------------
+    _active = 0
+
+    def evaluate(self, genomes: np.ndarray | Sequence[Sequence[int]],
+                 episodes: Sequence[int] | None = None, record: bool = False) -> BatchResult:
+        """Evaluate each genome on ``episodes`` (default: all of them).
+
+        Raises ValueError for a genome of the wrong length or with values other
+        than 0/1, before anything is simulated.
+        """
+        genomes = [validate_genome(g, self.spec.genome_length) for g in genomes]
+        episodes = list(range(self.episodes_per_evaluation) if episodes is None else episodes)
+        for e in episodes:
+            if not 0 <= int(e) < self.episodes_per_evaluation:
+                raise ValueError(f'episode {e} is outside 0..{self.episodes_per_evaluation - 1}')
+        tables = np.stack([g.reshape(self.spec.rows, self.spec.m) for g in genomes]) if genomes else None
+        jobs = [(g, int(e)) for g in range(len(genomes)) for e in episodes]
+        outcomes: list[list] = [[] for _ in genomes]
+        usage = np.zeros((len(genomes), self.spec.rows), dtype=np.int64)
+        traces: list[EpisodeTrace] = []
+        for start in range(0, len(jobs), self.max_arenas):
+            chunk = jobs[start:start + self.max_arenas]
+            self._run_chunk(chunk, tables, outcomes, usage, traces if record else None)
+        return BatchResult([total(o) for o in outcomes], usage, traces)
+
+    def _run_chunk(self, chunk, tables, outcomes, usage, traces) -> None:
+        arena_genome = np.array([g for g, _ in chunk])
+        arena_tables = tables[arena_genome]                     # (A, rows, m)
+        self._active = len(chunk)
+        self._begin([e for _, e in chunk])
+        n = self.spec.n
+        weights = (1 << np.arange(n - 1, -1, -1)).astype(np.int64)
+        arena_ix = np.arange(len(chunk))[:, None]
+        visits = np.zeros((len(chunk), self.spec.rows), dtype=np.int64)
+        inside = np.zeros(len(chunk), dtype=bool)
+        entered = np.zeros(len(chunk), dtype=np.int64)
+        sc = self.scoring
+        if traces is not None:
+            run_traces = [EpisodeTrace(int(g), e) for g, e in chunk]
+            for t, snap in zip(run_traces, self._snapshot()):
+                t.frames.append(snap)
+        distance = self._goal_distance()
+        execution_distance = distance
+        for frame in range(1, sc.frames + 1):
+            rows = self._sense().astype(np.int64) @ weights     # (A, agents)
+            visits += _row_counts(rows, self.spec.rows)
+            self._act(arena_tables[arena_ix, rows])
+            distance = self._goal_distance()
+            now_inside = distance <= self.goal_radius
+            entered = np.where(now_inside & ~inside, frame, entered)
+            inside = now_inside
+            if frame == sc.execution_frames:
+                execution_distance = distance
+            if traces is not None:
+                for t, snap in zip(run_traces, self._snapshot()):
+                    t.frames.append(snap)
+        for a, (g, e) in enumerate(chunk):
+            delivery = int(entered[a]) if inside[a] else None
+            outcomes[g].append(score_episode(e, float(execution_distance[a]), float(distance[a]),
+                                             delivery, sc))
+        np.add.at(usage, arena_genome, visits)
+        if traces is not None:
+            traces.extend(run_traces)
+
+
+def _row_counts(rows: np.ndarray, n_rows: int) -> np.ndarray:
+    """(A, n_rows) counts of each row per arena this frame."""
+    a = rows.shape[0]
+    flat = (np.arange(a)[:, None] * n_rows + rows).ravel()
+    return np.bincount(flat, minlength=a * n_rows).reshape(a, n_rows)

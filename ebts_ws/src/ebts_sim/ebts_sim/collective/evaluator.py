@@ -1,0 +1,151 @@
+"""Batched evaluation of behavior tables on the collective transport task.
+
+Sensing (per robot, S1..S5 in table order):
+
+* S1..S3, IR: a ray from just outside the robot's rim, ``ir_range`` px long,
+  at 0, +45 and -45 deg from the heading (rayTestBatch, all robots of all
+  arenas in one call). 1 when it hits a wall, another robot or the object;
+  it starts outside the robot, so it never sees the robot itself.
+* S4, S5, photo: 1 when a light source -- the object or the active goal, which
+  the sensor cannot tell apart -- lies within ``photo_range`` px and inside
+  the sensor's cone (axis heading +-30 deg, half-width 45 deg). Not occluded.
+
+Actuation: the two 2-bit wheel fields select wheel speeds (px/frame); the
+robot moves as a differential drive (forward speed = mean of the wheels,
+turn rate = difference / axle, axle = robot diameter), its velocity set each
+frame and collisions resolved by PyBullet.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from itertools import chain
+
+import numpy as np
+import pybullet as pb
+
+from ebts_ga.core import COLLECTIVE
+
+from ..batch import BatchTask
+from .params import CollectiveParams
+from .world import ZERO3, ArenaWorld
+
+RAY_BATCH_LIMIT = 16384   # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
+
+
+class CollectiveEvaluator(BatchTask):
+    """Evaluates genomes on the collective task; one PyBullet world, many arenas."""
+
+    spec = COLLECTIVE
+
+    def __init__(self, agents: int = 2, params: CollectiveParams | None = None):
+        self.params = params or CollectiveParams()
+        self.params.start_poses(agents)  # validates the agent count
+        self.agents = agents
+        self.scoring = self.params.scoring
+        self.goal_radius = self.params.goal_radius
+        self.episodes_per_evaluation = self.params.goal_count
+        self.world = ArenaWorld(self.params, agents)
+        p = self.params
+        self._ir_angles = np.radians(np.array(p.ir_angles_deg))
+        self._ir_rotations = np.exp(1j * self._ir_angles)
+        self._photo_rotations = np.exp(1j * np.radians(np.array(p.photo_axes_deg)))
+        self._px_per_m = 1.0 / p.metres_per_px
+        self._photo_cos = math.cos(math.radians(p.photo_half_width_deg))
+        self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
+        self._velocity_scale = p.metres_per_px / p.frame_seconds
+        self.last_ir_range = np.zeros(0)     # raw IR: free distance beyond the rim [px] (ir_range = nothing)
+        self.last_photo_distance = np.zeros(0)  # raw photo: nearest source in the cone [px] (inf = none)
+
+    # -- BatchTask ---------------------------------------------------------------------
+    # Positions are complex numbers x + iy [px] and directions unit complex
+    # numbers: rotating and offsetting every ray of every robot is then one
+    # multiplication and one addition over all arenas.
+    def _begin(self, episodes: Sequence[int]) -> None:
+        p, w = self.params, self.world
+        a = len(episodes)
+        w.ensure_arenas(a)
+        starts = np.array(p.start_poses(self.agents))            # (k, 3)
+        self._pos = np.repeat((starts[:, 0] + 1j * starts[:, 1])[None, :], a, axis=0)
+        self._heading = np.repeat(starts[None, :, 2], a, axis=0).copy()
+        self._obj = np.zeros(a, dtype=np.complex128)
+        self._goal = np.array([complex(*p.goal(e)) for e in episodes])
+        for arena in range(a):
+            w.reset_arena(arena, starts[:, :2], (0.0, 0.0))
+        self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
+        self._object_ids = [int(b) for b in w.objects[:a]]
+        rays = a * self.agents * len(self._ir_angles)
+        z = np.repeat(np.array([w.layer_z(i) for i in range(a)]), self.agents * len(self._ir_angles))
+        self._ray_from = np.empty((rays, 3))
+        self._ray_to = np.empty((rays, 3))
+        self._ray_from[:, 2] = z
+        self._ray_to[:, 2] = z
+
+    def _sense(self) -> np.ndarray:
+        p = self.params
+        a, k = self._heading.shape
+        facing = np.exp(1j * self._heading)                               # (A, k)
+        # IR rays of all robots of all arenas in one batch
+        dirs = facing[:, :, None] * self._ir_rotations                    # (A, k, 3)
+        s = p.metres_per_px
+        start = ((self._pos[:, :, None] + (p.robot_radius + 0.5) * dirs) * s).ravel()
+        end = ((self._pos[:, :, None] + (p.robot_radius + p.ir_range) * dirs) * s).ravel()
+        self._ray_from[:, 0], self._ray_from[:, 1] = start.real, start.imag
+        self._ray_to[:, 0], self._ray_to[:, 1] = end.real, end.imag
+        c = self.world.client
+        if len(start) <= RAY_BATCH_LIMIT:
+            hits = pb.rayTestBatch(self._ray_from, self._ray_to, numThreads=1, physicsClientId=c)
+        else:
+            hits = []
+            for i in range(0, len(start), RAY_BATCH_LIMIT):
+                hits += pb.rayTestBatch(self._ray_from[i:i + RAY_BATCH_LIMIT], self._ray_to[i:i + RAY_BATCH_LIMIT],
+                                        numThreads=1, physicsClientId=c)
+        fraction = np.array([h[2] if h[0] >= 0 else 2.0 for h in hits]).reshape(a, k, -1)
+        ir_hit = fraction <= 1.0
+        self.last_ir_range = np.where(ir_hit, (p.ir_range - 0.5) * fraction + 0.5, p.ir_range)
+        # photo sensors: the sources are the object and the goal
+        d = np.stack([self._obj, self._goal], axis=1)[:, None, :] - self._pos[:, :, None]   # (A, k, src)
+        dist = np.abs(d)
+        axes = facing[:, :, None] * self._photo_rotations                 # (A, k, sensor)
+        along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real      # (A, k, sensor, src)
+        dist4 = dist[:, :, None, :]
+        seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
+        self.last_photo_distance = np.where(seen, dist4, np.inf).min(axis=-1)
+        bits = np.concatenate([ir_hit, seen.any(axis=-1)], axis=-1)       # (A, k, 5)
+        return bits.astype(np.uint8)
+
+    def _act(self, actuators: np.ndarray) -> None:
+        p = self.params
+        left = self._speeds[actuators[..., 0] * 2 + actuators[..., 1]]
+        right = self._speeds[actuators[..., 2] * 2 + actuators[..., 3]]
+        turn = (right - left) / (2.0 * p.robot_radius)
+        velocity = ((left + right) * (0.5 * self._velocity_scale)
+                    * np.exp(1j * (self._heading + 0.5 * turn))).ravel()
+        c = self.world.client
+        reset_velocity = pb.resetBaseVelocity
+        for body, x, y in zip(self._robot_ids, velocity.real.tolist(), velocity.imag.tolist()):
+            reset_velocity(body, (x, y, 0.0), ZERO3, c)
+        pb.stepSimulation(c)
+        self._heading = self._heading + turn
+        pose = pb.getBasePositionAndOrientation
+        xyz = np.fromiter(chain.from_iterable([pose(body, c)[0] for body in self._robot_ids]),
+                          dtype=np.float64, count=3 * len(self._robot_ids)).reshape(-1, 3)
+        self._pos = ((xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m).reshape(self._pos.shape)
+        xyz = np.fromiter(chain.from_iterable([pose(body, c)[0] for body in self._object_ids]),
+                          dtype=np.float64, count=3 * len(self._object_ids)).reshape(-1, 3)
+        self._obj = (xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m
+
+    def _goal_distance(self) -> np.ndarray:
+        return np.abs(self._obj - self._goal)
+
+    def _snapshot(self) -> list[dict[str, np.ndarray]]:
+        def xy(z):
+            return np.stack([np.real(z), np.imag(z)], axis=-1)
+        return [{'robots': xy(self._pos[i]), 'heading': self._heading[i].copy(),
+                 'object': xy(self._obj[i]), 'goal': xy(self._goal[i]),
+                 'ir_range': self.last_ir_range[i].copy() if len(self.last_ir_range) else None}
+                for i in range(len(self._obj))]
+
+    def close(self) -> None:
+        """Release the PyBullet client."""
+        self.world.close()

@@ -1,0 +1,74 @@
+"""Episode fitness shared by both tasks (paper eqs. 7 and 8, with the accident guard).
+
+Per episode:
+
+* ``E1 = K1 / max(d, d_min)`` where ``d`` is the larger of the object-to-goal
+  distance at the end of the execution frames and at the end of the
+  evaluation frames (so an object that was near the goal only by accident, or
+  that drifted away, does not score high); with K1 = 1,000 and d_min = 10 px,
+  E1 <= 100, the paper's "one hundred points for one goal".
+* ``E2 = K2 / t`` where ``t`` is the frame (1-based) at which the object last
+  entered the goal area, counted only if it is still inside at the end of the
+  evaluation frames; otherwise 0.
+
+Fitness = sum over episodes of E1 + E2.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScoringParams:
+    """Constants of the fitness (defaults: DESIGN.md's reading of the paper)."""
+
+    k1: float = 1000.0          # paper: "K1 is assumed to be 1,000" (digits lost: 1, -> 1,000)
+    d_min: float = 10.0         # ours: caps E1 at 100 points per goal, as the paper states
+    k2: float = 2000.0          # ours: the text's "K = 2 6 and 16" is unreadable
+    execution_frames: int = 180  # paper: 180 frames of task execution per goal
+    evaluation_frames: int = 90  # paper: 90 frames of task evaluation per goal
+
+    @property
+    def frames(self) -> int:
+        """Frames per episode."""
+        return self.execution_frames + self.evaluation_frames
+
+
+@dataclass(frozen=True)
+class EpisodeOutcome:
+    """What one episode scored."""
+
+    episode: int
+    e1: float
+    e2: float
+    delivery_frame: int | None   # frame of the counted goal entry, None if not delivered
+    final_distance: float        # object-to-goal distance at the end of evaluation [px]
+    execution_distance: float    # ... and at the end of execution [px]
+
+    @property
+    def fitness(self) -> float:
+        """E1 + E2."""
+        return self.e1 + self.e2
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The evaluation of one genome: its episodes and their sum."""
+
+    fitness: float
+    episodes: tuple[EpisodeOutcome, ...]
+
+
+def score_episode(episode: int, execution_distance: float, final_distance: float,
+                  delivery_frame: int | None, params: ScoringParams) -> EpisodeOutcome:
+    """Score one episode from its two distances and the frame the object last entered the goal."""
+    d = max(execution_distance, final_distance)
+    e1 = params.k1 / max(d, params.d_min)
+    e2 = params.k2 / delivery_frame if delivery_frame else 0.0
+    return EpisodeOutcome(episode, e1, e2, delivery_frame, final_distance, execution_distance)
+
+
+def total(episodes: list[EpisodeOutcome] | tuple[EpisodeOutcome, ...]) -> Evaluation:
+    """Sum episodes (in episode order) into an Evaluation."""
+    ordered = tuple(sorted(episodes, key=lambda e: e.episode))
+    return Evaluation(sum(e.fitness for e in ordered), ordered)
