@@ -18,6 +18,9 @@ setup(
     description='PyBullet tasks and the simulator worker and live world nodes of EBTS.',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'evolve = ebts_sim.evolve_cli:main',
+            'render = ebts_sim.render_cli:main',
+        ],
     },
 )

@@ -71,6 +71,10 @@ class BatchTask(ABC):
     def _goal_distance(self) -> np.ndarray:
         """Object-to-goal distance of every active arena, (A,) [px]."""
 
+    @abstractmethod
+    def picture(self):
+        """(draw function, View) to render this task's traces with ebts_sim.render."""
+
     def _snapshot(self) -> list[dict[str, np.ndarray]]:
         """Per-arena state for traces (tasks override to add what they draw)."""
         return [{} for _ in range(self._active)]

@@ -72,6 +72,8 @@ class CollectiveEvaluator(BatchTask):
         self._goal = np.array([complex(*p.goal(e)) for e in episodes])
         for arena in range(a):
             w.reset_arena(arena, starts[:, :2], (0.0, 0.0))
+        self.last_ir_range = np.zeros(0)
+        self.last_photo_distance = np.zeros(0)
         self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
         self._object_ids = [int(b) for b in w.objects[:a]]
         rays = a * self.agents * len(self._ir_angles)
@@ -145,6 +147,11 @@ class CollectiveEvaluator(BatchTask):
                  'object': xy(self._obj[i]), 'goal': xy(self._goal[i]),
                  'ir_range': self.last_ir_range[i].copy() if len(self.last_ir_range) else None}
                 for i in range(len(self._obj))]
+
+    def picture(self):
+        """(draw function, view) for ebts_sim.render."""
+        from .render import collective_drawer, view_for
+        return collective_drawer(self.params), view_for(self.params)
 
     def close(self) -> None:
         """Release the PyBullet client."""
