@@ -24,6 +24,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'coordinator = ebts_ga.nodes.coordinator:main',
             'table = ebts_ga.tools.table_cli:main',
         ],
     },

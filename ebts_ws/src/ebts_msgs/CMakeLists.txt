@@ -14,9 +14,11 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EvaluationResult.msg"
   "msg/Fitness.msg"
   "msg/GenerationStats.msg"
+  "msg/Individual.msg"
   "msg/Genome.msg"
   "msg/RunInfo.msg"
   "msg/SensorBits.msg"
+  "msg/WorkerEvent.msg"
   "msg/WorkerStatus.msg"
   DEPENDENCIES builtin_interfaces std_msgs
 )

@@ -21,6 +21,7 @@ setup(
         'console_scripts': [
             'evolve = ebts_sim.evolve_cli:main',
             'render = ebts_sim.render_cli:main',
+            'worker = ebts_sim.nodes.worker:main',
         ],
     },
 )

@@ -12,3 +12,4 @@ uint8 status                    # one of STATUS_*
 string error                    # human-readable reason when status != STATUS_OK
 float64 fitness                 # sum over episodes of e1 + e2 (NaN when status != STATUS_OK)
 EpisodeResult[] episodes        # per-episode detail
+uint32[] row_usage              # how often each table row was used over all episodes and agents

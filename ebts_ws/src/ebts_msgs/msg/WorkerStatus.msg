@@ -8,7 +8,7 @@ string worker_id       # unique id of the worker (host:pid:random unless set)
 string hostname        # host the worker runs on
 uint32 pid             # process id on that host
 string[] tasks         # task names this worker can simulate
-string run_id          # run whose parameters the worker holds ('' = none)
+string[] runs          # runs whose parameters the worker holds (it can take their work)
 uint8 state            # one of STATE_*
 uint32 queued          # genomes received and not yet answered
 uint64 evaluated       # genomes evaluated since the worker started

@@ -1,26 +1,13 @@
 """The task registry: one place that maps a task name to its evaluator and GA defaults."""
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
-from ebts_ga.core import TASK_SPECS
+from ebts_ga.core import TASK_DEFAULTS, TASK_SPECS
 
 from .batch import BatchTask
 
-
-@dataclass(frozen=True)
-class TaskDefaults:
-    """The paper's GA settings for a task."""
-
-    generations: int
-    mutation_rate: float
-
-
-TASK_DEFAULTS = {
-    'collective': TaskDefaults(generations=2000, mutation_rate=0.01),   # paper: 2,000 generations, Pm 1 %
-    'hand': TaskDefaults(generations=1000, mutation_rate=0.10),         # paper: 1,000 generations, Pm 10 %
-}
+__all__ = ['TASK_DEFAULTS', 'available_tasks', 'make_evaluator', 'task_parameters']
 
 
 def available_tasks() -> list[str]:
@@ -51,3 +38,11 @@ def make_evaluator(task: str, agents: int, params: dict[str, Any] | None = None)
         raise ValueError(f'unknown task {task!r}; available: {", ".join(available_tasks())}')
     evaluator_cls, params_cls = loaded
     return evaluator_cls(agents, params_cls.from_dict(params or {}))
+
+
+def task_parameters(task: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Every parameter of ``task`` (defaults with ``overrides`` applied), as plain data."""
+    loaded = _loader(task)
+    if loaded is None:
+        raise ValueError(f'unknown task {task!r}; available: {", ".join(available_tasks())}')
+    return loaded[1].from_dict(overrides or {}).to_dict()

@@ -18,11 +18,11 @@ from .sga import GAConfig, GenerationRecord, SimpleGA, evolve
 from .search_space import SearchSpace
 from .rules import readable_rules
 from .table import row_usage
-from .task_specs import COLLECTIVE, HAND, TASK_SPECS, spec_for_task
+from .task_specs import COLLECTIVE, HAND, TASK_DEFAULTS, TASK_SPECS, TaskDefaults, spec_for_task
 
 __all__ = [
     'BitField', 'BitLayout', 'TableSpec', 'BehaviorTable', 'row_indices',
     'TableFileError', 'TableRecord', 'load_table', 'save_table',
     'GAConfig', 'GenerationRecord', 'SimpleGA', 'evolve', 'SearchSpace',
-    'readable_rules', 'row_usage', 'COLLECTIVE', 'HAND', 'TASK_SPECS', 'spec_for_task',
+    'readable_rules', 'row_usage', 'COLLECTIVE', 'HAND', 'TASK_DEFAULTS', 'TASK_SPECS', 'TaskDefaults', 'spec_for_task',
 ]

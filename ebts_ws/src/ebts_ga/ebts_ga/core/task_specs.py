@@ -11,6 +11,8 @@ then counter-clockwise in 45 deg steps (our reading of the paper's Table 2).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from .spec import BitField, BitLayout, TableSpec
 
 WHEEL_SPEEDS = ('stop', 'slow', 'medium', 'fast')
@@ -39,3 +41,17 @@ def spec_for_task(task: str) -> TableSpec:
         return TASK_SPECS[task]
     except KeyError:
         raise ValueError(f'unknown task {task!r}; known tasks: {", ".join(sorted(TASK_SPECS))}') from None
+
+
+@dataclass(frozen=True)
+class TaskDefaults:
+    """The paper's GA settings for a task."""
+
+    generations: int
+    mutation_rate: float
+
+
+TASK_DEFAULTS = {
+    'collective': TaskDefaults(generations=2000, mutation_rate=0.01),   # paper: 2,000 generations, Pm 1 %
+    'hand': TaskDefaults(generations=1000, mutation_rate=0.10),         # paper: 1,000 generations, Pm 10 %
+}

@@ -1,0 +1,63 @@
+"""Simulator worker processes a coordinator starts on its own machine (``workers`` parameter)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+
+def worker_executable() -> str:
+    """Path of the installed ``ebts_sim worker`` executable (as ``ros2 run`` finds it)."""
+    try:
+        path = Path(get_package_prefix('ebts_sim')) / 'lib' / 'ebts_sim' / 'worker'
+    except PackageNotFoundError:
+        raise RuntimeError('local workers need the ebts_sim package; it is not installed') from None
+    if not os.access(path, os.X_OK):
+        raise RuntimeError(f'no executable worker at {path}')
+    return str(path)
+
+
+class LocalWorkers:
+    """Starts ``count`` workers and stops exactly those, by PID."""
+
+    def __init__(self, count: int, run_id: str, log_dir: Path):
+        self.procs: list[tuple[str, subprocess.Popen]] = []
+        if count <= 0:
+            return
+        exe = worker_executable()
+        log_dir.mkdir(parents=True, exist_ok=True)
+        for i in range(count):
+            worker_id = f'{run_id}-local{i}'
+            log = open(log_dir / f'worker{i}.log', 'ab')
+            proc = subprocess.Popen([exe, '--ros-args', '-p', f'worker_id:={worker_id}',
+                                     '-r', f'__node:=ebts_worker_local{i}'],
+                                    stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+            log.close()
+            self.procs.append((worker_id, proc))
+
+    def exited(self) -> list[tuple[str, int]]:
+        """(worker id, exit status) of local workers that ended, each reported once."""
+        gone = [(w, p) for w, p in self.procs if p.poll() is not None]
+        self.procs = [(w, p) for w, p in self.procs if p.poll() is None]
+        return [(w, p.returncode) for w, p in gone]
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """SIGINT every worker, wait, then SIGKILL the ones still running."""
+        for _, proc in self.procs:
+            if proc.poll() is None:
+                try:
+                    os.kill(proc.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + timeout
+        for _, proc in self.procs:
+            try:
+                proc.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        self.procs = []

@@ -1,0 +1,49 @@
+"""Every topic EBTS uses and the QoS it is used with: one place for both.
+
+Jobs and results are reliable with deep queues (nothing may be dropped);
+run info and the best table are transient-local ("latched"), so a worker or a
+viewer that starts late still gets them; heartbeats are reliable and shallow.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..recording.bag_writer import QosInfo
+
+JOBS = QoSProfile(depth=200, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                  durability=DurabilityPolicy.VOLATILE)
+RESULTS = JOBS
+LATCHED = QoSProfile(depth=20, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATUS = QoSProfile(depth=20, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic name, its message type name and the QoS it is published with."""
+
+    name: str
+    type_name: str
+    qos: QoSProfile
+
+    @property
+    def record_qos(self) -> QosInfo:
+        """The QoS as the bag's metadata records it."""
+        return QosInfo(depth=self.qos.depth,
+                       reliability='reliable' if self.qos.reliability == ReliabilityPolicy.RELIABLE else 'best_effort',
+                       durability=('transient_local' if self.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                                   else 'volatile'))
+
+
+RUN_INFO = Topic('/ebts/run_info', 'ebts_msgs/msg/RunInfo', LATCHED)
+REQUESTS = Topic('/ebts/requests', 'ebts_msgs/msg/EvaluationRequest', JOBS)
+RESULTS_TOPIC = Topic('/ebts/results', 'ebts_msgs/msg/EvaluationResult', RESULTS)
+WORKERS = Topic('/ebts/workers', 'ebts_msgs/msg/WorkerStatus', STATUS)
+GENERATIONS = Topic('/ebts/generation_stats', 'ebts_msgs/msg/GenerationStats', STATUS)
+BEST_TABLE = Topic('/ebts/best_table', 'ebts_msgs/msg/BehaviorTable', LATCHED)
+# recorded by the coordinator (also published, for live viewers)
+INDIVIDUALS = Topic('/ebts/individuals', 'ebts_msgs/msg/Individual', JOBS)
+WORKER_EVENTS = Topic('/ebts/worker_events', 'ebts_msgs/msg/WorkerEvent', STATUS)

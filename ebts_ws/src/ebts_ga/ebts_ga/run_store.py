@@ -1,0 +1,151 @@
+"""A run's directory: its rosbag2 bag, its configuration and its GA checkpoint.
+
+``<output_dir>/<run id>/``
+
+* ``metadata.yaml`` and ``<run id>_<k>.mcap``: the rosbag2 bag (one MCAP
+  file per coordinator session; a resumed run adds one);
+* ``run.json``: everything that fixes the run (task, agents, every task and
+  GA parameter, seed, EBTS version), written once at the start;
+* ``checkpoint.json``: the GA state after the last complete generation,
+  rewritten atomically after the bag has been flushed for that generation;
+* at the end (or on Ctrl-C): ``best_table.json``, ``best_table.md``,
+  ``fitness.png``, ``history.csv``; local workers' logs under ``workers/``.
+
+Resuming reads ``run.json`` and ``checkpoint.json``, rewrites the last MCAP
+file as a complete one holding only what belongs to complete generations (a
+kill -9 may have cut it), and opens the next file.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .recording.bag_recovery import RecordedMessage, surviving_messages
+from .recording.bag_writer import BagWriter, FileInfo, TopicInfo, QosInfo
+
+
+class RunStoreError(RuntimeError):
+    """A run directory cannot be created or resumed; the message says why."""
+
+
+def _write_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(path.name + '.tmp')
+    tmp.write_text(json.dumps(data, indent=1) + '\n')
+    with open(tmp, 'rb+') as f:
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class RunStore:
+    """Owns a run directory and the bag writer of this session."""
+
+    def __init__(self, directory: Path, config: dict[str, Any], checkpoint: dict[str, Any] | None,
+                 bag: BagWriter):
+        self.directory = directory
+        self.config = config
+        self.checkpoint = checkpoint
+        self.bag = bag
+
+    @property
+    def run_id(self) -> str:
+        """The run's id."""
+        return str(self.config['run_id'])
+
+    @classmethod
+    def create(cls, output_dir: str | os.PathLike, config: dict[str, Any]) -> 'RunStore':
+        """A new run directory ``<output_dir>/<run id>``."""
+        directory = Path(output_dir) / config['run_id']
+        try:
+            directory.mkdir(parents=True, exist_ok=False)
+        except FileExistsError:
+            raise RunStoreError(f'{directory} exists already (resume it with -p resume:={directory})') from None
+        except OSError as exc:
+            raise RunStoreError(f'cannot create {directory}: {exc.strerror}') from None
+        _write_json(directory / 'run.json', config)
+        return cls(directory, config, None, BagWriter(directory, config['run_id'],
+                                                      custom_data={'ebts_run_id': config['run_id']}))
+
+    @classmethod
+    def resume(cls, directory: str | os.PathLike) -> 'RunStore':
+        """Reopen an interrupted run: recover its bag up to the last complete generation."""
+        directory = Path(directory)
+        try:
+            config = json.loads((directory / 'run.json').read_text())
+        except (OSError, ValueError) as exc:
+            raise RunStoreError(f'{directory} is not a run directory: cannot read run.json ({exc})') from None
+        try:
+            checkpoint = json.loads((directory / 'checkpoint.json').read_text())
+        except FileNotFoundError:
+            checkpoint = None    # killed before generation 0 completed: start over
+        except ValueError as exc:
+            raise RunStoreError(f'{directory}/checkpoint.json is damaged: {exc}') from None
+        last = -1 if checkpoint is None else int(checkpoint['ga']['generation'])
+        files, topics = cls._bag_inventory(directory)
+        if files:
+            # the newest file may have been cut by a kill -9: rewrite it complete
+            newest = files.pop()
+            damaged = directory / newest.path
+            if damaged.exists():
+                kept = surviving_messages(damaged, lambda m: _belongs_to_complete_generation(m, last))
+                moved = damaged.with_name(damaged.name + '.interrupted')
+                os.replace(damaged, moved)
+                for t in topics.values():
+                    t.count = 0
+                counts = cls._counts_before(directory, files)
+                recovered = BagWriter(directory, config['run_id'], previous_files=files,
+                                      previous_topics=topics, custom_data={'ebts_run_id': config['run_id']})
+                for t in recovered.topics.values():
+                    t.count = counts.get(t.name, 0)
+                for m in kept:
+                    recovered.add_topic(m.topic, m.type_name, topics[m.topic].qos if m.topic in topics else None)
+                    recovered.write_serialized(m.topic, m.data, m.log_time_ns)
+                recovered.close()
+                files, topics = recovered.files + [recovered.file], recovered.topics
+                moved.unlink()
+        bag = BagWriter(directory, config['run_id'], previous_files=files, previous_topics=topics,
+                        custom_data={'ebts_run_id': config['run_id']})
+        return cls(directory, config, checkpoint, bag)
+
+    @staticmethod
+    def _bag_inventory(directory: Path) -> tuple[list[FileInfo], dict[str, TopicInfo]]:
+        try:
+            info = yaml.safe_load((directory / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        except (OSError, KeyError, TypeError, yaml.YAMLError):
+            return [], {}
+        files = [FileInfo(f['path'], f['starting_time']['nanoseconds_since_epoch'],
+                          f['starting_time']['nanoseconds_since_epoch'] + f['duration']['nanoseconds'],
+                          f['message_count']) for f in info.get('files', [])]
+        topics = {}
+        for t in info.get('topics_with_message_count', []):
+            meta = t['topic_metadata']
+            qos = (meta.get('offered_qos_profiles') or [{}])[0]
+            topics[meta['name']] = TopicInfo(meta['name'], meta['type'],
+                                             QosInfo(int(qos.get('depth', 10)), qos.get('reliability', 'reliable'),
+                                                     qos.get('durability', 'volatile')),
+                                             int(t['message_count']))
+        return files, topics
+
+    @staticmethod
+    def _counts_before(directory: Path, files: list[FileInfo]) -> dict[str, int]:
+        """Per-topic message counts of the complete earlier files."""
+        from .recording.bag_recovery import read_messages
+        counts: dict[str, int] = {}
+        for f in files:
+            for m in read_messages(directory / f.path):
+                counts[m.topic] = counts.get(m.topic, 0) + 1
+        return counts
+
+    def save_checkpoint(self, state: dict[str, Any]) -> None:
+        """Atomically record the state after a complete (and flushed) generation."""
+        self.checkpoint = state
+        _write_json(self.directory / 'checkpoint.json', state)
+
+
+def _belongs_to_complete_generation(message: RecordedMessage, last_generation: int) -> bool:
+    """Keep run-wide messages and those of generations up to ``last_generation``."""
+    generation = getattr(message.decode(), 'generation', None)
+    return generation is None or int(generation) <= last_generation

@@ -1,0 +1,149 @@
+"""Spreading a generation's evaluations over workers (ROS-free, clock passed in).
+
+The coordinator tells the scheduler what it hears (heartbeats, results) and
+asks it what to send. The scheduler
+
+* keeps each worker's last heartbeat; a worker silent for longer than
+  ``heartbeat_timeout`` is *lost*, and the work it held goes back to the pool;
+* hands the pool's genomes to the idle workers that hold the run's
+  parameters, an equal share each (at most ``max_batch`` genomes per request),
+  so faster workers simply come back for more sooner;
+* re-assigns a request that is still unanswered after ``request_timeout``;
+* accepts an answer only for a request it still waits for: a late answer
+  (after re-assignment) or a duplicate is reported as such and ignored.
+
+Which worker evaluated a genome never matters: a fitness is a pure function
+of the genome, the task parameters and the episode.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass
+class WorkerState:
+    """What the scheduler knows of a worker."""
+
+    worker_id: str
+    last_seen: float
+    holds_run: bool = False
+    alive: bool = True
+    evaluated: int = 0
+
+
+@dataclass
+class Assignment:
+    """A request sent to a worker: these genome indices of this generation."""
+
+    request_id: int
+    worker_id: str
+    generation: int
+    indices: list[int]
+    sent_at: float
+
+
+@dataclass
+class Events:
+    """What changed among the workers since the last call."""
+
+    joined: list[str] = field(default_factory=list)
+    lost: list[str] = field(default_factory=list)
+    returned: list[str] = field(default_factory=list)
+    timed_out: list[Assignment] = field(default_factory=list)
+
+
+class Scheduler:
+    """Load-balanced assignment of evaluations to workers, with failure handling."""
+
+    def __init__(self, *, heartbeat_timeout: float = 3.0, request_timeout: float = 600.0,
+                 max_batch: int = 64, first_request_id: int = 1):
+        self.heartbeat_timeout = heartbeat_timeout
+        self.request_timeout = request_timeout
+        self.max_batch = max_batch
+        self.workers: dict[str, WorkerState] = {}
+        self.outstanding: dict[int, Assignment] = {}
+        self.generation = -1
+        self._pending: set[int] = set()
+        self._next_request = first_request_id
+
+    # -- what the coordinator hears --------------------------------------------------
+    def heartbeat(self, worker_id: str, holds_run: bool, now: float) -> str | None:
+        """Record a heartbeat; returns 'joined' or 'returned' when that is news."""
+        state = self.workers.get(worker_id)
+        if state is None:
+            self.workers[worker_id] = WorkerState(worker_id, now, holds_run)
+            return 'joined' if holds_run else None
+        news = None
+        if not state.alive:
+            state.alive = True
+            news = 'returned'
+        elif holds_run and not state.holds_run:
+            news = 'joined'
+        state.last_seen = now
+        state.holds_run = holds_run
+        return news
+
+    def answer(self, request_id: int, worker_id: str) -> Assignment | None:
+        """The assignment an answer belongs to, or None if it is late or a duplicate."""
+        assignment = self.outstanding.get(request_id)
+        if assignment is None or assignment.worker_id != worker_id:
+            return None
+        del self.outstanding[request_id]
+        if worker_id in self.workers:
+            self.workers[worker_id].evaluated += len(assignment.indices)
+        return assignment
+
+    def done(self, index: int) -> None:
+        """A genome of the current generation has its fitness."""
+        self._pending.discard(index)
+
+    # -- what the coordinator asks ---------------------------------------------------
+    def start_generation(self, generation: int, indices: list[int]) -> None:
+        """Begin distributing a generation's genomes (drops any older outstanding work)."""
+        self.generation = generation
+        self._pending = set(indices)
+        self.outstanding = {k: a for k, a in self.outstanding.items() if a.generation == generation}
+
+    def check(self, now: float) -> Events:
+        """Expire silent workers and overdue requests; their genomes return to the pool."""
+        events = Events()
+        for state in self.workers.values():
+            if state.alive and now - state.last_seen > self.heartbeat_timeout:
+                state.alive = False
+                events.lost.append(state.worker_id)
+        for request_id, a in list(self.outstanding.items()):
+            lost = not self.workers.get(a.worker_id, WorkerState('', 0.0, alive=False)).alive
+            if lost or now - a.sent_at > self.request_timeout:
+                del self.outstanding[request_id]
+                if not lost:
+                    events.timed_out.append(a)
+        return events
+
+    def alive_workers(self) -> list[str]:
+        """Workers heard from within the timeout that hold the run's parameters."""
+        return sorted(w.worker_id for w in self.workers.values() if w.alive and w.holds_run)
+
+    def unassigned(self) -> list[int]:
+        """Genomes of the current generation that nobody is working on."""
+        busy = {i for a in self.outstanding.values() for i in a.indices}
+        return sorted(self._pending - busy)
+
+    def assign(self, now: float) -> list[Assignment]:
+        """New requests: the unassigned genomes shared among the idle live workers."""
+        pool = self.unassigned()
+        busy_workers = {a.worker_id for a in self.outstanding.values()}
+        idle = [w for w in self.alive_workers() if w not in busy_workers]
+        if not pool or not idle:
+            return []
+        share = min(self.max_batch, max(1, math.ceil(len(pool) / len(idle))))
+        made = []
+        for worker_id in idle:
+            if not pool:
+                break
+            chunk, pool = pool[:share], pool[share:]
+            assignment = Assignment(self._next_request, worker_id, self.generation, chunk, now)
+            self._next_request += 1
+            self.outstanding[assignment.request_id] = assignment
+            made.append(assignment)
+        return made

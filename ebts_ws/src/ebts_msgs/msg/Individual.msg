@@ -1,0 +1,9 @@
+# One evaluated genome of a run, as recorded by the coordinator (one per child per generation).
+string run_id          # the run
+uint32 generation      # generation in which it was born and evaluated
+uint32 index           # its position in that generation's batch
+uint8[] bits           # the genome, rows in index order
+float64 fitness        # its fitness as reported (NaN, inf or negative = unusable)
+EpisodeResult[] episodes  # per-episode detail
+uint32[] row_usage     # visits per table row during its evaluation
+string worker_id       # the worker whose answer counted

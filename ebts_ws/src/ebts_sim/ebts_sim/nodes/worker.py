@@ -1,0 +1,250 @@
+"""``ros2 run ebts_sim worker``: a PyBullet simulator worker for EBTS runs.
+
+It announces itself every ``heartbeat_period`` seconds (WorkerStatus: id,
+host, pid, the tasks it can simulate, the runs whose parameters it holds, its
+load), learns each run's parameters from the coordinators' latched RunInfo
+(a worker that starts late gets them too), evaluates the requests addressed
+to it in batches with the task's evaluator, and answers each with one
+Fitness per genome (per-episode detail, row usage, status) and the time it
+spent. A bad request -- wrong genome length, values other than 0/1, a run or
+task it does not know -- gets an error status for the genomes concerned and
+no simulation; it never stops the worker.
+
+Evaluation happens on a thread of its own, so heartbeats keep flowing while
+it simulates.
+"""
+from __future__ import annotations
+
+import json
+import os
+import queue
+import socket
+import sys
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros.convert import bits_from_msg, episode_msgs
+from ebts_ga.ros.lifecycle import init_without_signal_handlers, wants_help
+
+from ..batch import BatchTask
+from ..tasks import available_tasks, make_evaluator
+
+MAX_EVALUATORS = 4   # evaluators (PyBullet worlds) kept for recent runs
+
+
+@dataclass
+class RunSetup:
+    """A run as this worker knows it: its evaluator, or why it has none."""
+
+    info: RunInfo
+    evaluator: BatchTask | None
+    status: int = Fitness.STATUS_OK
+    error: str = ''
+
+
+class Worker(Node):
+    """Evaluates genomes for any run on the ROS domain that addresses it."""
+
+    def __init__(self, stop: threading.Event):
+        super().__init__('ebts_worker')
+        self._stop = stop
+        host = socket.gethostname()
+        self.declare_parameter('worker_id', '', ParameterDescriptor(
+            description="unique id of this worker ('' = <host>-<pid>)"))
+        self.declare_parameter('heartbeat_period', 0.25, ParameterDescriptor(
+            description='seconds between heartbeats'))
+        self.worker_id = self.get_parameter('worker_id').value or f'{host}-{os.getpid()}'
+        period = float(self.get_parameter('heartbeat_period').value)
+        if not period > 0:
+            raise ValueError(f'heartbeat_period must be > 0, got {period}')
+        self.hostname = host
+        self.tasks = available_tasks()
+        self.runs: dict[str, RunSetup] = {}
+        self._evaluators: dict[tuple, BatchTask] = {}
+        self._lock = threading.Lock()
+        self.jobs: queue.Queue[EvaluationRequest | None] = queue.Queue()
+        self.busy = False
+        self.evaluated = 0
+        self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.pub_status = self.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
+        self.create_subscription(RunInfo, ifc.RUN_INFO.name, self._on_run_info, ifc.RUN_INFO.qos)
+        self.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._on_request, ifc.REQUESTS.qos)
+        self.create_timer(period, self._heartbeat)
+        self._thread = threading.Thread(target=self._work, name='ebts-evaluation', daemon=True)
+        self._thread.start()
+        self.get_logger().info(f'worker {self.worker_id} ready: tasks {", ".join(self.tasks)}')
+
+    # -- ROS callbacks --------------------------------------------------------------------
+    def _on_run_info(self, msg: RunInfo) -> None:
+        if msg.run_id in self.runs:
+            return
+        setup = RunSetup(msg, None)
+        if msg.task not in self.tasks:
+            setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'this worker cannot simulate task {msg.task!r}'
+        else:
+            try:
+                params = json.loads(msg.task_params_json or '{}')
+                key = (msg.task, int(msg.agents), json.dumps(params, sort_keys=True))
+                with self._lock:
+                    evaluator = self._evaluators.get(key)
+                    if evaluator is None:
+                        evaluator = make_evaluator(msg.task, int(msg.agents), params)
+                        self._evaluators[key] = evaluator
+                        self._forget_old_evaluators(keep=key)
+                if evaluator.spec.genome_length != msg.genome_length:
+                    raise ValueError(f'genome length {msg.genome_length} does not fit task {msg.task!r} '
+                                     f'({evaluator.spec.genome_length})')
+                setup.evaluator = evaluator
+            except (ValueError, TypeError) as exc:
+                setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'bad run parameters: {exc}'
+        self.runs[msg.run_id] = setup
+        if setup.evaluator is None:
+            self.get_logger().warning(f'run {msg.run_id}: {setup.error}')
+        else:
+            self.get_logger().info(f'run {msg.run_id}: {msg.task} with {msg.agents} agents')
+
+    def _forget_old_evaluators(self, keep: tuple) -> None:
+        while len(self._evaluators) > MAX_EVALUATORS:
+            oldest = next(k for k in self._evaluators if k != keep)
+            self._evaluators.pop(oldest).close()
+            for setup in self.runs.values():
+                if setup.evaluator is not None and setup.evaluator not in self._evaluators.values():
+                    setup.evaluator = None
+                    setup.status, setup.error = Fitness.STATUS_UNKNOWN_RUN, 'run parameters expired on this worker'
+
+    def _on_request(self, msg: EvaluationRequest) -> None:
+        if msg.worker_id == self.worker_id:
+            self.jobs.put(msg)
+
+    def _heartbeat(self) -> None:
+        msg = WorkerStatus()
+        msg.stamp = self.get_clock().now().to_msg()
+        msg.worker_id = self.worker_id
+        msg.hostname = self.hostname
+        msg.pid = os.getpid()
+        msg.tasks = list(self.tasks)
+        msg.runs = [run for run, setup in self.runs.items() if setup.evaluator is not None]
+        msg.state = WorkerStatus.STATE_STOPPING if self._stop.is_set() else (
+            WorkerStatus.STATE_BUSY if self.busy else WorkerStatus.STATE_IDLE)
+        msg.queued = self.jobs.qsize()
+        msg.evaluated = self.evaluated
+        self.pub_status.publish(msg)
+
+    # -- evaluation thread -----------------------------------------------------------------
+    def _work(self) -> None:
+        while not self._stop.is_set():
+            try:
+                request = self.jobs.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            if request is None:
+                return
+            self.busy = True
+            try:
+                self.pub_results.publish(self.evaluate(request))
+            except Exception as exc:  # never let one request take the worker down
+                self.get_logger().error(f'request {request.request_id} failed: {exc!r}')
+            finally:
+                self.busy = False
+
+    def evaluate(self, request: EvaluationRequest) -> EvaluationResult:
+        """Answer one request: evaluate its valid genomes in one batch, flag the others."""
+        started = time.perf_counter()
+        answer = EvaluationResult()
+        answer.run_id = request.run_id
+        answer.worker_id = self.worker_id
+        answer.request_id = request.request_id
+        setup = self.runs.get(request.run_id)
+        results: list[Fitness] = []
+        valid: list[tuple[Fitness, np.ndarray]] = []
+        for genome in request.genomes:
+            f = Fitness()
+            f.run_id = request.run_id
+            f.generation = genome.generation
+            f.index = genome.index
+            f.fitness = float('nan')
+            results.append(f)
+            if setup is None:
+                f.status, f.error = Fitness.STATUS_UNKNOWN_RUN, f'no parameters for run {request.run_id!r}'
+                continue
+            if setup.evaluator is None:
+                f.status, f.error = setup.status, setup.error
+                continue
+            bits = bits_from_msg(genome.bits)
+            length = setup.evaluator.spec.genome_length
+            if bits.shape != (length,) or not np.all((bits == 0) | (bits == 1)):
+                f.status = Fitness.STATUS_BAD_GENOME
+                f.error = (f'genome has {bits.size} bits, task needs {length}' if bits.size != length
+                           else 'genome bits must be 0 or 1')
+                continue
+            valid.append((f, bits.astype(np.uint8)))
+        if valid:
+            try:
+                with self._lock:
+                    batch = setup.evaluator.evaluate([bits for _, bits in valid])
+                for (f, _), evaluation, usage in zip(valid, batch.evaluations, batch.row_usage):
+                    f.status = Fitness.STATUS_OK
+                    f.fitness = float(evaluation.fitness)
+                    f.episodes = episode_msgs(evaluation.episodes)
+                    f.row_usage = [int(u) for u in usage]
+                self.evaluated += len(valid)
+            except Exception as exc:  # a simulation failure is reported, not fatal
+                for f, _ in valid:
+                    f.status, f.error = Fitness.STATUS_FAILED, f'simulation failed: {exc!r}'
+        answer.results = results
+        answer.eval_seconds = time.perf_counter() - started
+        return answer
+
+    def close(self) -> None:
+        """Stop the evaluation thread and release the PyBullet worlds."""
+        self._stop.set()
+        self.jobs.put(None)
+        self._thread.join(timeout=30)
+        for evaluator in self._evaluators.values():
+            evaluator.close()
+
+
+USAGE = """usage: ros2 run ebts_sim worker [--ros-args -p worker_id:=ID -p heartbeat_period:=SECONDS]
+
+A PyBullet simulator worker: evaluates the genomes EBTS coordinators on this
+ROS domain send to it. Parameters:
+  worker_id (default ''): unique id ('' = <host>-<pid>)
+  heartbeat_period (default 0.25): seconds between heartbeats"""
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run ebts_sim worker``."""
+    argv = sys.argv if args is None else args
+    if wants_help(list(argv)):
+        print(USAGE)
+        return 0
+    stop = init_without_signal_handlers(args=argv)
+    node = None
+    try:
+        node = Worker(stop)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+        return 0
+    except ValueError as exc:
+        print(f'worker: error: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
