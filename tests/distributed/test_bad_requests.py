@@ -1,0 +1,70 @@
+"""A worker answers malformed requests with error statuses, and keeps working."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+from ebts_msgs.msg import EvaluationRequest, Fitness, Genome, RunInfo
+
+from support.processes import wait_for
+from support.ros_probe import Probe
+from support.runs import start_worker
+
+
+def request(run_id, request_id, genomes):
+    msg = EvaluationRequest()
+    msg.run_id = run_id
+    msg.worker_id = 'target'
+    msg.request_id = request_id
+    for i, bits in enumerate(genomes):
+        g = Genome()
+        g.run_id, g.generation, g.index, g.bits = run_id, 0, i, [int(b) for b in bits]
+        msg.genomes.append(g)
+    return msg
+
+
+def run_info(run_id, task='collective', genome_length=128, params='{}'):
+    msg = RunInfo()
+    msg.run_id, msg.task, msg.agents, msg.genome_length = run_id, task, 2, genome_length
+    msg.task_params_json, msg.ga_params_json = params, '{}'
+    return msg
+
+
+def test_malformed_genomes_get_error_statuses_and_no_crash(procs, ros_env):
+    worker = start_worker(procs, 'target')
+    probe = Probe(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        probe.pub_run.publish(run_info('fake'))
+        probe.pub_run.publish(run_info('juggle', task='juggling'))
+        probe.pub_run.publish(run_info('broken', params='{"robot_radius": "big"}'))
+        wait_for(lambda: any({'fake'} <= set(w.runs) for w in probe.messages('workers')), 30,
+                 what='the worker to learn the fake run')
+        good = np.random.default_rng(0).integers(0, 2, 128)
+        cases = {
+            1: ('fake', [np.zeros(64, dtype=int)]),          # wrong length
+            2: ('fake', [np.full(128, 2)]),                   # non-binary
+            3: ('nobody', [good]),                            # unknown run
+            4: ('juggle', [good]),                            # unknown task
+            5: ('broken', [good]),                            # bad task parameters
+            6: ('fake', [good, np.zeros(3, dtype=int)]),      # one good, one bad
+        }
+        for rid, (run, genomes) in cases.items():
+            probe.pub_request.publish(request(run, rid, genomes))
+        wait_for(lambda: {r.request_id for r in probe.messages('results')} >= set(cases), 60,
+                 what='answers to every request')
+    finally:
+        probe.close()
+    answers = {r.request_id: r for r in probe.messages('results')}
+    statuses = {rid: [f.status for f in answers[rid].results] for rid in cases}
+    assert statuses == {1: [Fitness.STATUS_BAD_GENOME], 2: [Fitness.STATUS_BAD_GENOME],
+                        3: [Fitness.STATUS_UNKNOWN_RUN], 4: [Fitness.STATUS_UNKNOWN_TASK],
+                        5: [Fitness.STATUS_UNKNOWN_TASK], 6: [Fitness.STATUS_OK, Fitness.STATUS_BAD_GENOME]}
+    assert '64 bits' in answers[1].results[0].error and 'juggling' in answers[4].results[0].error
+    assert all(math.isnan(f.fitness) for rid in (1, 2, 3, 4, 5) for f in answers[rid].results)
+    from ebts_sim.collective import CollectiveEvaluator
+    want = CollectiveEvaluator(2).evaluate([good]).evaluations[0]
+    got = answers[6].results[0]
+    assert got.fitness == want.fitness and [e.e1 for e in got.episodes] == [e.e1 for e in want.episodes]
+    assert len(got.row_usage) == 32 and sum(got.row_usage) == 2 * 270 * 8
+    assert worker.poll() is None

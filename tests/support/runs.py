@@ -1,0 +1,79 @@
+"""Starting coordinators and workers as real processes, and reading their run directories."""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+from ebts_ga.core import GAConfig, SimpleGA
+
+from .processes import ProcessGroup, wait_for
+
+FAST_FAILURE = {'heartbeat_timeout': 1.5}
+
+
+def ros_args(params: dict) -> list[str]:
+    out = ['--ros-args']
+    for key, value in params.items():
+        if isinstance(value, bool):
+            value = 'true' if value else 'false'
+        out += ['-p', f'{key}:={value}']
+    return out
+
+
+def start_coordinator(procs: ProcessGroup, name: str, **params):
+    """A coordinator process; returns (process, its run directory)."""
+    params = {'progress': False, **FAST_FAILURE, **params}
+    proc = procs.start(['ros2', 'run', 'ebts_ga', 'coordinator', *ros_args(params)], name)
+    run_dir = Path(params['output_dir']) / params['run_id'] if 'run_id' in params else None
+    return proc, run_dir
+
+
+def start_worker(procs: ProcessGroup, worker_id: str):
+    return procs.start(['ros2', 'run', 'ebts_sim', 'worker', *ros_args({'worker_id': worker_id})], worker_id)
+
+
+def wait_done(procs: ProcessGroup, proc, timeout: float) -> str:
+    """Wait for a coordinator to exit 0; returns its output."""
+    wait_for(lambda: proc.poll() is not None, timeout, what=f'{proc.args[3]} to finish')
+    out = procs.output(proc)
+    assert proc.returncode == 0, out[-3000:]
+    return out
+
+
+def history(run_dir: Path) -> list[tuple]:
+    """history.csv as exact tuples (generation, best, mean, worst, std, evaluations)."""
+    with open(run_dir / 'history.csv') as f:
+        return [(int(r['generation']), float(r['best']), float(r['mean']), float(r['worst']), float(r['std']),
+                 int(r['evaluations'])) for r in csv.DictReader(f)]
+
+
+def checkpoint_generation(run_dir: Path) -> int:
+    import json
+    try:
+        return int(json.loads((run_dir / 'checkpoint.json').read_text())['ga']['generation'])
+    except (OSError, ValueError, KeyError):
+        return -1
+
+
+def reference_history(seed: int, generations: int, agents: int = 2, population: int = 10) -> list[tuple]:
+    """The same run computed in this process, without ROS."""
+    from ebts_sim.collective import CollectiveEvaluator
+    evaluator = CollectiveEvaluator(agents)
+    ga = SimpleGA(GAConfig(genome_length=128, population=population, mutation_rate=0.01, seed=seed))
+    while ga.generation + 1 < generations:
+        batch = ga.ask()
+        ga.tell(np.array([e.fitness for e in evaluator.evaluate(batch).evaluations]))
+    evaluator.close()
+    return [(r.generation, r.best, r.mean, r.worst, r.std, r.evaluations) for r in ga.history]
+
+
+def read_bag(run_dir: Path) -> dict[str, list]:
+    """Every message of a run's bag, by topic, decoded by rosbags (not by EBTS)."""
+    out: dict[str, list] = {}
+    with AnyReader([run_dir]) as reader:
+        for connection, _, raw in reader.messages():
+            out.setdefault(connection.topic, []).append(reader.deserialize(raw, connection.msgtype))
+    return out
