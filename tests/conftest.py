@@ -17,7 +17,7 @@ REPO = Path(__file__).resolve().parents[1]
 WORKSPACE = REPO / 'ebts_ws'
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from support.domains import reserved_domain_id  # noqa: E402
+from ebts_ga.ros.domains import reserved_domain_id  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
 
 

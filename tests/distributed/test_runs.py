@@ -75,7 +75,7 @@ def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, work
     for i in range(workers):
         start_worker(procs, f'w{i}')
     coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=6, workers=0, seed=4,
-                                             output_dir=tmp_path, run_id=f'n{workers}')
+                                             min_workers=workers, output_dir=tmp_path, run_id=f'n{workers}')
     wait_done(procs, coordinator, timeout=240)
     assert history(run_dir) == reference(4)
     used = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
@@ -91,7 +91,11 @@ def _kill_when_assigned(ros_env, victim_id, action):
         if msg.worker_id == victim_id and msg.genomes and msg.genomes[0].generation >= 2 and not fired:
             fired.append(time.monotonic())
             action()
-    return Probe(int(ros_env['ROS_DOMAIN_ID']), on_request), fired
+    probe = Probe(int(ros_env['ROS_DOMAIN_ID']), on_request)
+    # discovery first: once the probe hears the worker, it will also hear the coordinator's requests
+    wait_for(lambda: any(w.worker_id == victim_id for w in probe.messages('workers')), 30,
+             what='the probe to hear the workers')
+    return probe, fired
 
 
 def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path, reference):
@@ -100,7 +104,7 @@ def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path, 
     probe, fired = _kill_when_assigned(ros_env, 'victim', lambda: os.kill(victim.pid, signal.SIGKILL))
     try:
         coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=6, workers=0, seed=4,
-                                                 output_dir=tmp_path, run_id='kill9')
+                                                 min_workers=2, output_dir=tmp_path, run_id='kill9')
         wait_done(procs, coordinator, timeout=240)
     finally:
         probe.close()
@@ -116,7 +120,7 @@ def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, 
     probe, fired = _kill_when_assigned(ros_env, 'sleeper', lambda: os.kill(sleeper.pid, signal.SIGSTOP))
     try:
         coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=14, workers=0, seed=5,
-                                                 output_dir=tmp_path, run_id='sigstop')
+                                                 min_workers=2, output_dir=tmp_path, run_id='sigstop')
         wait_for(lambda: fired, 120, what='a request for the sleeper')
         time.sleep(2.5)                          # beyond the heartbeat timeout: it is lost meanwhile
         os.kill(sleeper.pid, signal.SIGCONT)     # it wakes up and answers its old request
@@ -145,8 +149,10 @@ def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path, reference
 def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
     start_worker(procs, 'shared0')
     start_worker(procs, 'shared1')
-    a, dir_a = start_coordinator(procs, 'coord_a', generations=6, workers=0, seed=4, output_dir=tmp_path, run_id='A')
-    b, dir_b = start_coordinator(procs, 'coord_b', generations=6, workers=0, seed=6, output_dir=tmp_path, run_id='B')
+    a, dir_a = start_coordinator(procs, 'coord_a', generations=6, workers=0, seed=4, min_workers=2,
+                                 output_dir=tmp_path, run_id='A')
+    b, dir_b = start_coordinator(procs, 'coord_b', generations=6, workers=0, seed=6, min_workers=2,
+                                 output_dir=tmp_path, run_id='B')
     wait_done(procs, a, timeout=300)
     wait_done(procs, b, timeout=300)
     assert history(dir_a) == reference(4)

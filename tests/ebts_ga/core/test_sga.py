@@ -169,3 +169,14 @@ def test_search_space_accounting_matches_the_paper():
     space = ga.search_space()
     assert space.trials == 20_000 and space.tables == 2 ** 128
     assert space.describe() == '2^128 = 3.4e+38 possible tables; 20,000 trials = 5.9e-35 of them'
+
+
+def test_state_without_history_restores_with_the_history_given_back():
+    cfg = GAConfig(genome_length=32, population=10, mutation_rate=0.05, seed=8)
+    ga = evolve(onemax, cfg, 12)
+    slim = json.loads(json.dumps(ga.to_dict(include_history=False)))
+    assert slim['history'] is None
+    restored = SimpleGA.from_dict(slim, ga.history + ga.history[:3])   # extra records are dropped
+    assert restored.to_dict() == ga.to_dict()
+    with pytest.raises(ValueError, match='history'):
+        SimpleGA.from_dict(slim, ga.history[:5])

@@ -8,6 +8,8 @@
   GA parameter, seed, EBTS version), written once at the start;
 * ``checkpoint.json``: the GA state after the last complete generation,
   rewritten atomically after the bag has been flushed for that generation;
+* ``history.jsonl``: one line of statistics per complete generation, appended
+  (so the checkpoint stays small however long the run);
 * at the end (or on Ctrl-C): ``best_table.json``, ``best_table.md``,
   ``fitness.png``, ``history.csv``; local workers' logs under ``workers/``.
 
@@ -24,6 +26,7 @@ from typing import Any
 
 import yaml
 
+from .core import GenerationRecord
 from .recording.bag_recovery import RecordedMessage, surviving_messages
 from .recording.bag_writer import BagWriter, FileInfo, TopicInfo, QosInfo
 
@@ -139,10 +142,27 @@ class RunStore:
                 counts[m.topic] = counts.get(m.topic, 0) + 1
         return counts
 
-    def save_checkpoint(self, state: dict[str, Any]) -> None:
-        """Atomically record the state after a complete (and flushed) generation."""
+    def save_checkpoint(self, state: dict[str, Any], record: GenerationRecord) -> None:
+        """Record the state after a complete (and flushed) generation: history line, then checkpoint."""
+        with open(self.directory / 'history.jsonl', 'a') as f:
+            f.write(json.dumps(record.to_dict()) + '\n')
         self.checkpoint = state
         _write_json(self.directory / 'checkpoint.json', state)
+
+    def history(self) -> list[GenerationRecord]:
+        """The generation records saved so far, each generation once (the latest line wins)."""
+        records: dict[int, GenerationRecord] = {}
+        try:
+            lines = (self.directory / 'history.jsonl').read_text().splitlines()
+        except FileNotFoundError:
+            return []
+        for line in lines:
+            try:
+                record = GenerationRecord(**json.loads(line))
+            except (ValueError, TypeError):
+                continue  # a line cut by a kill -9
+            records[record.generation] = record
+        return [records[g] for g in sorted(records)]
 
 
 def _belongs_to_complete_generation(message: RecordedMessage, last_generation: int) -> bool:

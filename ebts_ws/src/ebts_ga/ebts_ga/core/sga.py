@@ -229,8 +229,9 @@ class SimpleGA:
         return SearchSpace(self.config.genome_length, self.evaluations)
 
     # -- state -----------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:
-        """The whole state as plain JSON-able data."""
+    def to_dict(self, include_history: bool = True) -> dict[str, Any]:
+        """The whole state as plain JSON-able data (``include_history=False``: all but the history,
+        which a caller that stores it elsewhere, one generation at a time, passes back to ``from_dict``)."""
         pending = None
         if self._pending is not None:
             pending = {'genomes': _genomes_out(self._pending),
@@ -245,12 +246,12 @@ class SimpleGA:
             'fitness': None if self.fitness is None else [_float_out(x) for x in self.fitness],
             'rng': self.rng.bit_generator.state,
             'pending': pending,
-            'history': [r.to_dict() for r in self.history],
+            'history': [r.to_dict() for r in self.history] if include_history else None,
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> 'SimpleGA':
-        """Restore a GA saved by ``to_dict``."""
+    def from_dict(cls, data: dict[str, Any], history: list[GenerationRecord] | None = None) -> 'SimpleGA':
+        """Restore a GA saved by ``to_dict`` (``history`` when it was saved without)."""
         if data.get('state_version') != STATE_VERSION:
             raise ValueError(f'unsupported GA state version {data.get("state_version")!r}')
         ga = cls(GAConfig(**data['config']))
@@ -264,7 +265,13 @@ class SimpleGA:
             ga._pending = _genomes_in(data['pending']['genomes'])
             ga._pending_fitness = np.array([_float_in(x) for x in data['pending']['fitness']])
             ga._pending_known = np.array(data['pending']['known'], dtype=bool)
-        ga.history = [GenerationRecord(**r) for r in data['history']]
+        if data['history'] is not None:
+            ga.history = [GenerationRecord(**r) for r in data['history']]
+        else:
+            latest = {r.generation: r for r in (history or []) if r.generation <= ga.generation}
+            ga.history = [latest[g] for g in sorted(latest)]
+            if [r.generation for r in ga.history] != list(range(ga.generation + 1)):
+                raise ValueError(f'history must hold generations 0..{ga.generation}')
         return ga
 
 

@@ -62,7 +62,8 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'heartbeat_timeout': (3.0, 'seconds of silence after which a worker is lost and its work re-assigned'),
     'request_timeout': (600.0, 'seconds after which an unanswered request is re-assigned'),
     'max_batch': (64, 'most genomes in one request'),
-    'worker_wait': (120.0, 'seconds to wait for a first worker before giving up'),
+    'min_workers': (1, 'workers that must hold the run before work starts (local workers are always awaited)'),
+    'worker_wait': (120.0, 'seconds to wait for a first worker before giving up (and for min_workers)'),
     'progress': (True, 'show a progress bar on stderr'),
 }
 
@@ -150,7 +151,7 @@ class Coordinator(Node):
         self.run_id = self.store.run_id
         self.spec = spec_for_task(cfg['task'])
         self.generations = int(cfg['generations'])
-        self.ga = (SimpleGA.from_dict(self.store.checkpoint['ga']) if self.store.checkpoint
+        self.ga = (SimpleGA.from_dict(self.store.checkpoint['ga'], self.store.history()) if self.store.checkpoint
                    else SimpleGA(GAConfig(**cfg['ga'])))
         self.elapsed_before = float(self.store.checkpoint.get('elapsed_s', 0.0)) if self.store.checkpoint else 0.0
         self.bag: BagWriter = self.store.bag
@@ -172,6 +173,7 @@ class Coordinator(Node):
         self.bag.write(ifc.RUN_INFO.name, self.run_info)
         self.bag.flush()
         self.batch: np.ndarray | None = None
+        self._started_work = False
         self.generation_started = time.monotonic()
         self.started = time.monotonic()
         self.individuals: dict[int, Individual] = {}
@@ -232,6 +234,8 @@ class Coordinator(Node):
             return
         wanted = set(assignment.indices)
         for result in msg.results:
+            if assignment.generation != self.scheduler.generation:
+                break      # that generation is complete (its last answer came in this message)
             if result.generation != assignment.generation or result.index not in wanted:
                 continue
             wanted.discard(result.index)
@@ -262,51 +266,42 @@ class Coordinator(Node):
     # -- generations ----------------------------------------------------------------------
     def _generation_complete(self, record) -> None:
         now = time.monotonic()
-        batch_size = len(self.individuals)
-        rate = batch_size / max(now - self.generation_started, 1e-9)
-        for index in sorted(self.individuals):
-            ind = self.individuals[index]
-            self.bag.write(ifc.INDIVIDUALS.name, ind)
-            self.pub_individuals.publish(ind)
+        rate = len(self.individuals) / max(now - self.generation_started, 1e-9)
+        finished, self.individuals = self.individuals, {}
         population_keys = {g.tobytes() for g in self.ga.population}
         self.usage = {k: v for k, v in self.usage.items() if k in population_keys}
-        for ind in self.individuals.values():
+        for ind in finished.values():
             key = np.asarray(list(ind.bits), dtype=np.uint8).tobytes()
             if key in population_keys:
                 self.usage[key] = list(ind.row_usage)
         elapsed = self.elapsed_before + now - self.started
+        checkpoint = {'ga': self.ga.to_dict(include_history=False), 'elapsed_s': elapsed,
+                      'usage': {k.hex(): v for k, v in self.usage.items()}}
+        best, best_fitness = self.ga.best()
+        self.batch = None
+        if record.generation + 1 >= self.generations:
+            self.done = True
+        else:
+            self._dispatch(now)   # workers start on the next generation while this one is written
+        for index in sorted(finished):
+            self.bag.write(ifc.INDIVIDUALS.name, finished[index])
+            self.pub_individuals.publish(finished[index])
         stats = stats_msg(self.run_id, record, self.spec.genome_length, elapsed, rate,
                           len(self.scheduler.alive_workers()))
         self.bag.write(ifc.GENERATIONS.name, stats)
         self.pub_stats.publish(stats)
-        best, best_fitness = self.ga.best()
         table = table_msg(self.run_id, self.spec, best, best_fitness, record.generation,
                           int(self.store.config['ga']['seed']))
         self.bag.write(ifc.BEST_TABLE.name, table)
         self.pub_best.publish(table)
         self.bag.flush()
-        self.store.save_checkpoint({'ga': self.ga.to_dict(), 'elapsed_s': elapsed,
-                                    'usage': {k.hex(): v for k, v in self.usage.items()}})
-        self.individuals = {}
-        self.batch = None
+        self.store.save_checkpoint(checkpoint, record)   # after the flush: the bag holds this generation
         self.progress.set_postfix(best=f'{record.best:.1f}', mean=f'{record.mean:.1f}', evals_s=f'{rate:.1f}',
                                   workers=len(self.scheduler.alive_workers()))
         self.progress.update(1)
-        if record.generation + 1 >= self.generations:
-            self.done = True
 
-    def _tick(self) -> None:
-        now = time.monotonic()
-        events = self.scheduler.check(now)
-        for worker_id in events.lost:
-            self._event(worker_id, WorkerEvent.LOST,
-                        f'no heartbeat for {self.scheduler.heartbeat_timeout:.1f} s; its work is re-assigned')
-        for a in events.timed_out:
-            self._event(a.worker_id, WorkerEvent.LOST, f'request {a.request_id} unanswered; re-assigned')
-        for worker_id, code in self.local.exited():
-            self._event(worker_id, WorkerEvent.EXITED, f'local worker exited with status {code}')
-        if self.done:
-            return
+    def _dispatch(self, now: float) -> None:
+        """Ask the GA for the next batch if needed, and send work to idle workers."""
         if self.batch is None:
             self.batch = self.ga.ask()
             self.generation_started = now
@@ -325,6 +320,30 @@ class Coordinator(Node):
                 request.genomes.append(genome)
             self.pub_requests.publish(request)
 
+    def _tick(self) -> None:
+        now = time.monotonic()
+        events = self.scheduler.check(now)
+        for worker_id in events.lost:
+            self._event(worker_id, WorkerEvent.LOST,
+                        f'no heartbeat for {self.scheduler.heartbeat_timeout:.1f} s; its work is re-assigned')
+        for a in events.timed_out:
+            self._event(a.worker_id, WorkerEvent.LOST, f'request {a.request_id} unanswered; re-assigned')
+        for worker_id, code in self.local.exited():
+            self._event(worker_id, WorkerEvent.EXITED, f'local worker exited with status {code}')
+        if not self.done and self._ready(now):
+            self._dispatch(now)
+
+    def _ready(self, now: float) -> bool:
+        """Work starts once min_workers and every local worker hold the run (after worker_wait: anyone)."""
+        if self._started_work:
+            return True
+        alive = set(self.scheduler.alive_workers())
+        local = {worker_id for worker_id, _ in self.local.procs}
+        enough = len(alive) >= int(self.settings.min_workers) and local <= alive
+        if alive and (enough or now - self.started > float(self.settings.worker_wait)):
+            self._started_work = True
+        return self._started_work
+
     def run(self) -> int:
         """Spin until the run is complete or a stop signal comes; returns the exit status."""
         waiting_since = time.monotonic()
@@ -333,7 +352,7 @@ class Coordinator(Node):
         status = 0
         try:
             while not self.done and not self._stop.is_set():
-                executor.spin_once(timeout_sec=0.02)
+                executor.spin_once(timeout_sec=0.1)  # callbacks wake it at once; 0.1 s bounds timeout checks
                 self._tick()
                 if not self.scheduler.alive_workers():
                     if time.monotonic() - waiting_since > float(self.settings.worker_wait):

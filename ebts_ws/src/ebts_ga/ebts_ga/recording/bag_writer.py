@@ -22,7 +22,7 @@ from rclpy.serialization import serialize_message
 
 from .msgdefs import message_definition, type_hash
 
-class _NoAliasDumper(yaml.SafeDumper):
+class _NoAliasDumper(getattr(yaml, 'CSafeDumper', yaml.SafeDumper)):  # libyaml when available: fast
     """Plain YAML without anchors/aliases (every QoS entry written out), as rosbag2 writes it."""
 
     def ignore_aliases(self, data):

@@ -10,18 +10,20 @@ spent. A bad request -- wrong genome length, values other than 0/1, a run or
 task it does not know -- gets an error status for the genomes concerned and
 no simulation; it never stops the worker.
 
-Evaluation happens on a thread of its own, so heartbeats keep flowing while
-it simulates.
+Everything runs on one thread (no lock, no GIL contention with the
+simulation): between requests the node spins; a large request is simulated
+in slices of ``slice_genomes`` genomes with the node spun in between, so
+heartbeats keep flowing while it simulates.
 """
 from __future__ import annotations
 
 import json
 import os
-import queue
 import socket
 import sys
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,25 +64,28 @@ class Worker(Node):
             description="unique id of this worker ('' = <host>-<pid>)"))
         self.declare_parameter('heartbeat_period', 0.25, ParameterDescriptor(
             description='seconds between heartbeats'))
+        self.declare_parameter('slice_genomes', 10, ParameterDescriptor(
+            description='genomes simulated between two spins of the node (heartbeats)'))
         self.worker_id = self.get_parameter('worker_id').value or f'{host}-{os.getpid()}'
         period = float(self.get_parameter('heartbeat_period').value)
         if not period > 0:
             raise ValueError(f'heartbeat_period must be > 0, got {period}')
+        self.slice = int(self.get_parameter('slice_genomes').value)
+        if self.slice < 1:
+            raise ValueError(f'slice_genomes must be >= 1, got {self.slice}')
         self.hostname = host
         self.tasks = available_tasks()
         self.runs: dict[str, RunSetup] = {}
         self._evaluators: dict[tuple, BatchTask] = {}
-        self._lock = threading.Lock()
-        self.jobs: queue.Queue[EvaluationRequest | None] = queue.Queue()
+        self.jobs: deque[EvaluationRequest] = deque()
         self.busy = False
+        self.pump = lambda: None   # set by the main loop: spins the node once without waiting
         self.evaluated = 0
         self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
         self.pub_status = self.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
         self.create_subscription(RunInfo, ifc.RUN_INFO.name, self._on_run_info, ifc.RUN_INFO.qos)
         self.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._on_request, ifc.REQUESTS.qos)
         self.create_timer(period, self._heartbeat)
-        self._thread = threading.Thread(target=self._work, name='ebts-evaluation', daemon=True)
-        self._thread.start()
         self.get_logger().info(f'worker {self.worker_id} ready: tasks {", ".join(self.tasks)}')
 
     # -- ROS callbacks --------------------------------------------------------------------
@@ -94,12 +99,11 @@ class Worker(Node):
             try:
                 params = json.loads(msg.task_params_json or '{}')
                 key = (msg.task, int(msg.agents), json.dumps(params, sort_keys=True))
-                with self._lock:
-                    evaluator = self._evaluators.get(key)
-                    if evaluator is None:
-                        evaluator = make_evaluator(msg.task, int(msg.agents), params)
-                        self._evaluators[key] = evaluator
-                        self._forget_old_evaluators(keep=key)
+                evaluator = self._evaluators.get(key)
+                if evaluator is None:
+                    evaluator = make_evaluator(msg.task, int(msg.agents), params)
+                    self._evaluators[key] = evaluator
+                    self._forget_old_evaluators(keep=key)
                 if evaluator.spec.genome_length != msg.genome_length:
                     raise ValueError(f'genome length {msg.genome_length} does not fit task {msg.task!r} '
                                      f'({evaluator.spec.genome_length})')
@@ -123,7 +127,7 @@ class Worker(Node):
 
     def _on_request(self, msg: EvaluationRequest) -> None:
         if msg.worker_id == self.worker_id:
-            self.jobs.put(msg)
+            self.jobs.append(msg)
 
     def _heartbeat(self) -> None:
         msg = WorkerStatus()
@@ -135,26 +139,24 @@ class Worker(Node):
         msg.runs = [run for run, setup in self.runs.items() if setup.evaluator is not None]
         msg.state = WorkerStatus.STATE_STOPPING if self._stop.is_set() else (
             WorkerStatus.STATE_BUSY if self.busy else WorkerStatus.STATE_IDLE)
-        msg.queued = self.jobs.qsize()
+        msg.queued = len(self.jobs)
         msg.evaluated = self.evaluated
         self.pub_status.publish(msg)
 
-    # -- evaluation thread -----------------------------------------------------------------
-    def _work(self) -> None:
-        while not self._stop.is_set():
-            try:
-                request = self.jobs.get(timeout=0.1)
-            except queue.Empty:
-                continue
-            if request is None:
-                return
-            self.busy = True
-            try:
-                self.pub_results.publish(self.evaluate(request))
-            except Exception as exc:  # never let one request take the worker down
-                self.get_logger().error(f'request {request.request_id} failed: {exc!r}')
-            finally:
-                self.busy = False
+    # -- evaluation ---------------------------------------------------------------------
+    def work_one(self) -> bool:
+        """Answer the oldest queued request, if any; returns whether there was one."""
+        if not self.jobs:
+            return False
+        request = self.jobs.popleft()
+        self.busy = True
+        try:
+            self.pub_results.publish(self.evaluate(request))
+        except Exception as exc:  # never let one request take the worker down
+            self.get_logger().error(f'request {request.request_id} failed: {exc!r}')
+        finally:
+            self.busy = False
+        return True
 
     def evaluate(self, request: EvaluationRequest) -> EvaluationResult:
         """Answer one request: evaluate its valid genomes in one batch, flag the others."""
@@ -189,14 +191,16 @@ class Worker(Node):
             valid.append((f, bits.astype(np.uint8)))
         if valid:
             try:
-                with self._lock:
-                    batch = setup.evaluator.evaluate([bits for _, bits in valid])
-                for (f, _), evaluation, usage in zip(valid, batch.evaluations, batch.row_usage):
-                    f.status = Fitness.STATUS_OK
-                    f.fitness = float(evaluation.fitness)
-                    f.episodes = episode_msgs(evaluation.episodes)
-                    f.row_usage = [int(u) for u in usage]
-                self.evaluated += len(valid)
+                for start in range(0, len(valid), self.slice):
+                    part = valid[start:start + self.slice]
+                    batch = setup.evaluator.evaluate([bits for _, bits in part])
+                    for (f, _), evaluation, usage in zip(part, batch.evaluations, batch.row_usage):
+                        f.status = Fitness.STATUS_OK
+                        f.fitness = float(evaluation.fitness)
+                        f.episodes = episode_msgs(evaluation.episodes)
+                        f.row_usage = [int(u) for u in usage]
+                    self.evaluated += len(part)
+                    self.pump()   # heartbeats (and new requests) between slices
             except Exception as exc:  # a simulation failure is reported, not fatal
                 for f, _ in valid:
                     f.status, f.error = Fitness.STATUS_FAILED, f'simulation failed: {exc!r}'
@@ -205,10 +209,7 @@ class Worker(Node):
         return answer
 
     def close(self) -> None:
-        """Stop the evaluation thread and release the PyBullet worlds."""
-        self._stop.set()
-        self.jobs.put(None)
-        self._thread.join(timeout=30)
+        """Release the PyBullet worlds."""
         for evaluator in self._evaluators.values():
             evaluator.close()
 
@@ -233,8 +234,13 @@ def main(args=None) -> int:
         node = Worker(stop)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        def pump():
+            for _ in range(8):   # each spin handles at most one ready callback
+                executor.spin_once(timeout_sec=0.0)
+        node.pump = pump
         while not stop.is_set():
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.0 if node.jobs else 0.2)
+            node.work_one()
         return 0
     except ValueError as exc:
         print(f'worker: error: {exc}', file=sys.stderr)

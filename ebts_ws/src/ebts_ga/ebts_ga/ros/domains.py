@@ -1,4 +1,4 @@
-"""ROS_DOMAIN_ID reservation for tests, bound to loopback only.
+"""ROS_DOMAIN_ID reservation for tests and benchmarks, bound to loopback only.
 
 The ros-jazzy-domain-coordinator package reserves a domain by binding TCP port
 32768 + id on *every* interface; EBTS binds nothing outside loopback, so this

@@ -1,0 +1,101 @@
+#!/usr/bin/env python3
+"""Benchmark: evaluations per second over ROS with 1 and 2 workers, and in-process.
+
+At paper settings (collective task, N = 10, 2 elites, uniform crossover,
+Pm = 1 %), the same seed everywhere, so every configuration evaluates exactly
+the same genomes. Over ROS, a real coordinator with ``workers:=1`` or
+``workers:=2`` local worker processes runs on its own ROS domain (loopback
+only); its rate is read from the GenerationStats it recorded (evaluations
+and elapsed time from the end of generation 0 to the end of the run, so
+process start-up and discovery are left out). In-process: SimpleGA and the
+evaluator in this process, timed the same way.
+
+Usage: bench/distributed.py [--generations 30] [--agents 2]
+The last line is one JSON object with keys evals_per_s_1_worker,
+evals_per_s_2_workers, evals_per_s_in_process; a copy goes to
+bench/results/distributed.json.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+from ebts_ga.core import GAConfig, SimpleGA
+from ebts_ga.ros.domains import reserved_domain_id
+from ebts_sim.collective import CollectiveEvaluator
+
+SEED = 11
+
+
+def in_process_rate(generations: int, agents: int) -> float:
+    evaluator = CollectiveEvaluator(agents)
+    ga = SimpleGA(GAConfig(genome_length=128, population=10, elites=2, mutation_rate=0.01, seed=SEED))
+    ga.tell(np.array([e.fitness for e in evaluator.evaluate(ga.ask()).evaluations]))
+    start = time.perf_counter()
+    while ga.generation + 1 < generations:
+        batch = ga.ask()
+        ga.tell(np.array([e.fitness for e in evaluator.evaluate(batch).evaluations]))
+    elapsed = time.perf_counter() - start
+    evaluator.close()
+    return (ga.evaluations - 10) / elapsed
+
+
+def ros_rate(workers: int, generations: int, agents: int, out_dir: Path) -> float:
+    with reserved_domain_id() as domain:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        run_id = f'bench-{workers}w'
+        result = subprocess.run(
+            ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args', '-p', f'workers:={workers}',
+             '-p', f'generations:={generations}', '-p', f'agents:={agents}', '-p', f'seed:={SEED}',
+             '-p', f'output_dir:={out_dir}', '-p', f'run_id:={run_id}', '-p', 'progress:=false'],
+            env=env, capture_output=True, text=True, timeout=1800)
+    if result.returncode != 0:
+        raise SystemExit(f'coordinator failed:\n{result.stderr[-3000:]}')
+    stats = []
+    with AnyReader([out_dir / run_id]) as reader:
+        for connection, _, raw in reader.messages():
+            if connection.topic == '/ebts/generation_stats':
+                stats.append(reader.deserialize(raw, connection.msgtype))
+    first, last = stats[0], stats[-1]
+    return (last.evaluations - first.evaluations) / (last.elapsed_s - first.elapsed_s)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--generations', type=int, default=30)
+    parser.add_argument('--agents', type=int, default=2)
+    parser.add_argument('--rounds', type=int, default=2,
+                        help='interleaved repetitions; the best of each configuration counts (shared machines)')
+    args = parser.parse_args()
+    ones, twos, locals_ = [], [], []
+    for round_no in range(args.rounds):
+        with tempfile.TemporaryDirectory(prefix='ebts-bench-') as tmp:
+            ones.append(ros_rate(1, args.generations, args.agents, Path(tmp)))
+            twos.append(ros_rate(2, args.generations, args.agents, Path(tmp)))
+        locals_.append(in_process_rate(args.generations, args.agents))
+        print(f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f}, '
+              f'in-process {locals_[-1]:.2f} evaluations/s', flush=True)
+    one, two, local = max(ones), max(twos), max(locals_)
+    print(f'collective, {args.agents} agents, N = 10, {args.generations} generations (seed {SEED}), '
+          f'best of {args.rounds} rounds:')
+    print(f'  in-process       {local:7.2f} evaluations/s')
+    print(f'  ROS, 1 worker    {one:7.2f} evaluations/s  ({one / local:.2f}x in-process)')
+    print(f'  ROS, 2 workers   {two:7.2f} evaluations/s  ({two / one:.2f}x one worker)')
+    result = {'evals_per_s_1_worker': round(one, 3), 'evals_per_s_2_workers': round(two, 3),
+              'evals_per_s_in_process': round(local, 3)}
+    out = Path(__file__).resolve().parent / 'results'
+    out.mkdir(exist_ok=True)
+    (out / 'distributed.json').write_text(json.dumps(result, indent=2) + '\n')
+    print(json.dumps(result))
+
+
+if __name__ == '__main__':
+    main()
