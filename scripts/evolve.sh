@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Set up everything (scripts/setup.sh), then run the main job: an evolution of
-# the collective transport task with 2 robots. Extra arguments go to the
-# evolution command (e.g. scripts/evolve.sh --generations 500 --seed 3).
+# Set up everything (scripts/setup.sh), then run the main job: a distributed
+# evolution of the collective transport task with 2 robots -- a coordinator
+# and one local PyBullet worker process per core, over ROS 2 on loopback --
+# recorded to runs/<run id>/ (rosbag2 bag with MCAP, best table, plot).
+# Extra arguments are ROS parameters for the coordinator, e.g.
+#   scripts/evolve.sh -p generations:=2000 -p agents:=4 -p seed:=7
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/setup.sh"
@@ -10,5 +13,5 @@ set +u
 source "$root/ebts_ws/install/setup.bash"
 set -u
 cd "$root"
-exec ros2 run ebts_sim evolve --task collective --agents 2 --generations 150 --seed 1 \
-  --output-dir runs/quickstart "$@"
+exec ros2 run ebts_ga coordinator --ros-args -p task:=collective -p agents:=2 -p generations:=300 \
+  -p seed:=1 -p output_dir:=runs "$@"
