@@ -18,7 +18,6 @@ bench/results/distributed.json.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import tempfile
@@ -28,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from rosbags.highlevel import AnyReader
 
+from bench_results import write_result
 from ebts_ga.core import GAConfig, SimpleGA
 from ebts_ga.ros.domains import reserved_domain_id
 from ebts_sim.collective import CollectiveEvaluator
@@ -91,10 +91,7 @@ def main() -> None:
     print(f'  ROS, 2 workers   {two:7.2f} evaluations/s  ({two / one:.2f}x one worker)')
     result = {'evals_per_s_1_worker': round(one, 3), 'evals_per_s_2_workers': round(two, 3),
               'evals_per_s_in_process': round(local, 3)}
-    out = Path(__file__).resolve().parent / 'results'
-    out.mkdir(exist_ok=True)
-    (out / 'distributed.json').write_text(json.dumps(result, indent=2) + '\n')
-    print(json.dumps(result))
+    write_result('distributed', result)
 
 
 if __name__ == '__main__':

@@ -20,7 +20,6 @@ bench/results/eval_speed_<task>_<agents>.json.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -29,19 +28,17 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
+from bench_results import write_result
 from ebts_ga.core import BehaviorTable
 from ebts_sim.tasks import make_evaluator
 
 
-def evaluator_us(evaluator, genomes: np.ndarray, repeats: int) -> float:
-    frames = evaluator.scoring.frames
+def evaluator_us(evaluator, genomes: np.ndarray) -> float:
+    """One timed evaluation of the batch, per arena-frame."""
     arenas = len(genomes) * evaluator.episodes_per_evaluation
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        evaluator.evaluate(genomes)
-        best = min(best, time.perf_counter() - start)
-    return best / (frames * arenas) * 1e6
+    start = time.perf_counter()
+    evaluator.evaluate(genomes)
+    return (time.perf_counter() - start) / (evaluator.scoring.frames * arenas) * 1e6
 
 
 class _CallRecorder:
@@ -64,15 +61,8 @@ class _CallRecorder:
         return record
 
 
-def floor_us(evaluator, genomes: np.ndarray, repeats: int) -> float:
-    """Replay exactly the PyBullet calls one evaluation makes per frame, and nothing else.
-
-    One evaluation runs with the evaluator module's ``pb`` replaced by a
-    recorder; then the arenas are reset to the same start and the recorded
-    calls (rays, velocity or motor writes, steps, pose and contact reads) are
-    replayed from a flat list. Same calls, same arguments, same physics: what
-    the evaluator adds on top of this is its own cost.
-    """
+def record_calls(evaluator, genomes: np.ndarray) -> list[tuple]:
+    """The PyBullet calls one evaluation of ``genomes`` makes from the evaluator's module."""
     module = sys.modules[type(evaluator).__module__]
     recorder = _CallRecorder(module.pb)
     module.pb = recorder
@@ -80,18 +70,25 @@ def floor_us(evaluator, genomes: np.ndarray, repeats: int) -> float:
         evaluator.evaluate(genomes)
     finally:
         module.pb = recorder._real
-    calls = recorder.calls
+    return recorder.calls
+
+
+def floor_us(evaluator, genomes: np.ndarray, calls: list[tuple]) -> float:
+    """Replay exactly the PyBullet calls one evaluation makes per frame, and nothing else.
+
+    ``calls`` were recorded during an evaluation of ``genomes`` (the evaluator
+    module's ``pb`` replaced by a recorder); the arenas are reset to the same
+    start and the calls (rays, velocity or motor writes, steps, pose, joint
+    and contact reads) replayed from a flat list. Same calls, same arguments,
+    same physics: what the evaluator adds on top of this is its own cost.
+    """
     episodes = [e for _ in range(len(genomes)) for e in range(evaluator.episodes_per_evaluation)]
-    arenas = len(episodes)
-    best = math.inf
-    for _ in range(repeats):
-        evaluator._active = arenas
-        evaluator._begin(episodes)
-        t0 = time.perf_counter()
-        for fn, args, kwargs in calls:
-            fn(*args, **kwargs)
-        best = min(best, time.perf_counter() - t0)
-    return best / (evaluator.scoring.frames * arenas) * 1e6
+    evaluator._active = len(episodes)
+    evaluator._begin(episodes)
+    start = time.perf_counter()
+    for fn, args, kwargs in calls:
+        fn(*args, **kwargs)
+    return (time.perf_counter() - start) / (evaluator.scoring.frames * len(episodes)) * 1e6
 
 
 def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
@@ -160,7 +157,82 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
     return (time.perf_counter() - start) / arena_frames * 1e6
 
 
-NAIVE_LOOPS = {'collective': collective_naive_us}
+def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
+    """One episode at a time, one world per episode, per-finger calls and Python arithmetic."""
+    from ebts_sim.hand.kinematics import inverse
+    from ebts_sim.hand.world import hands_urdf
+    import tempfile
+    p = params
+    s = p.metres_per_px
+    l1, l2 = p.link_lengths
+    layout = p.finger_layout(agents)
+    tmp = tempfile.TemporaryDirectory()
+    urdfs = []
+    for i, finger in enumerate(layout):       # one body per finger: the straightforward build
+        path = Path(tmp.name) / f'f{i}.urdf'
+        path.write_text(hands_urdf(p, [finger]))
+        urdfs.append(str(path))
+    lo1, hi1 = (math.radians(a) for a in p.base_joint_limits_deg)
+    start = time.perf_counter()
+    arena_frames = 0
+    for genome in genomes:
+        table = BehaviorTable(spec, genome)
+        for episode in range(p.start_count):
+            c = pb.connect(pb.DIRECT)
+            pb.setGravity(0, 0, 0, physicsClientId=c)
+            pb.setTimeStep(p.frame_seconds, physicsClientId=c)
+            fingers = []
+            for (base, mount, tip, elbow), urdf in zip(layout, urdfs):
+                body = pb.loadURDF(urdf, [0, 0, 0], useFixedBase=True, physicsClientId=c)
+                q = inverse(np.array(base), mount, l1, l2, np.array(tip), elbow)
+                for j in (0, 1):
+                    pb.resetJointState(body, j, float(q[j]), physicsClientId=c)
+                    pb.changeDynamics(body, j, lateralFriction=p.contact_friction, linearDamping=0,
+                                      angularDamping=0, physicsClientId=c)
+                lo2, hi2 = sorted(elbow * np.radians(p.elbow_limits_deg))
+                fingers.append((body, mount, lo2, hi2))
+            shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=p.object_radius * s, physicsClientId=c)
+            ox, oy = p.object_start(episode)
+            obj = pb.createMultiBody(p.object_mass, shape, -1, [ox * s, oy * s, 0], physicsClientId=c)
+            pb.changeDynamics(obj, -1, lateralFriction=p.contact_friction, linearDamping=p.object_damping,
+                              physicsClientId=c)
+            for _ in range(p.scoring.frames):
+                for body, mount, lo2, hi2 in fingers:
+                    q1, q2 = (st[0] for st in pb.getJointStates(body, [0, 1], physicsClientId=c))
+                    a2 = mount + q1 + q2
+                    bits = []
+                    forces = [0.0, 0.0, 0.0]
+                    for pt in pb.getContactPoints(bodyA=obj, bodyB=body, physicsClientId=c):
+                        rel = math.atan2(pt[7][1], pt[7][0]) - a2
+                        for j, angle in enumerate(p.element_angles_deg):
+                            gap = abs((rel - math.radians(angle) + math.pi) % (2 * math.pi) - math.pi)
+                            if gap <= math.radians(p.element_half_width_deg):
+                                forces[j] += pt[9]
+                    for f in forces:
+                        grade = sum(f >= t for t in p.force_thresholds)
+                        bits += [grade >> 1, grade & 1]
+                    _, act = table.lookup_one(bits)
+                    speed = p.fingertip_speed if act[0] else 0.0
+                    angle = math.radians(45 * (int(act[1]) * 4 + int(act[2]) * 2 + int(act[3])))
+                    vx, vy = speed * math.cos(angle), speed * math.sin(angle)
+                    a1 = mount + q1
+                    jac = np.array([[-l1 * math.sin(a1) - l2 * math.sin(a2), -l2 * math.sin(a2)],
+                                    [l1 * math.cos(a1) + l2 * math.cos(a2), l2 * math.cos(a2)]])
+                    qd = jac.T @ np.linalg.solve(jac @ jac.T + p.dls_damping ** 2 * np.eye(2), [vx, vy])
+                    qd1 = min(max(q1 + qd[0], lo1), hi1) - q1
+                    qd2 = min(max(q2 + qd[1], lo2), hi2) - q2
+                    pb.setJointMotorControlArray(body, [0, 1], pb.VELOCITY_CONTROL,
+                                                 targetVelocities=[qd1 / p.frame_seconds, qd2 / p.frame_seconds],
+                                                 forces=[p.joint_max_force] * 2, physicsClientId=c)
+                pb.stepSimulation(physicsClientId=c)
+                pb.getBasePositionAndOrientation(obj, physicsClientId=c)
+                arena_frames += 1
+            pb.disconnect(c)
+    tmp.cleanup()
+    return (time.perf_counter() - start) / arena_frames * 1e6
+
+
+NAIVE_LOOPS = {'collective': collective_naive_us, 'hand': hand_naive_us}
 
 
 def main() -> None:
@@ -168,7 +240,7 @@ def main() -> None:
     parser.add_argument('--task', default='collective', choices=('collective', 'hand'))
     parser.add_argument('--agents', type=int, default=2)
     parser.add_argument('--genomes', type=int, default=10, help='genomes per batch (arenas = genomes x 8)')
-    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--repeats', type=int, default=3, help='interleaved repetitions (best of each counts)')
     parser.add_argument('--naive-genomes', type=int, default=1)
     args = parser.parse_args()
     evaluator = make_evaluator(args.task, args.agents)
@@ -177,19 +249,20 @@ def main() -> None:
     arenas = args.genomes * evaluator.episodes_per_evaluation
     frames = evaluator.scoring.frames
     naive_loop = NAIVE_LOOPS[args.task]
-    naive = naive_loop(args.agents, genomes[:args.naive_genomes], evaluator.params, evaluator.spec)
-    ours = evaluator_us(evaluator, genomes, args.repeats)
-    floor = floor_us(evaluator, genomes, args.repeats)
+    calls = record_calls(evaluator, genomes)
+    # interleaved, best of each: a shared machine's noise hits both alike
+    ours, floor, naive = math.inf, math.inf, math.inf
+    for _ in range(args.repeats):
+        ours = min(ours, evaluator_us(evaluator, genomes))
+        floor = min(floor, floor_us(evaluator, genomes, calls))
+        naive = min(naive, naive_loop(args.agents, genomes[:args.naive_genomes], evaluator.params, evaluator.spec))
     print(f'{args.task}, {args.agents} agents, {arenas} arenas x {frames} frames:')
     print(f'  evaluator {ours:8.2f} us/arena-frame  ({ours / floor:.2f}x the floor)')
     print(f'  floor     {floor:8.2f} us/arena-frame  (PyBullet calls only)')
     print(f'  naive     {naive:8.2f} us/arena-frame  ({naive / ours:.1f}x the evaluator)')
     result = {'us_per_arena_frame': round(ours, 3), 'floor_us_per_arena_frame': round(floor, 3),
               'naive_us_per_arena_frame': round(naive, 3)}
-    out = Path(__file__).resolve().parent / 'results'
-    out.mkdir(exist_ok=True)
-    (out / f'eval_speed_{args.task}_{args.agents}.json').write_text(json.dumps(result, indent=2) + '\n')
-    print(json.dumps(result))
+    write_result(f'eval_speed_{args.task}_{args.agents}', result)
 
 
 if __name__ == '__main__':

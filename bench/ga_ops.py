@@ -15,14 +15,13 @@ with the suffix _n1000 (N = 1000). A copy goes to bench/results/ga_ops.json.
 from __future__ import annotations
 
 import argparse
-import json
 import random
 import time
-from pathlib import Path
 
 import numpy as np
 from deap import base, creator, tools
 
+from bench_results import write_result
 from ebts_ga.core import GAConfig, SimpleGA
 
 G = 256
@@ -90,10 +89,7 @@ def main() -> None:
               f'DEAP/EBTS = {deap / ours:5.1f}x')
         result[f'us_per_generation{suffix}'] = round(ours, 2)
         result[f'deap_us_per_generation{suffix}'] = round(deap, 2)
-    out = Path(__file__).resolve().parent / 'results'
-    out.mkdir(exist_ok=True)
-    (out / 'ga_ops.json').write_text(json.dumps(result, indent=2) + '\n')
-    print(json.dumps(result))
+    write_result('ga_ops', result)
 
 
 if __name__ == '__main__':

@@ -6,12 +6,7 @@
 # Extra arguments are ROS parameters for the coordinator, e.g.
 #   scripts/evolve.sh -p generations:=2000 -p agents:=4 -p seed:=7
 set -euo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$root/scripts/setup.sh"
-set +u
 # shellcheck disable=SC1091
-source "$root/ebts_ws/install/setup.bash"
-set -u
-cd "$root"
+source "$(dirname "${BASH_SOURCE[0]}")/prepare.sh"
 exec ros2 run ebts_ga coordinator --ros-args -p task:=collective -p agents:=2 -p generations:=300 \
   -p seed:=1 -p output_dir:=runs "$@"

@@ -2,16 +2,11 @@
 # Set up everything (scripts/setup.sh), then run the whole EBTS test suite.
 # Extra arguments go to pytest (e.g. scripts/test.sh -k table -x).
 set -euo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$root/scripts/setup.sh"
-set +u
 # shellcheck disable=SC1091
-source "$root/ebts_ws/install/setup.bash"
-set -u
+source "$(dirname "${BASH_SOURCE[0]}")/prepare.sh"
 # Shared-memory segments of Fast DDS processes that were killed would make
 # later participants try to use them; remove the stale ones (live ones stay).
 fastdds shm clean >/dev/null 2>&1 || true
-cd "$root"
 rc=0
 python -m pytest "$@" || rc=$?
 if [ "$rc" -eq 5 ]; then

@@ -12,6 +12,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests: no per-example deadline (shared, noisy machines) and a fixed
+# derivation of examples, so a CI run is reproducible.
+settings.register_profile('ebts', deadline=None, derandomize=True, print_blob=True)
+settings.load_profile('ebts')
 
 REPO = Path(__file__).resolve().parents[1]
 WORKSPACE = REPO / 'ebts_ws'

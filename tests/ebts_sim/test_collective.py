@@ -39,7 +39,7 @@ def test_params_defaults_and_layout():
         assert math.isclose(math.cos(h), -x / math.hypot(x, y)) and math.isclose(math.sin(h), -y / math.hypot(x, y))
     with pytest.raises(ValueError):
         p.start_poses(9)
-    with pytest.raises(ValueError, match='unknown collective parameters'):
+    with pytest.raises(ValueError, match='unknown CollectiveParams parameters'):
         CollectiveParams.from_dict({'robot_radius': 20, 'warp_drive': 1})
     assert CollectiveParams.from_dict(p.to_dict()) == p
 

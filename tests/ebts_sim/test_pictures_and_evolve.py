@@ -52,3 +52,27 @@ def test_thirty_generations_beat_the_initial_population(tmp_path, seed):
     assert '%|' in result.stderr          # the progress bar was shown
     doc = json.loads((out / 'best_table.json').read_text())
     assert doc['provenance']['generation'] == 29
+
+
+def test_render_draws_the_hand_task(tmp_path):
+    genome = np.random.default_rng(4).integers(0, 2, 256)
+    from ebts_ga.core import HAND
+    table = save_table(tmp_path / 'hand.json', TableRecord(BehaviorTable(HAND, genome), None, {}))
+    result = subprocess.run(['ros2', 'run', 'ebts_sim', 'render', str(table), '--agents', '4',
+                             '--output-dir', str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    strip = Image.open(tmp_path / 'hand_episode0.png')
+    assert strip.width > 6 * strip.height and len(strip.convert('RGB').getcolors(maxcolors=1 << 20)) > 20
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_thirty_hand_generations_beat_the_initial_population(tmp_path, seed):
+    out = tmp_path / f'hand{seed}'
+    result = subprocess.run(['ros2', 'run', 'ebts_sim', 'evolve', '--task', 'hand', '--agents', '2',
+                             '--generations', '30', '--seed', str(seed), '--output-dir', str(out), '--no-progress'],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    history = [line.split(',') for line in (out / 'history.csv').read_text().splitlines()[1:]]
+    assert len(history) == 30 and float(history[-1][1]) > float(history[0][1])
+    from ebts_ga.core import HAND
+    assert load_table(out / 'best_table.json', expect=HAND).provenance['ga']['mutation_rate'] == 0.1

@@ -58,11 +58,14 @@ def checkpoint_generation(run_dir: Path) -> int:
         return -1
 
 
-def reference_history(seed: int, generations: int, agents: int = 2, population: int = 10) -> list[tuple]:
-    """The same run computed in this process, without ROS."""
-    from ebts_sim.collective import CollectiveEvaluator
-    evaluator = CollectiveEvaluator(agents)
-    ga = SimpleGA(GAConfig(genome_length=128, population=population, mutation_rate=0.01, seed=seed))
+def reference_history(seed: int, generations: int, agents: int = 2, population: int = 10,
+                      task: str = 'collective') -> list[tuple]:
+    """The same run computed in this process, without ROS (paper GA settings of the task)."""
+    from ebts_ga.core import TASK_DEFAULTS
+    from ebts_sim.tasks import make_evaluator
+    evaluator = make_evaluator(task, agents)
+    ga = SimpleGA(GAConfig(genome_length=evaluator.spec.genome_length, population=population,
+                           mutation_rate=TASK_DEFAULTS[task].mutation_rate, seed=seed))
     while ga.generation + 1 < generations:
         batch = ga.ask()
         ga.tell(np.array([e.fitness for e in evaluator.evaluate(batch).evaluations]))

@@ -8,6 +8,8 @@ from ebts_ga.core import COLLECTIVE, HAND, BehaviorTable, readable_rules
 
 
 def evaluate(expr: str, spec, row: int) -> bool:
+    if expr in ('True', 'False'):   # a constant rule (every or no used row)
+        return expr == 'True'
     names = spec.sensors.names
     env = {s: bool((row >> (spec.n - 1 - i)) & 1) for i, s in enumerate(names)}
     value = sympify(expr, locals={n: symbols(n) for n in names}).subs(

@@ -40,6 +40,22 @@ class View:
         draw.ellipse([cx - rr, cy - rr, cx + rr, cy + rr], **style)
 
 
+AGENT_COLOURS = ('#1f77b4', '#2ca02c', '#9467bd', '#8c564b', '#e377c2', '#17becf', '#bcbd22', '#7f7f7f')
+GOAL_STYLE = {'fill': '#fff3a0', 'outline': '#c9a800', 'width': 2}
+
+
+def draw_trails_and_object(draw: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View,
+                           agents_key: str, object_radius: float) -> None:
+    """The object's and each agent's path up to ``frame``, then the object itself."""
+    history = trace.frames[:frame + 1]
+    if len(history) > 1:
+        draw.line([view.xy(*s['object']) for s in history], fill='#f4a460', width=2)
+        for k in range(len(history[-1][agents_key])):
+            draw.line([view.xy(*s[agents_key][k]) for s in history], fill=AGENT_COLOURS[k % 8], width=1)
+    ox, oy = history[-1]['object']
+    view.circle(draw, ox, oy, object_radius, fill='#ff8c00', outline='#b35900', width=2)
+
+
 DrawFrame = Callable[[ImageDraw.ImageDraw, EpisodeTrace, int, View], None]
 
 

@@ -38,7 +38,7 @@ from ..local_workers import LocalWorkers
 from ..recording.bag_writer import BagWriter
 from ..ros import interfaces as ifc
 from ..ros.convert import bits_to_msg, stats_msg, table_msg
-from ..ros.lifecycle import init_without_signal_handlers, wants_help
+from ..ros.lifecycle import node_main
 from ..run_outputs import write_run_outputs
 from ..run_store import RunStore, RunStoreError
 from ..scheduler import Scheduler
@@ -395,27 +395,21 @@ def usage_text() -> str:
     return '\n'.join(lines)
 
 
-def main(args=None) -> int:
-    """Entry point of ``ros2 run ebts_ga coordinator``."""
-    argv = sys.argv if args is None else args
-    if wants_help(list(argv)):
-        print(usage_text())
-        return 0
-    stop = init_without_signal_handlers(args=argv)
-    node = None
+def _run(stop) -> int:
+    node = Coordinator(stop)
     try:
-        node = Coordinator(stop)
         status = node.run()
         if status == 0:  # finished, or interrupted cleanly (resumable)
             print(node.store.directory.resolve(), flush=True)
         return status
-    except (SettingsError, RunStoreError, ValueError, RuntimeError) as exc:
-        print(f'coordinator: error: {exc}', file=sys.stderr)
-        return 2
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        node.destroy_node()
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run ebts_ga coordinator``."""
+    return node_main('coordinator', usage_text(), args, _run,
+                     (SettingsError, RunStoreError, ValueError, RuntimeError))
 
 
 if __name__ == '__main__':

@@ -7,6 +7,7 @@ be finished (close its record, stop its workers) and exit with status 0.
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 
 import rclpy
@@ -30,3 +31,24 @@ def wants_help(argv: list[str]) -> bool:
     """True when the user asked for ``--help``/``-h`` before any ``--ros-args``."""
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     return '-h' in own or '--help' in own
+
+
+def node_main(prog: str, usage: str, argv: list[str] | None, run, errors: tuple[type[BaseException], ...]) -> int:
+    """The shared ``main`` of EBTS nodes: ``--help``, rclpy without its signal handlers, one-line errors.
+
+    ``run(stop_event)`` creates the node, spins it until done or stopped and
+    destroys it; it returns the exit status. An exception of ``errors`` (bad
+    parameters, say) becomes ``<prog>: error: ...`` on stderr and status 2.
+    """
+    argv = list(sys.argv if argv is None else argv)
+    if wants_help(argv):
+        print(usage)
+        return 0
+    stop = init_without_signal_handlers(args=argv)
+    try:
+        return run(stop)
+    except errors as exc:
+        print(f'{prog}: error: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        rclpy.try_shutdown()

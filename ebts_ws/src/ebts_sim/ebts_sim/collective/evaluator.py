@@ -28,7 +28,8 @@ from ebts_ga.core import COLLECTIVE
 
 from ..batch import BatchTask
 from .params import CollectiveParams
-from .world import ZERO3, ArenaWorld
+from ..layered_world import ZERO3
+from .world import ArenaWorld
 
 RAY_BATCH_LIMIT = 16384   # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
 

@@ -7,14 +7,14 @@ and frames. Defaults marked "paper" are in the source text; those marked
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
-from typing import Any
+from dataclasses import dataclass, field
 
 from ..scoring import ScoringParams
+from ..task_params import PlainParams
 
 
 @dataclass(frozen=True, kw_only=True)
-class CollectiveParams:
+class CollectiveParams(PlainParams):
     """Parameters of the collective transport task."""
 
     # field
@@ -70,22 +70,3 @@ class CollectiveParams:
         o = self.start_offset
         spots = [(-o, o), (-o, -o), (o, o), (o, -o), (-o, 0.0), (o, 0.0), (0.0, o), (0.0, -o)]
         return [(x, y, math.atan2(-y, -x)) for x, y in spots[:agents]]
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-data form (JSON-able)."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> 'CollectiveParams':
-        """Inverse of ``to_dict``; unknown keys are an error."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f'unknown collective parameters: {sorted(unknown)}')
-        kwargs = dict(data)
-        if 'scoring' in kwargs and isinstance(kwargs['scoring'], dict):
-            kwargs['scoring'] = ScoringParams(**kwargs['scoring'])
-        for key in ('wheel_speeds', 'ir_angles_deg', 'photo_axes_deg'):
-            if key in kwargs:
-                kwargs[key] = tuple(kwargs[key])
-        return cls(**kwargs)

@@ -6,10 +6,9 @@ import math
 from PIL import ImageDraw
 
 from ..batch import EpisodeTrace
-from ..render import View
+from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
 from .params import CollectiveParams
 
-ROBOT_COLOURS = ('#1f77b4', '#2ca02c', '#9467bd', '#8c564b', '#e377c2', '#17becf', '#bcbd22', '#7f7f7f')
 
 
 def view_for(params: CollectiveParams, pixels: int = 360) -> View:
@@ -27,16 +26,8 @@ def collective_drawer(params: CollectiveParams):
             gx, gy = p.goal(e)
             view.circle(d, gx, gy, p.goal_radius, outline='#dddddd')
         snap = trace.frames[frame]
-        gx, gy = snap['goal']
-        view.circle(d, gx, gy, p.goal_radius, fill='#fff3a0', outline='#c9a800', width=2)
-        # trails up to this frame
-        history = trace.frames[:frame + 1]
-        if len(history) > 1:
-            d.line([view.xy(*s['object']) for s in history], fill='#f4a460', width=2)
-            for k in range(len(snap['robots'])):
-                d.line([view.xy(*s['robots'][k]) for s in history], fill=ROBOT_COLOURS[k % 8], width=1)
-        ox, oy = snap['object']
-        view.circle(d, ox, oy, p.object_radius, fill='#ff8c00', outline='#b35900', width=2)
+        view.circle(d, *snap['goal'], p.goal_radius, **GOAL_STYLE)
+        draw_trails_and_object(d, trace, frame, view, 'robots', p.object_radius)
         ir = trace.frames[min(frame + 1, len(trace.frames) - 1)].get('ir_range')
         for k, ((x, y), heading) in enumerate(zip(snap['robots'], snap['heading'])):
             for j, angle in enumerate(p.ir_angles_deg):
@@ -47,7 +38,7 @@ def collective_drawer(params: CollectiveParams):
                 d.line([view.xy(x + r0 * math.cos(a), y + r0 * math.sin(a)),
                         view.xy(x + r1 * math.cos(a), y + r1 * math.sin(a))],
                        fill='#e41a1c' if hit else '#bbbbbb', width=1)
-            view.circle(d, x, y, p.robot_radius, fill=ROBOT_COLOURS[k % 8], outline='black')
+            view.circle(d, x, y, p.robot_radius, fill=AGENT_COLOURS[k % 8], outline='black')
             d.line([view.xy(x, y), view.xy(x + p.robot_radius * math.cos(heading),
                                            y + p.robot_radius * math.sin(heading))], fill='white', width=2)
             d.text(view.xy(x - 4, y + 6), str(k + 1), fill='white')

@@ -1,19 +1,10 @@
-"""The PyBullet world of the collective task: many arenas, one DIRECT client.
+"""The PyBullet world of the collective task: walls, robots and object of many arenas.
 
-Arenas are stacked along z, one layer each, every body of an arena lying in
-that layer's plane: no gravity, no ground, planar velocities only, spheres and
-boxes whose contacts have frictionless (normal) impulses, so nothing ever
-leaves its plane and nothing turns. Because every body of an arena shares its
-z, all the arithmetic PyBullet does for an arena (contact normals, impulses,
-ray hits) sees the same x, y numbers whatever layer the arena is in: an
-episode computes bit-identically in any arena slot, next to any other arenas.
-Other layers are out of reach (layers are far apart and rays stay in theirs).
-
-Between episodes an arena is reset (poses, velocities); contacts of the last
-episode cannot reach into the next one because every start pose is clear of
-every other body. Bullet is asked for deterministic pair and manifold ordering,
-and bodies never sleep, so the solver order within an arena depends on that
-arena alone.
+See ebts_sim.layered_world for why arenas stacked in z compute identically.
+Robots and the object are spheres with frictionless (normal-only) contacts,
+so nothing turns; between episodes an arena is reset (poses, velocities) and
+its start poses are clear of every other body, so contacts of the last
+episode cannot reach into the next one.
 
 Units: the task works in px; PyBullet in metres (``metres_per_px``).
 """
@@ -22,25 +13,20 @@ from __future__ import annotations
 import numpy as np
 import pybullet as pb
 
+from ..layered_world import IDENTITY, ZERO3, LayeredWorld
 from .params import CollectiveParams
 
-LAYER_SPACING_M = 4.0       # vertical distance between arenas (bodies are < 0.5 m tall)
 WALL_HALF_HEIGHT_M = 0.5
-ZERO3 = (0.0, 0.0, 0.0)
-IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
 
-class ArenaWorld:
-    """Owns one DIRECT PyBullet client holding ``arenas`` collective arenas."""
+class ArenaWorld(LayeredWorld):
+    """Collective-task arenas in one DIRECT PyBullet client."""
 
     def __init__(self, params: CollectiveParams, agents: int):
+        super().__init__(params.frame_seconds)
         self.params = params
         self.agents = agents
-        self.client = pb.connect(pb.DIRECT)
         self.scale = params.metres_per_px
-        pb.setGravity(0, 0, 0, physicsClientId=self.client)
-        pb.setPhysicsEngineParameter(fixedTimeStep=params.frame_seconds, numSubSteps=1,
-                                     deterministicOverlappingPairs=1, physicsClientId=self.client)
         s = self.scale
         self._robot_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=params.robot_radius * s,
                                                     physicsClientId=self.client)
@@ -55,17 +41,7 @@ class ArenaWorld:
                                      [half + t / 2, 0, 0], [-half - t / 2, 0, 0]],
             physicsClientId=self.client)
         self.robots = np.zeros((0, agents), dtype=np.int64)   # body ids (arena, agent)
-        self.objects = np.zeros(0, dtype=np.int64)            # body id per arena
         self.walls: list[int] = []
-
-    @property
-    def arenas(self) -> int:
-        """Arena slots built so far."""
-        return len(self.objects)
-
-    def layer_z(self, arena: int) -> float:
-        """z of an arena's plane [m]."""
-        return arena * LAYER_SPACING_M
 
     def ensure_arenas(self, count: int) -> None:
         """Build arena slots until there are at least ``count`` (never removes any)."""
@@ -100,19 +76,4 @@ class ArenaWorld:
         for body, (x, y) in zip(self.robots[arena], robot_xy):
             pb.resetBasePositionAndOrientation(int(body), [x * s, y * s, z], IDENTITY, physicsClientId=c)
             pb.resetBaseVelocity(int(body), ZERO3, ZERO3, physicsClientId=c)
-        ox, oy = object_xy
-        body = int(self.objects[arena])
-        pb.resetBasePositionAndOrientation(body, [ox * s, oy * s, z], IDENTITY, physicsClientId=c)
-        pb.resetBaseVelocity(body, ZERO3, ZERO3, physicsClientId=c)
-
-    def close(self) -> None:
-        """Disconnect the client."""
-        if self.client is not None and pb.isConnected(self.client):
-            pb.disconnect(self.client)
-        self.client = None
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may be gone already
-            pass
+        self.place_object(arena, (object_xy[0] * s, object_xy[1] * s))

@@ -27,7 +27,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-import rclpy
 from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
@@ -35,7 +34,7 @@ from rclpy.node import Node
 
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import bits_from_msg, episode_msgs
-from ebts_ga.ros.lifecycle import init_without_signal_handlers, wants_help
+from ebts_ga.ros.lifecycle import node_main
 
 from ..batch import BatchTask
 from ..tasks import available_tasks, make_evaluator
@@ -222,34 +221,28 @@ ROS domain send to it. Parameters:
   heartbeat_period (default 0.25): seconds between heartbeats"""
 
 
-def main(args=None) -> int:
-    """Entry point of ``ros2 run ebts_sim worker``."""
-    argv = sys.argv if args is None else args
-    if wants_help(list(argv)):
-        print(USAGE)
-        return 0
-    stop = init_without_signal_handlers(args=argv)
-    node = None
+def _run(stop: threading.Event) -> int:
+    node = Worker(stop)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+
+    def pump():
+        for _ in range(8):   # each spin handles at most one ready callback
+            executor.spin_once(timeout_sec=0.0)
+    node.pump = pump
     try:
-        node = Worker(stop)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        def pump():
-            for _ in range(8):   # each spin handles at most one ready callback
-                executor.spin_once(timeout_sec=0.0)
-        node.pump = pump
         while not stop.is_set():
             executor.spin_once(timeout_sec=0.0 if node.jobs else 0.2)
             node.work_one()
         return 0
-    except ValueError as exc:
-        print(f'worker: error: {exc}', file=sys.stderr)
-        return 2
     finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        node.close()
+        node.destroy_node()
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run ebts_sim worker``."""
+    return node_main('worker', USAGE, args, _run, (ValueError,))
 
 
 if __name__ == '__main__':

@@ -1,0 +1,172 @@
+"""Batched evaluation of behavior tables on the multi-fingered hand task.
+
+Sensing (per fingertip, S1..S6 = three 2-bit force grades, table order):
+the object's contact points (one getContactPoints call per arena) are
+assigned to the fingertip they touch and to the tactile element whose sector
+(``element_angles_deg`` about the distal link's direction, +-
+``element_half_width_deg``) holds the contact normal; each element's summed
+normal force is graded 0 none / 1 light / 2 medium / 3 strong by
+``force_thresholds``. Contacts outside the three sectors (the back of the
+fingertip) are not felt.
+
+Actuation: A1 = 1 moves the fingertip at ``fingertip_speed`` px/frame in the
+direction A2..A4 (000 = +x, then counter-clockwise in 45 deg steps: our
+reading of the paper's Table 2); A1 = 0 holds it. The fingertip velocity
+becomes joint velocities through the Jacobian (damped least squares), cut so
+that no joint passes its limit within the frame, and the joints' velocity
+motors drive the fingers; PyBullet's joint limit constraints hold as well.
+Where the dynamics still carry a joint past a limit in a frame (centrifugal
+coupling of a fast proximal joint, a push of the object), the joint is put
+back on the limit at rest. So a fingertip never leaves its kinematic
+workspace.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pybullet as pb
+
+from ebts_ga.core import HAND
+
+from ..batch import BatchTask
+from .kinematics import damped_least_squares, forward, jacobian
+from .params import HandParams
+from .world import HandWorld
+
+
+class HandEvaluator(BatchTask):
+    """Evaluates genomes on the hand task; one PyBullet world, many arenas."""
+
+    spec = HAND
+
+    def __init__(self, agents: int = 2, params: HandParams | None = None):
+        self.params = params or HandParams()
+        self.agents = agents
+        self.scoring = self.params.scoring
+        self.goal_radius = self.params.goal_radius
+        self.episodes_per_evaluation = self.params.start_count
+        self.world = HandWorld(self.params, agents)
+        p = self.params
+        layout = self.world.layout
+        self._bases = np.array([b for b, _, _, _ in layout])                # (k, 2) px
+        self._mounts = np.array([m for _, m, _, _ in layout])               # (k,)
+        self._l1, self._l2 = p.link_lengths
+        lo1, hi1 = np.radians(p.base_joint_limits_deg)
+        limits = []
+        for _, _, _, elbow in layout:
+            lo2, hi2 = sorted(elbow * np.radians(p.elbow_limits_deg))
+            limits.append(((lo1, lo2), (hi1, hi2)))
+        self.q_low = np.array([lo for lo, _ in limits])                   # (k, 2)
+        self.q_high = np.array([hi for _, hi in limits])
+        self._directions = np.exp(1j * np.radians(45.0 * np.arange(8)))     # A2..A4 = 0..7
+        self._element_angles = np.radians(np.array(p.element_angles_deg))
+        self._half_width = math.radians(p.element_half_width_deg)
+        self._thresholds = np.array(p.force_thresholds)
+        self.last_forces = np.zeros(0)   # raw: summed normal force per element (A, k, 3) [N]
+
+    # -- BatchTask ------------------------------------------------------------------------
+    def _begin(self, episodes: Sequence[int]) -> None:
+        p, w = self.params, self.world
+        a = len(episodes)
+        w.ensure_arenas(a)
+        starts = [p.object_start(e) for e in episodes]
+        for arena, xy in enumerate(starts):
+            w.reset_arena(arena, xy)
+        self._q = np.repeat(w.start_q[None], a, axis=0)                    # (A, k, 2)
+        self._obj = np.array(starts, dtype=np.float64).reshape(a, 2)
+        self._hand_ids = [int(b) for b in w.hands[:a]]
+        self._object_ids = [int(b) for b in w.objects[:a]]
+        k = self.agents
+        # (body, fingertip link) -> arena * k + finger
+        self._finger_slot = {(body, link): arena * k + i for arena, body in enumerate(self._hand_ids)
+                             for i, link in enumerate(w.distal_links)}
+        self.last_forces = np.zeros((a, self.agents, 3))
+
+    def _tips(self) -> tuple[np.ndarray, np.ndarray]:
+        return forward(self._bases, self._mounts, self._l1, self._l2, self._q)
+
+    def _sense(self) -> np.ndarray:
+        p = self.params
+        a, k = len(self._object_ids), self.agents
+        c = self.world.client
+        hits = []       # (finger slot, normal x, normal y, force)
+        contacts = pb.getContactPoints
+        slot = self._finger_slot
+        for obj in self._object_ids:
+            for pt in contacts(obj, physicsClientId=c):
+                finger = slot.get((pt[2], pt[4]))
+                if finger is not None and pt[9] > 0.0:
+                    normal = pt[7]          # on the fingertip, pointing towards the object
+                    hits.append((finger, normal[0], normal[1], pt[9]))
+        forces = np.zeros(a * k * 3)
+        if hits:
+            h = np.array(hits)
+            fingers = h[:, 0].astype(np.int64)
+            q = self._q.reshape(-1, 2)[fingers]
+            distal = self._mounts[fingers % k] + q[:, 0] + q[:, 1]
+            rel = np.angle((h[:, 1] + 1j * h[:, 2]) * np.exp(-1j * distal))      # contact angle on the tip
+            gap = np.abs(np.angle(np.exp(1j * (rel[:, None] - self._element_angles[None, :]))))
+            element = np.argmin(gap, axis=1)
+            felt = gap[np.arange(len(h)), element] <= self._half_width
+            np.add.at(forces, fingers[felt] * 3 + element[felt], h[felt, 3])
+        self.last_forces = forces.reshape(a, k, 3)
+        grades = np.searchsorted(self._thresholds, self.last_forces, side='right')   # 0..3
+        bits = np.stack([grades >> 1, grades & 1], axis=-1).reshape(a, k, 6)
+        return bits.astype(np.uint8)
+
+    def _act(self, actuators: np.ndarray) -> None:
+        p = self.params
+        a, k = len(self._object_ids), self.agents
+        move = actuators[..., 0].astype(np.float64)
+        direction = actuators[..., 1] * 4 + actuators[..., 2] * 2 + actuators[..., 3]
+        v = self._directions[direction] * (p.fingertip_speed * move)           # px/frame
+        velocity = np.stack([v.real, v.imag], axis=-1)
+        qdot = damped_least_squares(jacobian(self._mounts, self._l1, self._l2, self._q), velocity,
+                                    p.dls_damping)                              # rad/frame
+        qdot = np.clip(self._q + qdot, self.q_low, self.q_high) - self._q       # never past a limit
+        rates = (qdot / p.frame_seconds).reshape(a, 2 * k).tolist()
+        c = self.world.client
+        motors = pb.setJointMotorControlArray
+        joints, mode, force = self.world.joints, pb.VELOCITY_CONTROL, [p.joint_max_force] * (2 * k)
+        for body, rate in zip(self._hand_ids, rates):
+            motors(body, joints, mode, targetVelocities=rate, forces=force, physicsClientId=c)
+        pb.stepSimulation(c)
+        states = pb.getJointStates
+        q = np.array([s[0] for body in self._hand_ids for s in states(body, joints, c)]).reshape(a, k, 2)
+        outside = (q < self.q_low) | (q > self.q_high)
+        if outside.any():
+            q = np.clip(q, self.q_low, self.q_high)
+            for arena, finger, joint in zip(*np.nonzero(outside)):
+                pb.resetJointState(self._hand_ids[arena], joints[2 * finger + joint],
+                                   float(q[arena, finger, joint]), 0.0, physicsClientId=c)
+        self._q = q
+        pose = pb.getBasePositionAndOrientation
+        xyz = np.array([pose(body, c)[0] for body in self._object_ids])
+        self._obj = xyz[:, :2] / p.metres_per_px
+
+    def _goal_distance(self) -> np.ndarray:
+        return np.hypot(self._obj[:, 0], self._obj[:, 1])
+
+    def _snapshot(self) -> list[dict[str, np.ndarray]]:
+        elbows, tips = self._tips()
+        distal = self._mounts[None, :] + self._q[..., 0] + self._q[..., 1]
+        forces = self.last_forces if len(self.last_forces) else np.zeros((len(self._obj), self.agents, 3))
+        grades = np.searchsorted(self._thresholds, forces, side='right')
+        return [{'bases': self._bases.copy(), 'elbows': elbows[i], 'tips': tips[i], 'distal': distal[i],
+                 'q': self._q[i].copy(), 'grades': grades[i], 'object': self._obj[i].copy(),
+                 'goal': np.zeros(2)} for i in range(len(self._obj))]
+
+    def tip_positions(self) -> np.ndarray:
+        """Fingertip positions of the active arenas, (A, k, 2) [px]."""
+        return self._tips()[1]
+
+    def picture(self):
+        """(draw function, view) for ebts_sim.render."""
+        from .render import hand_drawer, view_for
+        return hand_drawer(self.params), view_for(self.params)
+
+    def close(self) -> None:
+        """Release the PyBullet client."""
+        self.world.close()

@@ -1,0 +1,53 @@
+"""Planar two-link finger kinematics (pure numpy, vectorised over any leading axes).
+
+Angles in radians. ``q1`` is the base joint angle measured from the finger's
+mounting direction ``mount`` (so the first link points at ``mount + q1``),
+``q2`` the elbow angle relative to the first link. Positions in px.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def forward(base: np.ndarray, mount: np.ndarray, l1: float, l2: float,
+            q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(elbow, tip) positions (..., 2) for joint angles q (..., 2)."""
+    a1 = mount + q[..., 0]
+    a2 = a1 + q[..., 1]
+    elbow = base + l1 * np.stack([np.cos(a1), np.sin(a1)], axis=-1)
+    tip = elbow + l2 * np.stack([np.cos(a2), np.sin(a2)], axis=-1)
+    return elbow, tip
+
+
+def jacobian(mount: np.ndarray, l1: float, l2: float, q: np.ndarray) -> np.ndarray:
+    """d(tip)/d(q), (..., 2, 2)."""
+    a1 = mount + q[..., 0]
+    a2 = a1 + q[..., 1]
+    s1, c1, s2, c2 = np.sin(a1), np.cos(a1), np.sin(a2), np.cos(a2)
+    return np.stack([np.stack([-l1 * s1 - l2 * s2, -l2 * s2], axis=-1),
+                     np.stack([l1 * c1 + l2 * c2, l2 * c2], axis=-1)], axis=-2)
+
+
+def damped_least_squares(jac: np.ndarray, velocity: np.ndarray, damping: float) -> np.ndarray:
+    """Joint velocities q' = J^T (J J^T + lambda^2 I)^-1 v, (..., 2): well behaved near singularities."""
+    jjt = jac @ np.swapaxes(jac, -1, -2)
+    jjt = jjt + (damping ** 2) * np.eye(2)
+    solved = np.linalg.solve(jjt, velocity[..., None])[..., 0]
+    return (np.swapaxes(jac, -1, -2) @ solved[..., None])[..., 0]
+
+
+def inverse(base: np.ndarray, mount: float, l1: float, l2: float, tip: np.ndarray,
+            elbow_sign: float) -> np.ndarray:
+    """Joint angles (q1, q2) putting the tip at ``tip``; ``elbow_sign`` picks the elbow side.
+
+    Raises ValueError if the point is out of reach.
+    """
+    d = np.asarray(tip, dtype=float) - np.asarray(base, dtype=float)
+    r2 = float(d @ d)
+    c2 = (r2 - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+    if not -1.0 <= c2 <= 1.0:
+        raise ValueError(f'tip {tuple(tip)} is out of reach of a finger at {tuple(base)}')
+    q2 = elbow_sign * np.arccos(c2)
+    q1 = np.arctan2(d[1], d[0]) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2)) - mount
+    q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
+    return np.array([q1, q2])

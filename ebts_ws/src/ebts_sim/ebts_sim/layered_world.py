@@ -1,0 +1,59 @@
+"""What the tasks' PyBullet worlds share: one DIRECT client, arenas stacked along z.
+
+Every body of an arena lies in that arena's plane (z = arena x LAYER_SPACING_M);
+there is no gravity and no ground, velocities are planar, so nothing ever
+leaves its plane. Because all bodies of an arena share one z, the arithmetic
+PyBullet does for it (contact normals, impulses, joint dynamics, ray hits)
+sees the same x, y numbers in any layer: an episode computes bit-identically
+in any arena slot, next to any other arenas, after any other episodes (each
+starts from a reset whose start poses touch nothing). Bullet is asked for
+deterministic pair ordering; bodies never sleep.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+
+LAYER_SPACING_M = 4.0      # vertical distance between arenas (bodies are < 1 m tall)
+IDENTITY = (0.0, 0.0, 0.0, 1.0)
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+class LayeredWorld:
+    """Owns one DIRECT PyBullet client; subclasses add their arenas' bodies."""
+
+    def __init__(self, frame_seconds: float):
+        self.client = pb.connect(pb.DIRECT)
+        pb.setGravity(0, 0, 0, physicsClientId=self.client)
+        pb.setPhysicsEngineParameter(fixedTimeStep=frame_seconds, numSubSteps=1,
+                                     deterministicOverlappingPairs=1, physicsClientId=self.client)
+        self.objects = np.zeros(0, dtype=np.int64)   # the transported object of each arena
+
+    @property
+    def arenas(self) -> int:
+        """Arena slots built so far."""
+        return len(self.objects)
+
+    @staticmethod
+    def layer_z(arena: int) -> float:
+        """z of an arena's plane [m]."""
+        return arena * LAYER_SPACING_M
+
+    def place_object(self, arena: int, xy_m: tuple[float, float]) -> None:
+        """Put an arena's object at (x, y) [m] in its plane, at rest."""
+        body = int(self.objects[arena])
+        pb.resetBasePositionAndOrientation(body, [xy_m[0], xy_m[1], self.layer_z(arena)], IDENTITY,
+                                           physicsClientId=self.client)
+        pb.resetBaseVelocity(body, ZERO3, ZERO3, physicsClientId=self.client)
+
+    def close(self) -> None:
+        """Disconnect the client."""
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may be gone already
+            pass

@@ -1,0 +1,162 @@
+"""The multi-fingered hand task: kinematics, tactile sensing, sanity tables, determinism."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ebts_ga.core import HAND, BehaviorTable
+from ebts_sim.hand import HandEvaluator, HandParams
+from ebts_sim.hand.kinematics import damped_least_squares, forward, inverse, jacobian
+from ebts_sim.tasks import make_evaluator
+
+STOP = np.zeros(256, dtype=np.uint8)
+
+
+@pytest.fixture(scope='module')
+def hand():
+    ev = HandEvaluator(2)
+    yield ev
+    ev.close()
+
+
+def test_kinematics_inverse_forward_and_jacobian():
+    base, mount = np.array([-200.0, 0.0]), 0.3
+    for tip in ([-150.0, 150.0], [0.0, 50.0], [-100.0, -200.0]):
+        q = inverse(base, mount, 160, 120, np.array(tip), -1.0)
+        _, got = forward(base, mount, 160, 120, q)
+        assert np.allclose(got, tip)
+        jac = jacobian(mount, 160, 120, q)
+        eps = 1e-6
+        numeric = np.stack([(forward(base, mount, 160, 120, q + eps * np.eye(2)[j])[1] - got) / eps
+                            for j in range(2)], axis=-1)
+        assert np.allclose(jac, numeric, atol=1e-3)
+        v = np.array([3.0, -4.0])
+        qdot = damped_least_squares(jac, v, 1e-6)
+        assert np.allclose(jac @ qdot, v, atol=1e-6)
+    with pytest.raises(ValueError, match='out of reach'):
+        inverse(base, 0.0, 160, 120, np.array([300.0, 0.0]), 1.0)
+
+
+def test_layout_and_paper_defaults():
+    p = HandParams()
+    assert p.scoring.k2 == 1600.0 and p.scoring.frames == 270 and p.start_count == 8
+    assert len(p.finger_layout(2)) == 2 and len(p.finger_layout(4)) == 4
+    with pytest.raises(ValueError):
+        p.finger_layout(5)
+    assert HandParams.from_dict(p.to_dict()) == p
+    with pytest.raises(ValueError, match='unknown HandParams parameters'):
+        HandParams.from_dict({'thumbs': 2})
+    starts = [p.object_start(e) for e in range(8)]
+    assert all(math.isclose(math.hypot(*s), 120.0) for s in starts)
+
+
+def test_all_stop_scores_exactly_the_undisturbed_e1(hand):
+    ev = hand.evaluate([STOP]).evaluations[0]
+    p = hand.params
+    undisturbed = list(p.scoring.k1 / np.hypot(*np.array([p.object_start(e) for e in range(8)]).T))
+    assert [e.e1 for e in ev.episodes] == undisturbed
+    assert all(e.e2 == 0.0 for e in ev.episodes) and ev.fitness == sum(undisturbed)
+
+
+def toward(direction_deg: float) -> np.ndarray:
+    """Move in the 45-degree direction nearest ``direction_deg`` until any element feels a touch."""
+    code = int(round((direction_deg % 360) / 45)) % 8
+
+    def rule(s):
+        touched = s['touch_left'] or s['touch_center'] or s['touch_right']
+        return {'move': 0 if touched else 1, 'direction': code}
+    return BehaviorTable.from_function(HAND, rule).genome
+
+
+@pytest.mark.parametrize('episode', [2, 3])   # objects a straight move of finger 1 can reach
+def test_fingertip_moved_towards_the_object_touches_it_and_stops(hand, episode):
+    p = hand.params
+    obj = np.array(p.object_start(episode))
+    tip0 = np.array(hand.world.layout[0][2])
+    heading = math.degrees(math.atan2(*(obj - tip0)[::-1]))
+    trace = hand.evaluate([toward(heading)], episodes=[episode], record=True).traces[0]
+    felt = [i for i, f in enumerate(trace.frames) if f['grades'][0].max() > 0]
+    assert felt, 'the front elements never felt the object'
+    f = trace.frames[felt[0]]
+    gap = np.hypot(*(f['tips'][0] - f['object']))
+    # felt at the start of a frame from the last step's contacts: within one frame's move of touching
+    assert gap <= p.fingertip_radius + p.object_radius + p.fingertip_speed
+    # once it feels the object it stops: the tip stays put while the touch lasts
+    later = trace.frames[felt[0] + 5]
+    if later['grades'][0].max() > 0:
+        assert np.hypot(*(later['tips'][0] - f['tips'][0])) < 2 * p.fingertip_speed
+
+
+def test_tactile_grades_follow_the_thresholds():
+    ev = HandEvaluator(1)
+    ev._begin([0])
+    for force, grade in ((0.0, 0), (0.01, 0), (0.03, 1), (0.6, 2), (5.0, 3)):
+        ev.last_forces = np.full((1, 1, 3), force)
+        grades = np.searchsorted(ev._thresholds, ev.last_forces, side='right')
+        assert int(grades[0, 0, 0]) == grade
+    ev.close()
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_fingertips_never_leave_their_workspace(seed):
+    ev = HandEvaluator(4)
+    genomes = np.random.default_rng(seed).integers(0, 2, (3, 256), dtype=np.uint8)
+    genomes[:, 0::4] = 1          # A1 = move in every row: the fingers keep going
+    result = ev.evaluate(genomes, episodes=[0, 5], record=True)
+    l1, l2 = ev.params.link_lengths
+    tol = 1e-12
+    for trace in result.traces:
+        q = np.array([f['q'] for f in trace.frames])            # (frames, k, 2)
+        assert np.all(q >= ev.q_low - tol) and np.all(q <= ev.q_high + tol)
+        reach = np.hypot(*(np.array([f['tips'] for f in trace.frames]) - trace.frames[0]['bases']).transpose(2, 0, 1))
+        assert reach.max() <= l1 + l2 + 1e-6
+        moved = np.hypot(*(trace.frames[-1]['tips'] - trace.frames[0]['tips']).T)
+        assert moved.max() > 20.0      # they did move
+    ev.close()
+
+
+def random_genomes(count, seed):
+    return np.random.default_rng(seed).integers(0, 2, (count, 256), dtype=np.uint8)
+
+
+@pytest.fixture(scope='module')
+def reference():
+    ev = HandEvaluator(2)
+    pool = random_genomes(10, 3)
+    results = ev.evaluate(pool).evaluations
+    undisturbed = ev.evaluate([STOP]).evaluations[0].fitness
+    moving = [i for i, r in enumerate(results) if r.fitness != undisturbed]
+    assert len(moving) >= 3
+    ev.close()
+    return pool[moving[:3]], [results[i] for i in moving[:3]]
+
+
+def test_identical_alone_batched_and_after_other_work(reference):
+    genomes, want = reference
+    ev = HandEvaluator(2)
+    assert [ev.evaluate([g]).evaluations[0] for g in genomes] == want
+    ev.evaluate(random_genomes(7, 8))
+    mixed = np.concatenate([random_genomes(2, 9), genomes[::-1]])
+    assert ev.evaluate(mixed).evaluations[2:] == want[::-1]
+    ev.close()
+
+
+def test_identical_in_another_process(reference):
+    genomes, want = reference
+    code = ('import sys, numpy as np; from ebts_sim.hand import HandEvaluator; '
+            'g = np.array([[int(c) for c in a] for a in sys.argv[1:]], dtype=np.uint8); '
+            'print(" ".join(e.fitness.hex() for e in HandEvaluator(2).evaluate(g).evaluations))')
+    out = subprocess.run([sys.executable, '-c', code, *[''.join(map(str, g)) for g in genomes]],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1].split() == [w.fitness.hex() for w in want]
+
+
+def test_registry_builds_the_hand_task_with_overrides():
+    ev = make_evaluator('hand', 4, {'fingertip_speed': 3.0})
+    assert ev.params.fingertip_speed == 3.0 and ev.agents == 4 and ev.spec.genome_length == 256
+    ev.close()
+    with pytest.raises(ValueError):
+        make_evaluator('hand', 2, {'fingertip_speed': 3.0, 'tentacles': 8})
