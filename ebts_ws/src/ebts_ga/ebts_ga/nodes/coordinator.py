@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import secrets
 import socket
 import sys
@@ -27,7 +28,6 @@ import rclpy
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ebts_msgs.msg import (EvaluationRequest, EvaluationResult, Fitness, GenerationStats, Genome, Individual, RunInfo,
                            WorkerEvent, WorkerStatus)
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from tqdm import tqdm
@@ -39,6 +39,7 @@ from ..recording.bag_writer import BagWriter
 from ..ros import interfaces as ifc
 from ..ros.convert import bits_to_msg, stats_msg, table_msg
 from ..ros.lifecycle import node_main
+from ..ros.parameters import declare_and_read
 from ..run_outputs import write_run_outputs
 from ..run_store import RunStore, RunStoreError
 from ..scheduler import Scheduler
@@ -105,6 +106,8 @@ def _check(values: dict[str, object]) -> Settings:
             raise SettingsError('task_params must be a JSON object')
     if int(v['seed']) < 0:
         raise SettingsError(f"seed must be >= 0, got {v['seed']}")
+    if v['run_id'] and not re.fullmatch(r'[A-Za-z0-9][A-Za-z0-9._-]*', str(v['run_id'])):
+        raise SettingsError(f"run_id may hold letters, digits, '.', '_' and '-' only, got {v['run_id']!r}")
     return Settings(v)
 
 
@@ -141,9 +144,7 @@ class Coordinator(Node):
     def __init__(self, stop):
         super().__init__('ebts_coordinator')
         self._stop = stop
-        for name, (default, text) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
-        self.settings = _check({name: self.get_parameter(name).value for name in PARAMETERS})
+        self.settings = _check(declare_and_read(self, PARAMETERS))
         s = self.settings
         self.store = RunStore.resume(str(s.resume)) if s.resume else RunStore.create(str(s.output_dir),
                                                                                         new_run_config(s))

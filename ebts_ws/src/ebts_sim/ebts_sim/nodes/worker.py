@@ -28,18 +28,24 @@ from dataclasses import dataclass
 
 import numpy as np
 from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import bits_from_msg, episode_msgs
 from ebts_ga.ros.lifecycle import node_main
+from ebts_ga.ros.parameters import declare_and_read
 
 from ..batch import BatchTask
 from ..tasks import available_tasks, make_evaluator
 
 MAX_EVALUATORS = 4   # evaluators (PyBullet worlds) kept for recent runs
+
+PARAMETERS: dict[str, tuple[object, str]] = {
+    'worker_id': ('', "unique id of this worker ('' = <host>-<pid>)"),
+    'heartbeat_period': (0.25, 'seconds between heartbeats'),
+    'slice_genomes': (10, 'genomes simulated between two spins of the node (heartbeats)'),
+}
 
 
 @dataclass
@@ -59,17 +65,12 @@ class Worker(Node):
         super().__init__('ebts_worker')
         self._stop = stop
         host = socket.gethostname()
-        self.declare_parameter('worker_id', '', ParameterDescriptor(
-            description="unique id of this worker ('' = <host>-<pid>)"))
-        self.declare_parameter('heartbeat_period', 0.25, ParameterDescriptor(
-            description='seconds between heartbeats'))
-        self.declare_parameter('slice_genomes', 10, ParameterDescriptor(
-            description='genomes simulated between two spins of the node (heartbeats)'))
-        self.worker_id = self.get_parameter('worker_id').value or f'{host}-{os.getpid()}'
-        period = float(self.get_parameter('heartbeat_period').value)
+        values = declare_and_read(self, PARAMETERS)
+        self.worker_id = str(values['worker_id']) or f'{host}-{os.getpid()}'
+        period = float(values['heartbeat_period'])
         if not period > 0:
             raise ValueError(f'heartbeat_period must be > 0, got {period}')
-        self.slice = int(self.get_parameter('slice_genomes').value)
+        self.slice = int(values['slice_genomes'])
         if self.slice < 1:
             raise ValueError(f'slice_genomes must be >= 1, got {self.slice}')
         self.hostname = host
@@ -213,12 +214,10 @@ class Worker(Node):
             evaluator.close()
 
 
-USAGE = """usage: ros2 run ebts_sim worker [--ros-args -p worker_id:=ID -p heartbeat_period:=SECONDS]
-
-A PyBullet simulator worker: evaluates the genomes EBTS coordinators on this
-ROS domain send to it. Parameters:
-  worker_id (default ''): unique id ('' = <host>-<pid>)
-  heartbeat_period (default 0.25): seconds between heartbeats"""
+USAGE = '\n'.join([
+    'usage: ros2 run ebts_sim worker [--ros-args -p NAME:=VALUE ... | --params-file FILE]', '',
+    'A PyBullet simulator worker: evaluates the genomes EBTS coordinators on this ROS domain send to it.', '',
+    'parameters:'] + [f'  {name} (default {default!r}): {text}' for name, (default, text) in PARAMETERS.items()])
 
 
 def _run(stop: threading.Event) -> int:
