@@ -103,13 +103,14 @@ def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path, 
     start_worker(procs, 'survivor')
     probe, fired = _kill_when_assigned(ros_env, 'victim', lambda: os.kill(victim.pid, signal.SIGKILL))
     try:
-        coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=6, workers=0, seed=4,
+        # long enough that the probe has surely matched the coordinator's requests by generation 2
+        coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=14, workers=0, seed=4,
                                                  min_workers=2, output_dir=tmp_path, run_id='kill9')
         wait_done(procs, coordinator, timeout=240)
     finally:
         probe.close()
     assert fired and victim.poll() == -signal.SIGKILL
-    assert history(run_dir) == reference(4)
+    assert history(run_dir) == reference(4, 14)
     events = read_bag(run_dir)['/ebts/worker_events']
     assert any(e.worker_id == 'victim' and e.event == 1 for e in events)   # LOST
 
