@@ -90,25 +90,23 @@ class RunStore:
         files, topics = cls._bag_inventory(directory)
         if files:
             # the newest file may have been cut by a kill -9: rewrite it complete
-            newest = files.pop()
-            damaged = directory / newest.path
-            if damaged.exists():
-                kept = surviving_messages(damaged, lambda m: _belongs_to_complete_generation(m, last))
-                moved = damaged.with_name(damaged.name + '.interrupted')
-                os.replace(damaged, moved)
-                for t in topics.values():
-                    t.count = 0
-                counts = cls._counts_before(directory, files)
-                recovered = BagWriter(directory, config['run_id'], previous_files=files,
-                                      previous_topics=topics, custom_data={'ebts_run_id': config['run_id']})
-                for t in recovered.topics.values():
-                    t.count = counts.get(t.name, 0)
-                for m in kept:
-                    recovered.add_topic(m.topic, m.type_name, topics[m.topic].qos if m.topic in topics else None)
-                    recovered.write_serialized(m.topic, m.data, m.log_time_ns)
-                recovered.close()
-                files, topics = recovered.files + [recovered.file], recovered.topics
-                moved.unlink()
+            newest = directory / files.pop().path
+            kept = surviving_messages(newest, lambda m: _belongs_to_complete_generation(m, last)) \
+                if newest.exists() else []
+            moved = newest.with_name(newest.name + '.interrupted')
+            if newest.exists():
+                os.replace(newest, moved)
+            counts = cls._counts_before(directory, files)
+            for t in topics.values():
+                t.count = counts.get(t.name, 0)
+            recovered = BagWriter(directory, config['run_id'], previous_files=files, previous_topics=topics,
+                                  custom_data={'ebts_run_id': config['run_id']})
+            for m in kept:
+                recovered.add_topic(m.topic, m.type_name, topics[m.topic].qos if m.topic in topics else None)
+                recovered.write_serialized(m.topic, m.data, m.log_time_ns)
+            recovered.close()
+            files, topics = recovered.files + [recovered.file], recovered.topics
+            moved.unlink(missing_ok=True)
         bag = BagWriter(directory, config['run_id'], previous_files=files, previous_topics=topics,
                         custom_data={'ebts_run_id': config['run_id']})
         return cls(directory, config, checkpoint, bag)
