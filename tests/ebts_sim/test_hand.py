@@ -91,11 +91,8 @@ def test_fingertip_moved_towards_the_object_touches_it_and_stops(hand, episode):
 
 def test_tactile_grades_follow_the_thresholds():
     ev = HandEvaluator(1)
-    ev._begin([0])
-    for force, grade in ((0.0, 0), (0.01, 0), (0.03, 1), (0.6, 2), (5.0, 3)):
-        ev.last_forces = np.full((1, 1, 3), force)
-        grades = np.searchsorted(ev._thresholds, ev.last_forces, side='right')
-        assert int(grades[0, 0, 0]) == grade
+    forces = np.array([0.0, 0.01, 0.02, 0.03, 0.5, 0.6, 2.0, 5.0])    # thresholds 0.02, 0.5, 2.0 N
+    assert list(ev.grade(forces)) == [0, 0, 1, 1, 2, 2, 3, 3]
     ev.close()
 
 

@@ -27,7 +27,7 @@ from typing import Any
 import yaml
 
 from .core import GenerationRecord
-from .recording.bag_recovery import RecordedMessage, surviving_messages
+from .recording.bag_recovery import RecordedMessage, read_messages, surviving_messages
 from .recording.bag_writer import BagWriter, FileInfo, TopicInfo, QosInfo
 
 
@@ -133,7 +133,6 @@ class RunStore:
     @staticmethod
     def _counts_before(directory: Path, files: list[FileInfo]) -> dict[str, int]:
         """Per-topic message counts of the complete earlier files."""
-        from .recording.bag_recovery import read_messages
         counts: dict[str, int] = {}
         for f in files:
             for m in read_messages(directory / f.path):

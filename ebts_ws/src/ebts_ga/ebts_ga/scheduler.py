@@ -29,7 +29,6 @@ class WorkerState:
     last_seen: float
     holds_run: bool = False
     alive: bool = True
-    evaluated: int = 0
 
 
 @dataclass
@@ -45,11 +44,9 @@ class Assignment:
 
 @dataclass
 class Events:
-    """What changed among the workers since the last call."""
+    """What ``check`` found: workers lost and requests overdue (joins and returns are ``heartbeat``'s news)."""
 
-    joined: list[str] = field(default_factory=list)
     lost: list[str] = field(default_factory=list)
-    returned: list[str] = field(default_factory=list)
     timed_out: list[Assignment] = field(default_factory=list)
 
 
@@ -90,8 +87,6 @@ class Scheduler:
         if assignment is None or assignment.worker_id != worker_id:
             return None
         del self.outstanding[request_id]
-        if worker_id in self.workers:
-            self.workers[worker_id].evaluated += len(assignment.indices)
         return assignment
 
     def done(self, index: int) -> None:

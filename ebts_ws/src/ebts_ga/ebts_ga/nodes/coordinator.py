@@ -39,7 +39,7 @@ from ..recording.bag_writer import BagWriter
 from ..ros import interfaces as ifc
 from ..ros.convert import bits_to_msg, stats_msg, table_msg
 from ..ros.lifecycle import node_main
-from ..ros.parameters import declare_and_read
+from ..ros.parameters import declare_and_read, usage_text
 from ..run_outputs import write_run_outputs
 from ..run_store import RunStore, RunStoreError
 from ..scheduler import Scheduler
@@ -387,15 +387,6 @@ class Coordinator(Node):
         self.bag.close()
 
 
-def usage_text() -> str:
-    """``--help`` text listing the parameters."""
-    lines = ['usage: ros2 run ebts_ga coordinator [--ros-args -p NAME:=VALUE ... | --params-file FILE]', '',
-             'Runs an EBTS evolution over ROS 2 simulator workers and records it to <output_dir>/<run id>.', '',
-             'parameters:']
-    lines += [f'  {name} (default {default!r}): {text}' for name, (default, text) in PARAMETERS.items()]
-    return '\n'.join(lines)
-
-
 def _run(stop) -> int:
     node = Coordinator(stop)
     try:
@@ -409,7 +400,9 @@ def _run(stop) -> int:
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run ebts_ga coordinator``."""
-    return node_main('coordinator', usage_text(), args, _run,
+    usage = usage_text('ebts_ga coordinator', 'Runs an EBTS evolution over ROS 2 simulator workers and '
+                       'records it to <output_dir>/<run id>.', PARAMETERS)
+    return node_main('coordinator', usage, args, _run,
                      (SettingsError, RunStoreError, ValueError, RuntimeError))
 
 

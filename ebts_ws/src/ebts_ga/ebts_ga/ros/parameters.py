@@ -38,3 +38,11 @@ def declare_and_read(node: Node, specs: dict[str, tuple[object, str]]) -> dict[s
     for name, (default, text) in specs.items():
         node.declare_parameter(name, default, ParameterDescriptor(description=text, dynamic_typing=True))
     return {name: _checked(name, node.get_parameter(name).value, default) for name, (default, _) in specs.items()}
+
+
+def usage_text(command: str, summary: str, specs: dict[str, tuple[object, str]]) -> str:
+    """``--help`` text of a node: how to call it, what it does, and each parameter with its default."""
+    lines = [f'usage: ros2 run {command} [--ros-args -p NAME:=VALUE ... | --params-file FILE]', '', summary, '',
+             'parameters:']
+    lines += [f'  {name} (default {default!r}): {text}' for name, (default, text) in specs.items()]
+    return '\n'.join(lines)

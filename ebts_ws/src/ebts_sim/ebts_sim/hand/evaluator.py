@@ -112,7 +112,7 @@ class HandEvaluator(BatchTask):
             felt = gap[np.arange(len(h)), element] <= self._half_width
             np.add.at(forces, fingers[felt] * 3 + element[felt], h[felt, 3])
         self.last_forces = forces.reshape(a, k, 3)
-        grades = np.searchsorted(self._thresholds, self.last_forces, side='right')   # 0..3
+        grades = self.grade(self.last_forces)
         bits = np.stack([grades >> 1, grades & 1], axis=-1).reshape(a, k, 6)
         return bits.astype(np.uint8)
 
@@ -153,10 +153,14 @@ class HandEvaluator(BatchTask):
         elbows, tips = self._tips()
         distal = self._mounts[None, :] + self._q[..., 0] + self._q[..., 1]
         forces = self.last_forces if len(self.last_forces) else np.zeros((len(self._obj), self.agents, 3))
-        grades = np.searchsorted(self._thresholds, forces, side='right')
+        grades = self.grade(forces)
         return [{'bases': self._bases.copy(), 'elbows': elbows[i], 'tips': tips[i], 'distal': distal[i],
                  'q': self._q[i].copy(), 'grades': grades[i], 'object': self._obj[i].copy(),
                  'goal': np.zeros(2)} for i in range(len(self._obj))]
+
+    def grade(self, forces: np.ndarray) -> np.ndarray:
+        """Tactile grades 0 none .. 3 strong of summed normal forces [N], by ``force_thresholds``."""
+        return np.searchsorted(self._thresholds, forces, side='right')
 
     def tip_positions(self) -> np.ndarray:
         """Fingertip positions of the active arenas, (A, k, 2) [px]."""

@@ -34,7 +34,7 @@ from rclpy.node import Node
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import bits_from_msg, episode_msgs
 from ebts_ga.ros.lifecycle import node_main
-from ebts_ga.ros.parameters import declare_and_read
+from ebts_ga.ros.parameters import declare_and_read, usage_text
 
 from ..batch import BatchTask
 from ..tasks import available_tasks, make_evaluator
@@ -214,10 +214,8 @@ class Worker(Node):
             evaluator.close()
 
 
-USAGE = '\n'.join([
-    'usage: ros2 run ebts_sim worker [--ros-args -p NAME:=VALUE ... | --params-file FILE]', '',
-    'A PyBullet simulator worker: evaluates the genomes EBTS coordinators on this ROS domain send to it.', '',
-    'parameters:'] + [f'  {name} (default {default!r}): {text}' for name, (default, text) in PARAMETERS.items()])
+USAGE = usage_text('ebts_sim worker', 'A PyBullet simulator worker: evaluates the genomes EBTS coordinators '
+                   'on this ROS domain send to it.', PARAMETERS)
 
 
 def _run(stop: threading.Event) -> int:
