@@ -30,7 +30,7 @@ import pybullet as pb
 
 from bench_results import write_result
 from ebts_ga.core import BehaviorTable
-from ebts_sim.tasks import make_evaluator
+from ebts_sim.evaluators import make_evaluator
 
 
 def evaluator_us(evaluator, genomes: np.ndarray) -> float:
@@ -159,7 +159,7 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
 
 def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
     """One episode at a time, one world per episode, per-finger calls and Python arithmetic."""
-    from ebts_sim.hand.kinematics import inverse
+    from ebts_ga.core.tasks.finger_kinematics import inverse
     from ebts_sim.hand.world import hands_urdf
     import tempfile
     p = params

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from ebts_ga.core import COLLECTIVE, BehaviorTable
-from ebts_sim.collective import CollectiveEvaluator, CollectiveParams
+from ebts_ga.core.tasks.collective import CollectiveParams
+from ebts_sim.collective import CollectiveEvaluator
 from ebts_sim.collective.world import ArenaWorld
 
 STOP = np.zeros(128, dtype=np.uint8)

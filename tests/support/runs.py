@@ -4,10 +4,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-import numpy as np
 from rosbags.highlevel import AnyReader
-
-from ebts_ga.core import GAConfig, SimpleGA
 
 from .processes import ProcessGroup, wait_for
 
@@ -61,15 +58,10 @@ def checkpoint_generation(run_dir: Path) -> int:
 def reference_history(seed: int, generations: int, agents: int = 2, population: int = 10,
                       task: str = 'collective') -> list[tuple]:
     """The same run computed in this process, without ROS (paper GA settings of the task)."""
-    from ebts_ga.core import TASK_DEFAULTS
-    from ebts_sim.tasks import make_evaluator
-    evaluator = make_evaluator(task, agents)
-    ga = SimpleGA(GAConfig(genome_length=evaluator.spec.genome_length, population=population,
-                           mutation_rate=TASK_DEFAULTS[task].mutation_rate, seed=seed))
-    while ga.generation + 1 < generations:
-        batch = ga.ask()
-        ga.tell(np.array([e.fitness for e in evaluator.evaluate(batch).evaluations]))
-    evaluator.close()
+    from ebts_ga.run_config import resolve_run_config
+    from ebts_sim.local_evolution import evolve_locally
+    config = resolve_run_config(task=task, agents=agents, generations=generations, population=population, seed=seed)
+    ga, _ = evolve_locally(config)
     return [(r.generation, r.best, r.mean, r.worst, r.std, r.evaluations) for r in ga.history]
 
 

@@ -10,25 +10,34 @@ from pathlib import Path
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 
+class LocalWorkerError(RuntimeError):
+    """Local workers cannot be started here; the message says why."""
+
+
 def worker_executable() -> str:
-    """Path of the installed ``ebts_sim worker`` executable (as ``ros2 run`` finds it)."""
+    """Path of the installed ``ebts_sim worker`` executable, found through the ament index as ``ros2 run`` does.
+
+    ebts_ga never imports ebts_sim: a coordinator-only host (``workers:=0``)
+    needs neither it nor PyBullet.
+    """
     try:
         path = Path(get_package_prefix('ebts_sim')) / 'lib' / 'ebts_sim' / 'worker'
     except PackageNotFoundError:
-        raise RuntimeError('local workers need the ebts_sim package; it is not installed') from None
+        raise LocalWorkerError("local workers need the package 'ebts_sim', which is not installed here "
+                               '(use workers:=0 and start workers on another host)') from None
     if not os.access(path, os.X_OK):
-        raise RuntimeError(f'no executable worker at {path}')
+        raise LocalWorkerError(f'no executable worker at {path}')
     return str(path)
 
 
 class LocalWorkers:
     """Starts ``count`` workers and stops exactly those, by PID."""
 
-    def __init__(self, count: int, run_id: str, log_dir: Path):
-        self.procs: list[tuple[str, subprocess.Popen]] = []
+    def __init__(self, count: int, run_id: str, log_dir: Path, executable: str = ''):
+        self.procs: list[tuple[str, subprocess.Popen[bytes]]] = []
         if count <= 0:
             return
-        exe = worker_executable()
+        exe = executable or worker_executable()
         log_dir.mkdir(parents=True, exist_ok=True)
         for i in range(count):
             worker_id = f'{run_id}-local{i}'

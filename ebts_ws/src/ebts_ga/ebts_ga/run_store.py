@@ -27,8 +27,10 @@ from typing import Any
 import yaml
 
 from .core import GenerationRecord
+from .core.atomic_write import write_atomic
 from .recording.bag_recovery import RecordedMessage, read_messages, surviving_messages
-from .recording.bag_writer import BagWriter, FileInfo, TopicInfo, QosInfo
+from .recording.bag_writer import BagWriter, FileInfo, QosInfo, TopicInfo
+from .run_config import RunConfig, SettingsError
 
 
 class RunStoreError(RuntimeError):
@@ -36,17 +38,13 @@ class RunStoreError(RuntimeError):
 
 
 def _write_json(path: Path, data: Any) -> None:
-    tmp = path.with_name(path.name + '.tmp')
-    tmp.write_text(json.dumps(data, indent=1) + '\n')
-    with open(tmp, 'rb+') as f:
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(data, indent=1) + '\n', durable=True)
 
 
 class RunStore:
     """Owns a run directory and the bag writer of this session."""
 
-    def __init__(self, directory: Path, config: dict[str, Any], checkpoint: dict[str, Any] | None,
+    def __init__(self, directory: Path, config: RunConfig, checkpoint: dict[str, Any] | None,
                  bag: BagWriter):
         self.directory = directory
         self.config = config
@@ -56,30 +54,31 @@ class RunStore:
     @property
     def run_id(self) -> str:
         """The run's id."""
-        return str(self.config['run_id'])
+        return self.config.run_id
 
     @classmethod
-    def create(cls, output_dir: str | os.PathLike, config: dict[str, Any]) -> 'RunStore':
+    def create(cls, output_dir: str | os.PathLike[str], config: RunConfig) -> 'RunStore':
         """A new run directory ``<output_dir>/<run id>``."""
-        directory = Path(output_dir) / config['run_id']
+        directory = Path(output_dir) / config.run_id
         try:
             directory.mkdir(parents=True, exist_ok=False)
         except FileExistsError:
             raise RunStoreError(f'{directory} exists already (resume it with -p resume:={directory})') from None
         except OSError as exc:
             raise RunStoreError(f'cannot create {directory}: {exc.strerror}') from None
-        _write_json(directory / 'run.json', config)
-        return cls(directory, config, None, BagWriter(directory, config['run_id'],
-                                                      custom_data={'ebts_run_id': config['run_id']}))
+        _write_json(directory / 'run.json', config.to_dict())
+        return cls(directory, config, None, BagWriter(directory, config.run_id,
+                                                      custom_data={'ebts_run_id': config.run_id}))
 
     @classmethod
-    def resume(cls, directory: str | os.PathLike) -> 'RunStore':
+    def resume(cls, directory: str | os.PathLike[str]) -> 'RunStore':
         """Reopen an interrupted run: recover its bag up to the last complete generation."""
         directory = Path(directory)
         try:
-            config = json.loads((directory / 'run.json').read_text())
+            config = RunConfig.from_dict(json.loads((directory / 'run.json').read_text()))
         except (OSError, ValueError) as exc:
-            raise RunStoreError(f'{directory} is not a run directory: cannot read run.json ({exc})') from None
+            what = exc if isinstance(exc, SettingsError) else f'cannot read run.json ({exc})'
+            raise RunStoreError(f'{directory} is not a run directory: {what}') from None
         try:
             checkpoint = json.loads((directory / 'checkpoint.json').read_text())
         except FileNotFoundError:
@@ -99,16 +98,16 @@ class RunStore:
             counts = cls._counts_before(directory, files)
             for t in topics.values():
                 t.count = counts.get(t.name, 0)
-            recovered = BagWriter(directory, config['run_id'], previous_files=files, previous_topics=topics,
-                                  custom_data={'ebts_run_id': config['run_id']})
+            recovered = BagWriter(directory, config.run_id, previous_files=files, previous_topics=topics,
+                                  custom_data={'ebts_run_id': config.run_id})
             for m in kept:
                 recovered.add_topic(m.topic, m.type_name, topics[m.topic].qos if m.topic in topics else None)
                 recovered.write_serialized(m.topic, m.data, m.log_time_ns)
             recovered.close()
             files, topics = recovered.files + [recovered.file], recovered.topics
             moved.unlink(missing_ok=True)
-        bag = BagWriter(directory, config['run_id'], previous_files=files, previous_topics=topics,
-                        custom_data={'ebts_run_id': config['run_id']})
+        bag = BagWriter(directory, config.run_id, previous_files=files, previous_topics=topics,
+                        custom_data={'ebts_run_id': config.run_id})
         return cls(directory, config, checkpoint, bag)
 
     @staticmethod

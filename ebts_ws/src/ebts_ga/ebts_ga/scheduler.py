@@ -55,6 +55,8 @@ class Scheduler:
 
     def __init__(self, *, heartbeat_timeout: float = 3.0, request_timeout: float = 600.0,
                  max_batch: int = 64, first_request_id: int = 1):
+        if not (heartbeat_timeout > 0 and request_timeout > 0 and max_batch >= 1):
+            raise ValueError('heartbeat_timeout, request_timeout and max_batch must be positive')
         self.heartbeat_timeout = heartbeat_timeout
         self.request_timeout = request_timeout
         self.max_batch = max_batch
@@ -118,6 +120,13 @@ class Scheduler:
     def alive_workers(self) -> list[str]:
         """Workers heard from within the timeout that hold the run's parameters."""
         return sorted(w.worker_id for w in self.workers.values() if w.alive and w.holds_run)
+
+    def ready(self, required: set[str], min_workers: int, waited_long: bool) -> bool:
+        """Whether work can start: ``min_workers`` and every ``required`` worker hold the run
+        (once ``waited_long``: any one worker)."""
+        alive = set(self.alive_workers())
+        enough = len(alive) >= min_workers and required <= alive
+        return bool(alive) and (enough or waited_long)
 
     def unassigned(self) -> list[int]:
         """Genomes of the current generation that nobody is working on."""

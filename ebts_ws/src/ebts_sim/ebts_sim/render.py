@@ -12,7 +12,7 @@ from pathlib import Path
 
 from PIL import Image, ImageDraw
 
-from .batch import EpisodeTrace
+from .batch_evaluator import EpisodeTrace
 
 DEFAULT_STRIP_FRAMES = (1, 30, 60, 90, 120, 150, 180, 270)
 

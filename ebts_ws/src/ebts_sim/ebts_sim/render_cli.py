@@ -14,13 +14,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
+from ebts_ga.cli import fail, positive_int
+from ebts_ga.core import TableFileError, genome_from_string, get_task, load_table
 
-from ebts_ga.core import TableFileError, load_table, spec_for_task
-
-from .cli_common import fail, positive_int
+from .evaluators import make_evaluator
 from .render import render_gif, render_strip
-from .tasks import make_evaluator
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,11 +44,12 @@ def run(args: argparse.Namespace) -> list[Path]:
     else:
         if not args.task:
             raise ValueError('--genome needs --task')
-        spec = spec_for_task(args.task)
-        bits = args.genome.strip()
-        if len(bits) != spec.genome_length or set(bits) - {'0', '1'}:
-            raise ValueError(f'--genome must be {spec.genome_length} characters of 0 and 1')
-        task, genome, name = args.task, np.frombuffer(bits.encode(), dtype=np.uint8) - ord('0'), 'genome'
+        spec = get_task(args.task).spec
+        try:
+            genome = genome_from_string(args.genome.strip(), spec.genome_length)
+        except ValueError as exc:
+            raise ValueError(f'--genome must be {spec.genome_length} characters of 0 and 1: {exc}') from None
+        task, name = args.task, 'genome'
     evaluator = make_evaluator(task, args.agents)
     episodes = args.episode or [0]
     result = evaluator.evaluate([genome], episodes=episodes, record=True)
@@ -74,7 +73,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for path in run(args):
             print(path)
     except (TableFileError, ValueError) as exc:
-        return fail('render', exc)
+        return fail('render', exc, 1)
     return 0
 
 

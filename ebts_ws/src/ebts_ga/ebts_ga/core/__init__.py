@@ -1,7 +1,8 @@
-"""The ROS-free EBTS core: behavior tables, their files and rules, and the simple GA.
+"""The ROS-free EBTS core: behavior tables, their files and rules, the simple GA, and the tasks.
 
 Pure numpy (sympy for rule minimisation); importing it imports neither rclpy
-nor pybullet, so it runs anywhere: in a node, a worker, a notebook or a test.
+nor pybullet, so it runs anywhere: in a node, a worker, on a robot, in a
+notebook or a test.
 
 Row-index convention (used everywhere in EBTS): the n sensor bits S1..Sn of an
 agent select row ``r = sum(S_i * 2**(n - i))`` -- the bits read as a binary
@@ -11,18 +12,19 @@ actuator order: ``genome[r * m + j]`` is actuator bit ``A(j+1)`` of row ``r``.
 Multi-bit fields (a 2-bit force grade, a 2-bit wheel speed, a 3-bit direction)
 are stored most significant bit first as well.
 """
-from .spec import BitField, BitLayout, TableSpec
-from .table import BehaviorTable, row_indices
-from .table_io import TableFileError, TableRecord, load_table, save_table
-from .sga import GAConfig, GenerationRecord, SimpleGA, evolve
-from .search_space import SearchSpace
+from .genome import genome_from_string, genome_to_string, validate_genome
 from .rules import readable_rules
-from .table import row_usage
-from .task_specs import COLLECTIVE, HAND, TASK_DEFAULTS, TASK_SPECS, TaskDefaults, spec_for_task
+from .search_space import SearchSpace
+from .sga import GAConfig, GenerationRecord, SimpleGA, evolve
+from .spec import BitField, BitLayout, TableSpec
+from .table import BehaviorTable, row_counts, row_indices, row_usage
+from .table_io import TableFileError, TableRecord, load_table, save_table
+from .tasks import COLLECTIVE, HAND, TASKS, Task, TaskParams, get_task
 
 __all__ = [
-    'BitField', 'BitLayout', 'TableSpec', 'BehaviorTable', 'row_indices',
+    'BitField', 'BitLayout', 'TableSpec', 'BehaviorTable', 'row_counts', 'row_indices', 'row_usage',
+    'genome_from_string', 'genome_to_string', 'validate_genome',
     'TableFileError', 'TableRecord', 'load_table', 'save_table',
-    'GAConfig', 'GenerationRecord', 'SimpleGA', 'evolve', 'SearchSpace',
-    'readable_rules', 'row_usage', 'COLLECTIVE', 'HAND', 'TASK_DEFAULTS', 'TASK_SPECS', 'TaskDefaults', 'spec_for_task',
+    'GAConfig', 'GenerationRecord', 'SimpleGA', 'evolve', 'SearchSpace', 'readable_rules',
+    'COLLECTIVE', 'HAND', 'TASKS', 'Task', 'TaskParams', 'get_task',
 ]

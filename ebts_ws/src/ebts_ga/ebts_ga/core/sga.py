@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from .genome import genomes_from_strings, genomes_to_strings
 from .operators import CROSSOVERS, bit_flip_mutation, crossover, rank_best_first, roulette_select, usable_fitness
 from .search_space import SearchSpace
 
@@ -103,15 +104,6 @@ def _float_out(x: float) -> float | str:
 
 def _float_in(x: float | str) -> float:
     return float(x)
-
-
-def _genomes_out(genomes: np.ndarray) -> list[str]:
-    return [''.join('1' if b else '0' for b in g) for g in genomes]
-
-
-def _genomes_in(rows: list[str]) -> np.ndarray:
-    return np.array([np.frombuffer(r.encode(), dtype=np.uint8) - ord('0') for r in rows],
-                    dtype=np.uint8)
 
 
 class SimpleGA:
@@ -234,7 +226,7 @@ class SimpleGA:
         which a caller that stores it elsewhere, one generation at a time, passes back to ``from_dict``)."""
         pending = None
         if self._pending is not None:
-            pending = {'genomes': _genomes_out(self._pending),
+            pending = {'genomes': genomes_to_strings(self._pending),
                        'fitness': [_float_out(x) for x in self._pending_fitness],
                        'known': [bool(k) for k in self._pending_known]}
         return {
@@ -242,7 +234,7 @@ class SimpleGA:
             'config': self.config.to_dict(),
             'generation': self.generation,
             'evaluations': self.evaluations,
-            'population': None if self.population is None else _genomes_out(self.population),
+            'population': None if self.population is None else genomes_to_strings(self.population),
             'fitness': None if self.fitness is None else [_float_out(x) for x in self.fitness],
             'rng': self.rng.bit_generator.state,
             'pending': pending,
@@ -258,11 +250,11 @@ class SimpleGA:
         ga.generation = int(data['generation'])
         ga.evaluations = int(data['evaluations'])
         if data['population'] is not None:
-            ga.population = _genomes_in(data['population'])
+            ga.population = genomes_from_strings(data['population'])
             ga.fitness = np.array([_float_in(x) for x in data['fitness']])
         ga.rng.bit_generator.state = data['rng']
         if data['pending'] is not None:
-            ga._pending = _genomes_in(data['pending']['genomes'])
+            ga._pending = genomes_from_strings(data['pending']['genomes'])
             ga._pending_fitness = np.array([_float_in(x) for x in data['pending']['fitness']])
             ga._pending_known = np.array(data['pending']['known'], dtype=bool)
         if data['history'] is not None:

@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from .atomic_write import write_atomic
+from .genome import genome_from_string
 from .spec import BitField, BitLayout, TableSpec
 from .table import BehaviorTable
 
@@ -71,12 +73,8 @@ class TableRecord:
 
 
 def save_table(path: str | os.PathLike, record: TableRecord) -> Path:
-    """Write ``record`` as JSON (atomically: a reader never sees half a file)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + '.tmp')
-    tmp.write_text(json.dumps(record.to_dict(), indent=2) + '\n')
-    os.replace(tmp, path)
-    return path
+    """Write ``record`` as JSON (atomically and durably: a reader never sees half a file)."""
+    return write_atomic(path, json.dumps(record.to_dict(), indent=2) + '\n', durable=True)
 
 
 def _fail(source: str, problem: str) -> TableFileError:
@@ -123,9 +121,10 @@ def table_from_dict(doc: Any, source: str = '<table>',
     genome = doc['genome']
     if not isinstance(genome, str):
         raise _fail(source, '"genome" must be a string of 0 and 1')
-    bad = next((i for i, c in enumerate(genome) if c not in '01'), None)
-    if bad is not None:
-        raise _fail(source, f'genome character {bad} is {genome[bad]!r}, not 0 or 1')
+    try:
+        bits = genome_from_string(genome)
+    except ValueError as exc:
+        raise _fail(source, str(exc)) from None
     if len(genome) != spec.genome_length:
         raise _fail(source, f'genome has {len(genome)} bits; {spec.n} sensors and '
                             f'{spec.m} actuators need 2^{spec.n} * {spec.m} = {spec.genome_length}')
@@ -146,7 +145,7 @@ def table_from_dict(doc: Any, source: str = '<table>',
                 not all(isinstance(u, int) and not isinstance(u, bool) and u >= 0 for u in usage)):
             raise _fail(source, f'"row_usage" must list {spec.rows} non-negative counts')
         usage = np.asarray(usage, dtype=np.int64)
-    table = BehaviorTable(spec, np.frombuffer(genome.encode(), dtype=np.uint8) - ord('0'))
+    table = BehaviorTable(spec, bits)
     return TableRecord(table, None if fitness is None else float(fitness), provenance, usage)
 
 

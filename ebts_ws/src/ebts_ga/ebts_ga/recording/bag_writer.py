@@ -18,9 +18,13 @@ from typing import Any
 
 import yaml
 from mcap.writer import CompressionType, Writer
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
+from ..core.atomic_write import write_atomic
+
 from .msgdefs import message_definition, type_hash
+
 
 class _NoAliasDumper(getattr(yaml, 'CSafeDumper', yaml.SafeDumper)):  # libyaml when available: fast
     """Plain YAML without anchors/aliases (every QoS entry written out), as rosbag2 writes it."""
@@ -45,6 +49,13 @@ class QosInfo:
     reliability: str = 'reliable'      # or best_effort
     durability: str = 'volatile'       # or transient_local
     history: str = 'keep_last'
+
+    @classmethod
+    def from_profile(cls, qos: QoSProfile) -> 'QosInfo':
+        """What rosbag2 records of a topic published with ``qos``."""
+        return cls(depth=qos.depth,
+                   reliability='reliable' if qos.reliability == ReliabilityPolicy.RELIABLE else 'best_effort',
+                   durability='transient_local' if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else 'volatile')
 
     def as_metadata(self) -> dict[str, Any]:
         """rosbag2 (version 9) QoS entry."""
@@ -180,11 +191,9 @@ class BagWriter:
         }
 
     def write_metadata(self) -> None:
-        """Atomically (re)write metadata.yaml."""
-        target = self.directory / 'metadata.yaml'
-        tmp = target.with_name('metadata.yaml.tmp')
-        tmp.write_text(_dump({'rosbag2_bagfile_information': self._info()}))
-        os.replace(tmp, target)
+        """Atomically (re)write metadata.yaml; not fsynced: it is rewritten after every flush of the (fsynced) MCAP file."""
+        write_atomic(self.directory / 'metadata.yaml', _dump({'rosbag2_bagfile_information': self._info()}),
+                     durable=False)
 
     def __enter__(self) -> 'BagWriter':
         return self

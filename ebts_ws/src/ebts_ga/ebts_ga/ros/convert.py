@@ -1,38 +1,95 @@
-"""Conversions between EBTS core objects and ebts_msgs messages."""
+"""Every ebts_msgs message EBTS sends is built here, from core objects and plain values.
+
+Nodes call these builders instead of filling messages field by field, so a
+message's meaning (what each field holds, NaN for an unknown fitness, -1 for
+"not delivered") is written down once.
+"""
 from __future__ import annotations
 
+import json
 import math
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+from builtin_interfaces.msg import Time
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
-from ebts_msgs.msg import EpisodeResult, GenerationStats
+from ebts_msgs.msg import (EpisodeResult, EvaluationRequest, EvaluationResult, Fitness, GenerationStats, Genome,
+                           Individual, RunInfo, WorkerEvent, WorkerStatus)
 
 from ..core import GenerationRecord, TableSpec
+from ..core.tasks import EpisodeOutcome
+from ..run_config import RunConfig
 
 
-def bits_to_msg(bits: np.ndarray) -> list[int]:
+def bits_to_msg(bits: npt.ArrayLike) -> list[int]:
     """A genome as the uint8[] field of a message."""
-    return [int(b) for b in bits]
+    return [int(b) for b in np.asarray(bits)]
 
 
-def bits_from_msg(field) -> np.ndarray:
+def bits_from_msg(field: Any) -> npt.NDArray[np.int64] | npt.NDArray[np.uint8]:
     """A uint8[] field (array, bytes or list) as a numpy array, values unchecked."""
-    return np.frombuffer(bytes(field), dtype=np.uint8) if isinstance(field, (bytes, bytearray)) \
-        else np.asarray(list(field), dtype=np.int64)
+    if isinstance(field, (bytes, bytearray)):
+        return np.frombuffer(bytes(field), dtype=np.uint8)
+    return np.asarray(list(field), dtype=np.int64)
 
 
-def episode_msgs(episodes) -> list[EpisodeResult]:
-    """Per-episode outcomes (ebts_sim.scoring.EpisodeOutcome-like) as messages."""
-    out = []
-    for e in episodes:
-        msg = EpisodeResult()
-        msg.episode = int(e.episode)
-        msg.e1 = float(e.e1)
-        msg.e2 = float(e.e2)
-        msg.delivery_frame = -1 if e.delivery_frame is None else int(e.delivery_frame)
-        msg.final_distance = float(e.final_distance)
-        out.append(msg)
-    return out
+# -- coordinator -> everyone ---------------------------------------------------------------
+def run_info_msg(config: RunConfig, stamp: Time) -> RunInfo:
+    """The latched description of a run: what a worker needs to reproduce its evaluations."""
+    msg = RunInfo()
+    msg.stamp = stamp
+    msg.run_id = config.run_id
+    msg.task = config.task
+    msg.agents = config.agents
+    msg.genome_length = config.spec.genome_length
+    msg.task_params_json = json.dumps(config.task_params, sort_keys=True)
+    msg.ga_params_json = json.dumps({**config.ga.to_dict(), 'generations': config.generations}, sort_keys=True)
+    msg.ebts_version = config.ebts_version
+    return msg
+
+
+def request_msg(run_id: str, worker_id: str, request_id: int, generation: int, indices: Sequence[int],
+                batch: npt.NDArray[np.uint8]) -> EvaluationRequest:
+    """A request for one worker: the genomes ``indices`` of ``generation`` (rows of ``batch``)."""
+    request = EvaluationRequest()
+    request.run_id = run_id
+    request.worker_id = worker_id
+    request.request_id = request_id
+    for index in indices:
+        genome = Genome()
+        genome.run_id = run_id
+        genome.generation = generation
+        genome.index = index
+        genome.bits = bits_to_msg(batch[index])
+        request.genomes.append(genome)
+    return request
+
+
+def worker_event_msg(run_id: str, worker_id: str, kind: int, detail: str, stamp: Time) -> WorkerEvent:
+    """Something that happened to a worker (one of WorkerEvent's constants)."""
+    msg = WorkerEvent()
+    msg.stamp = stamp
+    msg.run_id = run_id
+    msg.worker_id = worker_id
+    msg.event = kind
+    msg.detail = detail
+    return msg
+
+
+def individual_msg(run_id: str, result: Fitness, bits: npt.ArrayLike, fitness: float, worker_id: str) -> Individual:
+    """An evaluated genome as recorded: the worker's answer for it, with the fitness that counted."""
+    individual = Individual()
+    individual.run_id = run_id
+    individual.generation = result.generation
+    individual.index = result.index
+    individual.bits = bits_to_msg(bits)
+    individual.fitness = fitness
+    individual.episodes = list(result.episodes)
+    individual.row_usage = list(result.row_usage)
+    individual.worker_id = worker_id
+    return individual
 
 
 def stats_msg(run_id: str, record: GenerationRecord, genome_length: int, elapsed_s: float,
@@ -50,7 +107,7 @@ def stats_msg(run_id: str, record: GenerationRecord, genome_length: int, elapsed
     return msg
 
 
-def table_msg(run_id: str, spec: TableSpec, genome: np.ndarray, fitness: float, generation: int,
+def table_msg(run_id: str, spec: TableSpec, genome: npt.ArrayLike, fitness: float, generation: int,
               seed: int) -> BehaviorTableMsg:
     """A behavior table as a BehaviorTable message."""
     msg = BehaviorTableMsg()
@@ -62,4 +119,57 @@ def table_msg(run_id: str, spec: TableSpec, genome: np.ndarray, fitness: float, 
     msg.fitness = float(fitness) if math.isfinite(fitness) else math.nan
     msg.generation = int(generation)
     msg.seed = int(seed)
+    return msg
+
+
+# -- worker -> coordinator ------------------------------------------------------------------
+def episode_msgs(episodes: Iterable[EpisodeOutcome]) -> list[EpisodeResult]:
+    """Per-episode outcomes as messages."""
+    out = []
+    for e in episodes:
+        msg = EpisodeResult()
+        msg.episode = int(e.episode)
+        msg.e1 = float(e.e1)
+        msg.e2 = float(e.e2)
+        msg.delivery_frame = -1 if e.delivery_frame is None else int(e.delivery_frame)
+        msg.final_distance = float(e.final_distance)
+        out.append(msg)
+    return out
+
+
+def unanswered_fitness_msg(run_id: str, genome: Genome) -> Fitness:
+    """The Fitness entry for a genome of a request before it is evaluated: NaN, to be filled in or flagged."""
+    msg = Fitness()
+    msg.run_id = run_id
+    msg.generation = genome.generation
+    msg.index = genome.index
+    msg.fitness = math.nan
+    return msg
+
+
+def result_msg(request: EvaluationRequest, worker_id: str, results: list[Fitness],
+               eval_seconds: float) -> EvaluationResult:
+    """A worker's answer to one request."""
+    answer = EvaluationResult()
+    answer.run_id = request.run_id
+    answer.worker_id = worker_id
+    answer.request_id = request.request_id
+    answer.results = results
+    answer.eval_seconds = eval_seconds
+    return answer
+
+
+def worker_status_msg(*, stamp: Time, worker_id: str, hostname: str, pid: int, tasks: Sequence[str],
+                      runs: Sequence[str], state: int, queued: int, evaluated: int) -> WorkerStatus:
+    """A worker's heartbeat."""
+    msg = WorkerStatus()
+    msg.stamp = stamp
+    msg.worker_id = worker_id
+    msg.hostname = hostname
+    msg.pid = pid
+    msg.tasks = list(tasks)
+    msg.runs = list(runs)
+    msg.state = state
+    msg.queued = queued
+    msg.evaluated = evaluated
     return msg

@@ -1,5 +1,9 @@
 """Every topic EBTS uses and the QoS it is used with: one place for both.
 
+Only rclpy's QoS types are imported here, so a node that just needs topic
+names (a worker, an agent) loads nothing else; the bag writer derives the QoS
+it records from these profiles.
+
 Jobs and results are reliable with deep queues (nothing may be dropped);
 run info and the best table are transient-local ("latched"), so a worker or a
 viewer that starts late still gets them; heartbeats are reliable and shallow.
@@ -9,8 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from ..recording.bag_writer import QosInfo
 
 JOBS = QoSProfile(depth=200, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                   durability=DurabilityPolicy.VOLATILE)
@@ -28,14 +30,6 @@ class Topic:
     name: str
     type_name: str
     qos: QoSProfile
-
-    @property
-    def record_qos(self) -> QosInfo:
-        """The QoS as the bag's metadata records it."""
-        return QosInfo(depth=self.qos.depth,
-                       reliability='reliable' if self.qos.reliability == ReliabilityPolicy.RELIABLE else 'best_effort',
-                       durability=('transient_local' if self.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                                   else 'volatile'))
 
 
 RUN_INFO = Topic('/ebts/run_info', 'ebts_msgs/msg/RunInfo', LATCHED)

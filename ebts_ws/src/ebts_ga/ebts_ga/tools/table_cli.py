@@ -14,8 +14,9 @@ import json
 import sys
 from collections.abc import Sequence
 
-from ebts_ga.core import TableFileError, load_table, readable_rules, spec_for_task
-from ebts_ga.core.table_io import to_csv, to_markdown
+from ..cli import fail
+from ..core import TableFileError, get_task, load_table, readable_rules
+from ..core.table_io import to_csv, to_markdown
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Carry out one verb; TableFileError and ValueError propagate to ``main``."""
-    expect = spec_for_task(args.task) if getattr(args, 'task', None) else None
+    expect = get_task(args.task).spec if getattr(args, 'task', None) else None
     record = load_table(args.file, expect)
     if args.verb == 'check':
         spec = record.spec
@@ -61,8 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return run(args)
     except (TableFileError, ValueError) as exc:
-        print(f'table: error: {exc}', file=sys.stderr)
-        return 1
+        return fail('table', exc, 1)
 
 
 if __name__ == '__main__':

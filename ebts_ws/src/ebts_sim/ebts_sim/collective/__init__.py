@@ -1,5 +1,4 @@
-"""The collective transport task: 2..8 mobile robots push a light-emitting object to a goal."""
-from .params import CollectiveParams
+"""The collective transport task in PyBullet (its definition and parameters: ebts_ga.core.tasks.collective)."""
 from .evaluator import CollectiveEvaluator
 
-__all__ = ['CollectiveParams', 'CollectiveEvaluator']
+__all__ = ["CollectiveEvaluator"]

@@ -24,24 +24,23 @@ from itertools import chain
 import numpy as np
 import pybullet as pb
 
-from ebts_ga.core import COLLECTIVE
+from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_speeds
 
-from ..batch import BatchTask
-from .params import CollectiveParams
+from ..batch_evaluator import BatchEvaluator
 from ..layered_world import ZERO3
 from .world import ArenaWorld
 
 RAY_BATCH_LIMIT = 16384   # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
 
 
-class CollectiveEvaluator(BatchTask):
+class CollectiveEvaluator(BatchEvaluator):
     """Evaluates genomes on the collective task; one PyBullet world, many arenas."""
 
     spec = COLLECTIVE
 
     def __init__(self, agents: int = 2, params: CollectiveParams | None = None):
         self.params = params or CollectiveParams()
-        self.params.start_poses(agents)  # validates the agent count
+        self.params.check_agents(agents)
         self.agents = agents
         self.scoring = self.params.scoring
         self.goal_radius = self.params.goal_radius
@@ -58,7 +57,7 @@ class CollectiveEvaluator(BatchTask):
         self.last_ir_range = np.zeros(0)     # raw IR: free distance beyond the rim [px] (ir_range = nothing)
         self.last_photo_distance = np.zeros(0)  # raw photo: nearest source in the cone [px] (inf = none)
 
-    # -- BatchTask ---------------------------------------------------------------------
+    # -- BatchEvaluator ---------------------------------------------------------------------
     # Positions are complex numbers x + iy [px] and directions unit complex
     # numbers: rotating and offsetting every ray of every robot is then one
     # multiplication and one addition over all arenas.
@@ -119,8 +118,7 @@ class CollectiveEvaluator(BatchTask):
 
     def _act(self, actuators: np.ndarray) -> None:
         p = self.params
-        left = self._speeds[actuators[..., 0] * 2 + actuators[..., 1]]
-        right = self._speeds[actuators[..., 2] * 2 + actuators[..., 3]]
+        left, right = wheel_speeds(actuators, self._speeds)
         turn = (right - left) / (2.0 * p.robot_radius)
         velocity = ((left + right) * (0.5 * self._velocity_scale)
                     * np.exp(1j * (self._heading + 0.5 * turn))).ravel()

@@ -5,9 +5,9 @@ import math
 
 from PIL import ImageDraw
 
-from ..batch import EpisodeTrace
+from ..batch_evaluator import EpisodeTrace
 from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
-from .params import CollectiveParams
+from ebts_ga.core.tasks.collective import CollectiveParams
 
 
 

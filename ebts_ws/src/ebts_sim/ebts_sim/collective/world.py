@@ -14,7 +14,7 @@ import numpy as np
 import pybullet as pb
 
 from ..layered_world import IDENTITY, ZERO3, LayeredWorld
-from .params import CollectiveParams
+from ebts_ga.core.tasks.collective import CollectiveParams
 
 WALL_HALF_HEIGHT_M = 0.5
 

@@ -1,5 +1,4 @@
-"""The multi-fingered hand task: planar two-link fingers transfer an object to the central goal."""
-from .params import HandParams
+"""The multi-fingered hand task in PyBullet (its definition, parameters and kinematics: ebts_ga.core.tasks.hand)."""
 from .evaluator import HandEvaluator
 
-__all__ = ['HandParams', 'HandEvaluator']
+__all__ = ["HandEvaluator"]

@@ -28,21 +28,21 @@ from collections.abc import Sequence
 import numpy as np
 import pybullet as pb
 
-from ebts_ga.core import HAND
+from ebts_ga.core.tasks.finger_kinematics import forward, limited_joint_step
+from ebts_ga.core.tasks.hand import HAND, HandParams, fingertip_velocity, tactile_bits, tactile_grades
 
-from ..batch import BatchTask
-from .kinematics import damped_least_squares, forward, jacobian
-from .params import HandParams
+from ..batch_evaluator import BatchEvaluator
 from .world import HandWorld
 
 
-class HandEvaluator(BatchTask):
+class HandEvaluator(BatchEvaluator):
     """Evaluates genomes on the hand task; one PyBullet world, many arenas."""
 
     spec = HAND
 
     def __init__(self, agents: int = 2, params: HandParams | None = None):
         self.params = params or HandParams()
+        self.params.check_agents(agents)
         self.agents = agents
         self.scoring = self.params.scoring
         self.goal_radius = self.params.goal_radius
@@ -53,20 +53,13 @@ class HandEvaluator(BatchTask):
         self._bases = np.array([b for b, _, _, _ in layout])                # (k, 2) px
         self._mounts = np.array([m for _, m, _, _ in layout])               # (k,)
         self._l1, self._l2 = p.link_lengths
-        lo1, hi1 = np.radians(p.base_joint_limits_deg)
-        limits = []
-        for _, _, _, elbow in layout:
-            lo2, hi2 = sorted(elbow * np.radians(p.elbow_limits_deg))
-            limits.append(((lo1, lo2), (hi1, hi2)))
-        self.q_low = np.array([lo for lo, _ in limits])                   # (k, 2)
-        self.q_high = np.array([hi for _, hi in limits])
-        self._directions = np.exp(1j * np.radians(45.0 * np.arange(8)))     # A2..A4 = 0..7
+        self.q_low, self.q_high = p.joint_limits(agents)                    # (k, 2) each
         self._element_angles = np.radians(np.array(p.element_angles_deg))
         self._half_width = math.radians(p.element_half_width_deg)
         self._thresholds = np.array(p.force_thresholds)
         self.last_forces = np.zeros(0)   # raw: summed normal force per element (A, k, 3) [N]
 
-    # -- BatchTask ------------------------------------------------------------------------
+    # -- BatchEvaluator ------------------------------------------------------------------------
     def _begin(self, episodes: Sequence[int]) -> None:
         p, w = self.params, self.world
         a = len(episodes)
@@ -112,20 +105,14 @@ class HandEvaluator(BatchTask):
             felt = gap[np.arange(len(h)), element] <= self._half_width
             np.add.at(forces, fingers[felt] * 3 + element[felt], h[felt, 3])
         self.last_forces = forces.reshape(a, k, 3)
-        grades = self.grade(self.last_forces)
-        bits = np.stack([grades >> 1, grades & 1], axis=-1).reshape(a, k, 6)
-        return bits.astype(np.uint8)
+        return tactile_bits(self.grade(self.last_forces))
 
     def _act(self, actuators: np.ndarray) -> None:
         p = self.params
         a, k = len(self._object_ids), self.agents
-        move = actuators[..., 0].astype(np.float64)
-        direction = actuators[..., 1] * 4 + actuators[..., 2] * 2 + actuators[..., 3]
-        v = self._directions[direction] * (p.fingertip_speed * move)           # px/frame
-        velocity = np.stack([v.real, v.imag], axis=-1)
-        qdot = damped_least_squares(jacobian(self._mounts, self._l1, self._l2, self._q), velocity,
-                                    p.dls_damping)                              # rad/frame
-        qdot = np.clip(self._q + qdot, self.q_low, self.q_high) - self._q       # never past a limit
+        velocity = fingertip_velocity(actuators, p.fingertip_speed)              # px/frame
+        qdot = limited_joint_step(self._mounts, self._l1, self._l2, self._q, velocity, p.dls_damping,
+                                  self.q_low, self.q_high)                     # rad/frame, never past a limit
         rates = (qdot / p.frame_seconds).reshape(a, 2 * k).tolist()
         c = self.world.client
         motors = pb.setJointMotorControlArray
@@ -160,7 +147,7 @@ class HandEvaluator(BatchTask):
 
     def grade(self, forces: np.ndarray) -> np.ndarray:
         """Tactile grades 0 none .. 3 strong of summed normal forces [N], by ``force_thresholds``."""
-        return np.searchsorted(self._thresholds, forces, side='right')
+        return tactile_grades(forces, self._thresholds)
 
     def tip_positions(self) -> np.ndarray:
         """Fingertip positions of the active arenas, (A, k, 2) [px]."""

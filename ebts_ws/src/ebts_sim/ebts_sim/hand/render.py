@@ -5,9 +5,9 @@ import math
 
 from PIL import ImageDraw
 
-from ..batch import EpisodeTrace
+from ..batch_evaluator import EpisodeTrace
 from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
-from .params import HandParams
+from ebts_ga.core.tasks.hand import HandParams
 
 GRADE_COLOURS = ('#ffffff', '#ffe066', '#ff9f1c', '#e63946')   # none, light, medium, strong
 

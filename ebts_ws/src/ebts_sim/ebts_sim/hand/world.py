@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
+from ebts_ga.core.tasks.hand import HandParams
+
 from ..layered_world import IDENTITY, LayeredWorld
-from .kinematics import inverse
-from .params import HandParams
 
 
 def hands_urdf(params: HandParams, layout: list[tuple]) -> str:
@@ -80,13 +80,7 @@ class HandWorld(LayeredWorld):
         self._dir = tempfile.TemporaryDirectory(prefix='ebts-hand-')
         self._urdf = Path(self._dir.name) / 'hands.urdf'
         self._urdf.write_text(hands_urdf(params, self.layout))
-        l1, l2 = params.link_lengths
-        self.start_q = np.array([inverse(np.array(b), m, l1, l2, np.array(t), e) for b, m, t, e in self.layout])
-        lo1, hi1 = np.radians(params.base_joint_limits_deg)
-        for q, (_, _, _, elbow) in zip(self.start_q, self.layout):
-            lo2, hi2 = sorted(elbow * np.radians(params.elbow_limits_deg))
-            if not (lo1 <= q[0] <= hi1 and lo2 <= q[1] <= hi2):
-                raise ValueError(f'a finger start pose {np.degrees(q).round(1)} deg is outside its joint limits')
+        self.start_q = params.start_joint_angles(agents)
         self._object_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=params.object_radius * params.metres_per_px,
                                                      physicsClientId=self.client)
         self.hands = np.zeros(0, dtype=np.int64)   # the fingers' multibody of each arena

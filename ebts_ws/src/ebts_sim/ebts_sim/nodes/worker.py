@@ -32,12 +32,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ebts_ga.ros import interfaces as ifc
-from ebts_ga.ros.convert import bits_from_msg, episode_msgs
-from ebts_ga.ros.lifecycle import node_main
+from ebts_ga.ros.convert import (bits_from_msg, episode_msgs, result_msg, unanswered_fitness_msg,
+                                 worker_status_msg)
+from ebts_ga.ros.node_main import node_main
 from ebts_ga.ros.parameters import declare_and_read, usage_text
 
-from ..batch import BatchTask
-from ..tasks import available_tasks, make_evaluator
+from ..batch_evaluator import BatchEvaluator
+from ..evaluators import available_tasks, make_evaluator
 
 MAX_EVALUATORS = 4   # evaluators (PyBullet worlds) kept for recent runs
 
@@ -53,7 +54,7 @@ class RunSetup:
     """A run as this worker knows it: its evaluator, or why it has none."""
 
     info: RunInfo
-    evaluator: BatchTask | None
+    evaluator: BatchEvaluator | None
     status: int = Fitness.STATUS_OK
     error: str = ''
 
@@ -76,7 +77,7 @@ class Worker(Node):
         self.hostname = host
         self.tasks = available_tasks()
         self.runs: dict[str, RunSetup] = {}
-        self._evaluators: dict[tuple, BatchTask] = {}
+        self._evaluators: dict[tuple, BatchEvaluator] = {}
         self.jobs: deque[EvaluationRequest] = deque()
         self.busy = False
         self.pump = lambda: None   # set by the main loop: spins the node once without waiting
@@ -130,18 +131,12 @@ class Worker(Node):
             self.jobs.append(msg)
 
     def _heartbeat(self) -> None:
-        msg = WorkerStatus()
-        msg.stamp = self.get_clock().now().to_msg()
-        msg.worker_id = self.worker_id
-        msg.hostname = self.hostname
-        msg.pid = os.getpid()
-        msg.tasks = list(self.tasks)
-        msg.runs = [run for run, setup in self.runs.items() if setup.evaluator is not None]
-        msg.state = WorkerStatus.STATE_STOPPING if self._stop.is_set() else (
+        state = WorkerStatus.STATE_STOPPING if self._stop.is_set() else (
             WorkerStatus.STATE_BUSY if self.busy else WorkerStatus.STATE_IDLE)
-        msg.queued = len(self.jobs)
-        msg.evaluated = self.evaluated
-        self.pub_status.publish(msg)
+        self.pub_status.publish(worker_status_msg(
+            stamp=self.get_clock().now().to_msg(), worker_id=self.worker_id, hostname=self.hostname,
+            pid=os.getpid(), tasks=self.tasks, runs=[run for run, setup in self.runs.items() if setup.evaluator is not None],
+            state=state, queued=len(self.jobs), evaluated=self.evaluated))
 
     # -- evaluation ---------------------------------------------------------------------
     def work_one(self) -> bool:
@@ -161,19 +156,11 @@ class Worker(Node):
     def evaluate(self, request: EvaluationRequest) -> EvaluationResult:
         """Answer one request: evaluate its valid genomes in one batch, flag the others."""
         started = time.perf_counter()
-        answer = EvaluationResult()
-        answer.run_id = request.run_id
-        answer.worker_id = self.worker_id
-        answer.request_id = request.request_id
         setup = self.runs.get(request.run_id)
         results: list[Fitness] = []
         valid: list[tuple[Fitness, np.ndarray]] = []
         for genome in request.genomes:
-            f = Fitness()
-            f.run_id = request.run_id
-            f.generation = genome.generation
-            f.index = genome.index
-            f.fitness = float('nan')
+            f = unanswered_fitness_msg(request.run_id, genome)
             results.append(f)
             if setup is None:
                 f.status, f.error = Fitness.STATUS_UNKNOWN_RUN, f'no parameters for run {request.run_id!r}'
@@ -204,9 +191,7 @@ class Worker(Node):
             except Exception as exc:  # a simulation failure is reported, not fatal
                 for f, _ in valid:
                     f.status, f.error = Fitness.STATUS_FAILED, f'simulation failed: {exc!r}'
-        answer.results = results
-        answer.eval_seconds = time.perf_counter() - started
-        return answer
+        return result_msg(request, self.worker_id, results, time.perf_counter() - started)
 
     def close(self) -> None:
         """Release the PyBullet worlds."""

@@ -1,20 +1,40 @@
-"""Every number of the collective task, as a named parameter with its default.
+"""The collective transport task: 1..8 mobile robots push a light-emitting object to a goal.
 
-Units are the paper's pixels (the field is 800 x 800 px, origin at its centre)
-and frames. Defaults marked "paper" are in the source text; those marked
-"ours" stand for numbers the text lost or never gave (DESIGN.md section 2).
+Table (n = 5, m = 4, G = 128): IR S1 front, S2 at +45 deg (left), S3 at
+-45 deg (right), photo S4 left, S5 right; each wheel a 2-bit speed 00 stop,
+01 slow, 10 medium, 11 fast.
+
+Every number of the task is a named parameter of :class:`CollectiveParams`
+with its default. Units are the paper's pixels (the field is 800 x 800 px,
+origin at its centre) and frames. Defaults marked "paper" are in the source
+text; those marked "ours" stand for numbers the text lost or never gave
+(DESIGN.md section 2). The physics lives in ebts_sim.collective.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 
-from ..scoring import ScoringParams
-from ..task_params import PlainParams
+import numpy as np
+import numpy.typing as npt
+
+from ..spec import BitField, BitLayout, TableSpec
+from .params import TaskParams
+from .scoring import ScoringParams
+
+WHEEL_SPEEDS = ('stop', 'slow', 'medium', 'fast')
+
+COLLECTIVE = TableSpec(
+    'collective',
+    BitLayout.of('ir_front', 'ir_left', 'ir_right', 'photo_left', 'photo_right'),
+    BitLayout.of(BitField('left_wheel', 2, WHEEL_SPEEDS), BitField('right_wheel', 2, WHEEL_SPEEDS)),
+)
+
+MAX_ROBOTS = 8   # the four corners, then the middles of the four sides
 
 
 @dataclass(frozen=True, kw_only=True)
-class CollectiveParams(PlainParams):
+class CollectiveParams(TaskParams):
     """Parameters of the collective transport task."""
 
     # field
@@ -51,11 +71,26 @@ class CollectiveParams(PlainParams):
             raise ValueError('goal_count must be >= 1')
         if len(self.wheel_speeds) != 4:
             raise ValueError('wheel_speeds needs 4 values (00, 01, 10, 11)')
+        if len(self.ir_angles_deg) != 3 or len(self.photo_axes_deg) != 2:
+            raise ValueError('ir_angles_deg needs 3 values and photo_axes_deg 2 (the table has 3 IR and 2 photo bits)')
         if not 0.0 <= self.object_damping < 1.0:
             raise ValueError('object_damping must be in [0, 1)')
+        for name in ('field_half_size', 'robot_radius', 'ir_range', 'photo_range', 'object_radius',
+                     'goal_radius', 'robot_mass', 'object_mass', 'frame_seconds', 'metres_per_px'):
+            if not getattr(self, name) > 0:
+                raise ValueError(f'{name} must be > 0')
         inner = self.field_half_size - self.robot_radius
         if not 0 < self.start_offset <= inner:
             raise ValueError(f'start_offset must be in (0, {inner}]')
+
+    @property
+    def episodes(self) -> int:
+        """Episodes per evaluation: one per goal."""
+        return self.goal_count
+
+    def agent_counts(self) -> range:
+        """1..8 robots."""
+        return range(1, MAX_ROBOTS + 1)
 
     def goal(self, episode: int) -> tuple[float, float]:
         """Goal position of an episode: every 360/goal_count degrees, episode 0 on +x."""
@@ -65,8 +100,15 @@ class CollectiveParams(PlainParams):
     def start_poses(self, agents: int) -> list[tuple[float, float, float]]:
         """(x, y, heading) of each agent: No.1 top-left, No.2 bottom-left, No.3 top-right,
         No.4 bottom-right, then the middles of the left, right, top and bottom sides."""
-        if not 1 <= agents <= 8:
-            raise ValueError(f'agents must be 1..8, got {agents}')
+        self.check_agents(agents)
         o = self.start_offset
         spots = [(-o, o), (-o, -o), (o, o), (o, -o), (-o, 0.0), (o, 0.0), (0.0, o), (0.0, -o)]
         return [(x, y, math.atan2(-y, -x)) for x, y in spots[:agents]]
+
+
+def wheel_speeds(actuator_bits: npt.NDArray[np.integer], speeds: npt.NDArray[np.float64]
+                 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(left, right) wheel speeds [px/frame] that actuator bits (..., 4) select from the 4 ``speeds``."""
+    left = speeds[actuator_bits[..., 0] * 2 + actuator_bits[..., 1]]
+    right = speeds[actuator_bits[..., 2] * 2 + actuator_bits[..., 3]]
+    return left, right

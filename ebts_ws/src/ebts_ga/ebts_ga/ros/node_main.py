@@ -1,4 +1,4 @@
-"""Starting and stopping EBTS nodes the same way: Ctrl-C and SIGTERM end them cleanly.
+"""The shared ``main`` of EBTS nodes: ``--help``, one-line errors, and a clean end on Ctrl-C and SIGTERM.
 
 rclpy's own signal handlers are not installed; SIGINT and SIGTERM set a stop
 event instead, which each node's loop checks, so a node can finish what must
@@ -10,16 +10,20 @@ import signal
 import sys
 import threading
 
+from collections.abc import Callable
+
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 
+from ..cli import fail
 
-def init_without_signal_handlers(args=None) -> threading.Event:
+
+def init_without_signal_handlers(args: list[str] | None = None) -> threading.Event:
     """rclpy.init without rclpy's signal handling; returns the stop event SIGINT/SIGTERM set."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
 
-    def handler(signum, frame):
+    def handler(signum: int, frame: object) -> None:
         stop.set()
 
     signal.signal(signal.SIGINT, handler)
@@ -33,7 +37,8 @@ def wants_help(argv: list[str]) -> bool:
     return '-h' in own or '--help' in own
 
 
-def node_main(prog: str, usage: str, argv: list[str] | None, run, errors: tuple[type[BaseException], ...]) -> int:
+def node_main(prog: str, usage: str, argv: list[str] | None, run: Callable[[threading.Event], int],
+              errors: tuple[type[BaseException], ...]) -> int:
     """The shared ``main`` of EBTS nodes: ``--help``, rclpy without its signal handlers, one-line errors.
 
     ``run(stop_event)`` creates the node, spins it until done or stopped and
@@ -48,7 +53,6 @@ def node_main(prog: str, usage: str, argv: list[str] | None, run, errors: tuple[
     try:
         return run(stop)
     except errors as exc:
-        print(f'{prog}: error: {exc}', file=sys.stderr)
-        return 2
+        return fail(prog, exc, 2)
     finally:
         rclpy.try_shutdown()

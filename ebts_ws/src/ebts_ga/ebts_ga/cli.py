@@ -1,8 +1,20 @@
-"""Bits the EBTS command-line tools share: argument types and the one-line error exit."""
+"""What every EBTS command line shares: the one-line error, and argument types.
+
+A command that cannot do what it was asked prints exactly one line,
+``<prog>: error: <what is wrong>``, on stderr and exits with a non-zero
+status; never a traceback.
+"""
 from __future__ import annotations
 
 import argparse
 import sys
+
+
+def fail(prog: str, message: object, status: int) -> int:
+    """Print ``prog: error: message`` on one line of stderr and return ``status``."""
+    text = ' '.join(str(message).split())   # one line, whatever the message held
+    print(f'{prog}: error: {text}', file=sys.stderr)
+    return status
 
 
 def positive_int(text: str) -> int:
@@ -16,7 +28,7 @@ def positive_int(text: str) -> int:
     return value
 
 
-def rate(text: str) -> float:
+def probability(text: str) -> float:
     """argparse type: a probability in [0, 1]."""
     try:
         value = float(text)
@@ -25,9 +37,3 @@ def rate(text: str) -> float:
     if not 0.0 <= value <= 1.0:
         raise argparse.ArgumentTypeError(f'{value} is not in [0, 1]')
     return value
-
-
-def fail(prog: str, message: object) -> int:
-    """Print ``prog: error: message`` on one line and return exit status 1."""
-    print(f'{prog}: error: {message}', file=sys.stderr)
-    return 1

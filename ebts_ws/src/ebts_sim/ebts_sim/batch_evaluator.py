@@ -1,4 +1,4 @@
-"""The batched evaluation loop shared by the tasks.
+"""The batched evaluation loop shared by the tasks' evaluators.
 
 An evaluation of one genome is ``goal_count`` episodes; a batch of K genomes
 is K x episodes *arenas*, all simulated side by side, frame by frame, in one
@@ -6,7 +6,8 @@ physics world: per frame, every arena's sensors are read at once (vectorised),
 every agent's table row is looked up at once, every actuator command is
 applied, and the world steps once. A task supplies the physics (sense, act,
 reset, object-to-goal distance); this module owns the frames, the goal
-bookkeeping, row usage and scoring, so both tasks score the same way.
+bookkeeping, row usage (the core's row index) and scoring (the core's
+episode scoring), so both tasks score the same way.
 
 Determinism: a task must make each arena's physics independent of every other
 arena and of earlier episodes (see each task's world module); the loop itself
@@ -20,10 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ebts_ga.core import TableSpec
-from ebts_ga.core.table import validate_genome
-
-from .scoring import Evaluation, ScoringParams, score_episode, total
+from ebts_ga.core import TableSpec, row_counts, row_indices, validate_genome
+from ebts_ga.core.tasks import Evaluation, ScoringParams, score_episode, total
 
 
 @dataclass
@@ -44,8 +43,8 @@ class BatchResult:
     traces: list[EpisodeTrace]         # empty unless record=True
 
 
-class BatchTask(ABC):
-    """A task whose episodes run as arenas of one physics world."""
+class BatchEvaluator(ABC):
+    """Evaluates genomes on a task whose episodes run as arenas of one physics world."""
 
     spec: TableSpec
     scoring: ScoringParams
@@ -109,8 +108,6 @@ class BatchTask(ABC):
         arena_tables = tables[arena_genome]                     # (A, rows, m)
         self._active = len(chunk)
         self._begin([e for _, e in chunk])
-        n = self.spec.n
-        weights = (1 << np.arange(n - 1, -1, -1)).astype(np.int64)
         arena_ix = np.arange(len(chunk))[:, None]
         visits = np.zeros((len(chunk), self.spec.rows), dtype=np.int64)
         inside = np.zeros(len(chunk), dtype=bool)
@@ -123,8 +120,8 @@ class BatchTask(ABC):
         distance = self._goal_distance()
         execution_distance = distance
         for frame in range(1, sc.frames + 1):
-            rows = self._sense().astype(np.int64) @ weights     # (A, agents)
-            visits += _row_counts(rows, self.spec.rows)
+            rows = row_indices(self._sense())                   # (A, agents)
+            visits += row_counts(rows, self.spec.rows)
             self._act(arena_tables[arena_ix, rows])
             distance = self._goal_distance()
             now_inside = distance <= self.goal_radius
@@ -143,9 +140,3 @@ class BatchTask(ABC):
         if traces is not None:
             traces.extend(run_traces)
 
-
-def _row_counts(rows: np.ndarray, n_rows: int) -> np.ndarray:
-    """(A, n_rows) counts of each row per arena this frame."""
-    a = rows.shape[0]
-    flat = (np.arange(a)[:, None] * n_rows + rows).ravel()
-    return np.bincount(flat, minlength=a * n_rows).reshape(a, n_rows)

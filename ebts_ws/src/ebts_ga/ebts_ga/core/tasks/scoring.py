@@ -15,11 +15,14 @@ Fitness = sum over episodes of E1 + E2.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+from .params import TaskParams
 
 
 @dataclass(frozen=True, kw_only=True)
-class ScoringParams:
+class ScoringParams(TaskParams):
     """Constants of the fitness (defaults: DESIGN.md's reading of the paper)."""
 
     k1: float = 1000.0          # paper: "K1 is assumed to be 1,000" (digits lost: 1, -> 1,000)
@@ -27,6 +30,12 @@ class ScoringParams:
     k2: float = 2000.0          # ours: the text's "K = 2 6 and 16" is unreadable
     execution_frames: int = 180  # paper: 180 frames of task execution per goal
     evaluation_frames: int = 90  # paper: 90 frames of task evaluation per goal
+
+    def __post_init__(self) -> None:
+        if self.execution_frames < 1 or self.evaluation_frames < 0:
+            raise ValueError('execution_frames must be >= 1 and evaluation_frames >= 0')
+        if not self.d_min > 0:
+            raise ValueError('d_min must be > 0')
 
     @property
     def frames(self) -> int:
@@ -68,7 +77,7 @@ def score_episode(episode: int, execution_distance: float, final_distance: float
     return EpisodeOutcome(episode, e1, e2, delivery_frame, final_distance, execution_distance)
 
 
-def total(episodes: list[EpisodeOutcome] | tuple[EpisodeOutcome, ...]) -> Evaluation:
+def total(episodes: Sequence[EpisodeOutcome]) -> Evaluation:
     """Sum episodes (in episode order) into an Evaluation."""
     ordered = tuple(sorted(episodes, key=lambda e: e.episode))
     return Evaluation(sum(e.fitness for e in ordered), ordered)

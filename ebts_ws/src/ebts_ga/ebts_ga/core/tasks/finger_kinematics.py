@@ -2,15 +2,20 @@
 
 Angles in radians. ``q1`` is the base joint angle measured from the finger's
 mounting direction ``mount`` (so the first link points at ``mount + q1``),
-``q2`` the elbow angle relative to the first link. Positions in px.
+``q2`` the elbow angle relative to the first link. Positions in px. The
+simulator and a deployed fingertip agent turn a fingertip velocity into joint
+velocities with the same :func:`limited_joint_step`.
 """
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
 
 
-def forward(base: np.ndarray, mount: np.ndarray, l1: float, l2: float,
-            q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def forward(base: npt.ArrayLike, mount: npt.ArrayLike, l1: float, l2: float,
+            q: Array) -> tuple[Array, Array]:
     """(elbow, tip) positions (..., 2) for joint angles q (..., 2)."""
     a1 = mount + q[..., 0]
     a2 = a1 + q[..., 1]
@@ -19,7 +24,7 @@ def forward(base: np.ndarray, mount: np.ndarray, l1: float, l2: float,
     return elbow, tip
 
 
-def jacobian(mount: np.ndarray, l1: float, l2: float, q: np.ndarray) -> np.ndarray:
+def jacobian(mount: npt.ArrayLike, l1: float, l2: float, q: Array) -> Array:
     """d(tip)/d(q), (..., 2, 2)."""
     a1 = mount + q[..., 0]
     a2 = a1 + q[..., 1]
@@ -28,16 +33,26 @@ def jacobian(mount: np.ndarray, l1: float, l2: float, q: np.ndarray) -> np.ndarr
                      np.stack([l1 * c1 + l2 * c2, l2 * c2], axis=-1)], axis=-2)
 
 
-def damped_least_squares(jac: np.ndarray, velocity: np.ndarray, damping: float) -> np.ndarray:
+def damped_least_squares(jac: Array, velocity: Array, damping: float) -> Array:
     """Joint velocities q' = J^T (J J^T + lambda^2 I)^-1 v, (..., 2): well behaved near singularities."""
     jjt = jac @ np.swapaxes(jac, -1, -2)
     jjt = jjt + (damping ** 2) * np.eye(2)
     solved = np.linalg.solve(jjt, velocity[..., None])[..., 0]
-    return (np.swapaxes(jac, -1, -2) @ solved[..., None])[..., 0]
+    step: Array = (np.swapaxes(jac, -1, -2) @ solved[..., None])[..., 0]
+    return step
 
 
-def inverse(base: np.ndarray, mount: float, l1: float, l2: float, tip: np.ndarray,
-            elbow_sign: float) -> np.ndarray:
+def limited_joint_step(mount: npt.ArrayLike, l1: float, l2: float, q: Array, tip_velocity: Array,
+                       damping: float, q_low: Array, q_high: Array) -> Array:
+    """Joint change for one frame (..., 2) that moves the tips by ``tip_velocity`` [px/frame]
+    as far as damped least squares and the joint limits allow: no joint passes its limit."""
+    qdot = damped_least_squares(jacobian(mount, l1, l2, q), tip_velocity, damping)
+    limited: Array = np.clip(q + qdot, q_low, q_high) - q
+    return limited
+
+
+def inverse(base: npt.ArrayLike, mount: float, l1: float, l2: float, tip: npt.ArrayLike,
+            elbow_sign: float) -> Array:
     """Joint angles (q1, q2) putting the tip at ``tip``; ``elbow_sign`` picks the elbow side.
 
     Raises ValueError if the point is out of reach.
@@ -46,7 +61,8 @@ def inverse(base: np.ndarray, mount: float, l1: float, l2: float, tip: np.ndarra
     r2 = float(d @ d)
     c2 = (r2 - l1 * l1 - l2 * l2) / (2 * l1 * l2)
     if not -1.0 <= c2 <= 1.0:
-        raise ValueError(f'tip {tuple(tip)} is out of reach of a finger at {tuple(base)}')
+        raise ValueError(f'tip {tuple(np.asarray(tip).tolist())} is out of reach of a finger at '
+                         f'{tuple(np.asarray(base).tolist())}')
     q2 = elbow_sign * np.arccos(c2)
     q1 = np.arctan2(d[1], d[0]) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2)) - mount
     q1 = (q1 + np.pi) % (2 * np.pi) - np.pi

@@ -1,0 +1,84 @@
+"""The coordinator's parameters (declared once) and their resolution, without ROS.
+
+:func:`resolve_coordinator_settings` splits the checked parameter values into
+the :class:`~ebts_ga.run_config.RunConfig` of a new run (None when resuming:
+the run's own ``run.json`` fixes it) and the :class:`CoordinatorOptions`,
+how this coordinator session works (workers, timeouts, output). Every bad
+value is a SettingsError before anything is started or written.
+"""
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from .run_config import RunConfig, SettingsError, resolve_run_config
+
+PARAMETERS: dict[str, tuple[object, str]] = {
+    'task': ('collective', 'task to evolve: collective or hand'),
+    'agents': (2, 'agents per arena (robots or fingertips)'),
+    'generations': (0, "generations incl. the initial one (0 = the task's paper value: 2000 / 1000)"),
+    'population': (10, 'population size N (= children per generation)'),
+    'elites': (2, 'elites carried into the next generation'),
+    'crossover': ('uniform', 'uniform, one_point or multi_point'),
+    'crossover_rate': (1.0, 'probability Pc that a pair is crossed'),
+    'crossover_points': (2, 'cut points of multi_point crossover'),
+    'mutation_rate': (-1.0, "per-bit mutation Pm (negative = the task's paper value: 0.01 / 0.10)"),
+    'seed': (0, 'seed of the run: same seed, same result'),
+    'workers': (-1, 'local worker processes to start (-1 = one per core, 0 = only workers started elsewhere)'),
+    'output_dir': ('runs', 'the run directory is <output_dir>/<run id>'),
+    'resume': ('', 'run directory of an interrupted run to continue'),
+    'run_id': ('', "run id ('' = <task>-<agents>a-s<seed>-<UTC time>-<random>)"),
+    'task_params': ('', 'JSON object overriding task parameters, e.g. {"robot_radius": 25}'),
+    'heartbeat_timeout': (3.0, 'seconds of silence after which a worker is lost and its work re-assigned'),
+    'request_timeout': (600.0, 'seconds after which an unanswered request is re-assigned'),
+    'max_batch': (64, 'most genomes in one request'),
+    'min_workers': (1, 'workers that must hold the run before work starts (local workers are always awaited)'),
+    'worker_wait': (120.0, 'seconds to wait for a first worker before giving up (and for min_workers)'),
+    'progress': (True, 'show a progress bar on stderr'),
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class CoordinatorOptions:
+    """How one coordinator session runs (none of it changes a run's result)."""
+
+    local_workers: int        # worker processes to start here (-1 resolved to the core count)
+    output_dir: str
+    resume: str
+    heartbeat_timeout: float
+    request_timeout: float
+    max_batch: int
+    min_workers: int
+    worker_wait: float
+    progress: bool
+
+
+def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig | None, CoordinatorOptions]:
+    """Checked parameter values (see PARAMETERS) -> (config of a new run or None to resume, options)."""
+    v = dict(values)
+    for name in ('heartbeat_timeout', 'request_timeout', 'worker_wait'):
+        if not float(v[name]) > 0: 
+            raise SettingsError(f'{name} must be > 0, got {v[name]}')
+    for name in ('max_batch', 'min_workers'):
+        if int(v[name]) < 1: 
+            raise SettingsError(f'{name} must be >= 1, got {v[name]}')
+    workers = int(v['workers']) 
+    if workers < -1:
+        raise SettingsError(f'workers must be -1 (one per core), 0 or a count, got {workers}')
+    options = CoordinatorOptions(
+        local_workers=(os.cpu_count() or 1) if workers < 0 else workers, output_dir=str(v['output_dir']),
+        resume=str(v['resume']), heartbeat_timeout=float(v['heartbeat_timeout']), 
+        request_timeout=float(v['request_timeout']), max_batch=int(v['max_batch']),
+        min_workers=int(v['min_workers']), worker_wait=float(v['worker_wait']),
+        progress=bool(v['progress']))
+    if options.resume:
+        return None, options
+    config = resolve_run_config(
+        task=str(v['task']), agents=int(v['agents']), generations=int(v['generations']),
+        population=int(v['population']), elites=int(v['elites']), crossover=str(v['crossover']),
+        crossover_rate=float(v['crossover_rate']), crossover_points=int(v['crossover_points']),
+        mutation_rate=float(v['mutation_rate']), seed=int(v['seed']),
+        task_params=str(v['task_params']), run_id=str(v['run_id']))
+    return config, options

@@ -1,0 +1,85 @@
+"""The base of every task's parameter dataclass: plain-data round trips, checked.
+
+Parameters travel as JSON (RunInfo.task_params_json, run.json, a
+``task_params`` override): tuples come back as lists and nested parameter
+groups as objects. ``TaskParams.from_dict`` turns them back, checks every
+value against the type of its default (numbers are numbers, integers are
+integers, lists have the right shape) and names unknown keys, so a bad
+override is one clear ValueError before any world is built.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import MISSING, asdict, fields
+from typing import Any, TypeVar
+
+P = TypeVar('P', bound='TaskParams')
+
+
+def _default(field: dataclasses.Field[Any]) -> Any:
+    if field.default is not MISSING:
+        return field.default
+    if field.default_factory is not MISSING:
+        return field.default_factory()
+    return None
+
+
+def _coerce(name: str, value: Any, default: Any) -> Any:
+    """``value`` in the type of ``default``, or ValueError naming ``name``."""
+    if isinstance(default, TaskParams):
+        if not isinstance(value, Mapping):
+            raise ValueError(f'{name} must be an object, got {value!r}')
+        return type(default).from_dict(value, prefix=f'{name}.')
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f'{name} must be a list, got {value!r}')
+        if not default:
+            return tuple(value)
+        # element i is checked against default element i (the last one for longer lists)
+        return tuple(_coerce(f'{name}[{i}]', v, default[min(i, len(default) - 1)]) for i, v in enumerate(value))
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f'{name} must be true or false, got {value!r}')
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f'{name} must be an integer, got {value!r}')
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f'{name} must be a number, got {value!r}')
+        return float(value)
+    return value
+
+
+class TaskParams:
+    """Mixin for a frozen parameter dataclass: ``to_dict`` and a checking ``from_dict``."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (JSON-able)."""
+        return asdict(self)  # type: ignore[call-overload, no-any-return]
+
+    @classmethod
+    def from_dict(cls: type[P], data: Mapping[str, Any], prefix: str = '') -> P:
+        """Inverse of ``to_dict``: missing keys take their defaults; unknown or ill-typed ones are a ValueError."""
+        known = {f.name: f for f in fields(cls)}  # type: ignore[arg-type]
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise ValueError(f'unknown {cls.__name__} parameters: '
+                             f'{", ".join(prefix + k for k in unknown)} (known: {", ".join(sorted(known))})')
+        values = {k: _coerce(prefix + k, v, _default(known[k])) for k, v in data.items()}
+        try:
+            return cls(**values)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f'{cls.__name__}: {exc}') from None
+
+    def agent_counts(self) -> range:
+        """How many agents this task can have with these parameters."""
+        raise NotImplementedError
+
+    def check_agents(self, agents: int) -> None:
+        """ValueError unless ``agents`` agents fit these parameters."""
+        allowed = self.agent_counts()
+        if agents not in allowed:
+            raise ValueError(f'agents must be {allowed.start}..{allowed.stop - 1}, got {agents}')

@@ -1,0 +1,108 @@
+"""A distributed run in progress, without ROS: its store, its GA, and what is kept between generations.
+
+The coordinator node feeds it fitness as answers arrive and asks it for the
+next batch; this class owns the bookkeeping a generation needs (the answers
+of the generation in flight, the row usage of the current population for the
+best table's file, the elapsed time across sessions) and composes the
+checkpoint that makes a run resumable.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .core import GenerationRecord, SimpleGA
+from .run_outputs import write_run_outputs
+from .run_store import RunStore
+
+
+@dataclass
+class CompletedGeneration:
+    """What a generation left: its record, the answers that counted (by index), its rate and the best so far."""
+
+    record: GenerationRecord
+    answers: dict[int, Any]
+    evals_per_s: float
+    elapsed_s: float
+    best: npt.NDArray[np.uint8]
+    best_fitness: float
+
+
+class Evolution:
+    """One run (new or resumed) from its store to its last generation."""
+
+    def __init__(self, store: RunStore, clock: Any = time.monotonic):
+        self.store = store
+        self.config = store.config
+        self.clock = clock
+        checkpoint = store.checkpoint
+        self.ga = SimpleGA.from_dict(checkpoint['ga'], store.history()) if checkpoint else self.config.new_ga()
+        self.elapsed_before = float(checkpoint.get('elapsed_s', 0.0)) if checkpoint else 0.0
+        self.started = clock()
+        self.generation_started = self.started
+        self.batch: npt.NDArray[np.uint8] | None = None
+        self.answers: dict[int, Any] = {}
+        saved_usage = (checkpoint or {}).get('usage', {})
+        # row usage of the genomes in the population, by genome bytes: the best table's file shows it
+        self.usage: dict[bytes, list[int]] = {bytes.fromhex(k): v for k, v in saved_usage.items()}
+        self._state: dict[str, Any] | None = None
+
+    @property
+    def done(self) -> bool:
+        """Whether every planned generation is complete."""
+        return self.ga.generation + 1 >= self.config.generations
+
+    @property
+    def next_generation(self) -> int:
+        """The generation being (or about to be) evaluated."""
+        return self.ga.generation + 1
+
+    def start_batch(self) -> list[int] | None:
+        """Ask the GA for the next generation if none is in flight; its genome indices to evaluate."""
+        if self.batch is not None:
+            return None
+        self.batch = self.ga.ask()
+        self.generation_started = self.clock()
+        return [int(i) for i in self.ga.missing]
+
+    def report(self, index: int, fitness: float, row_usage: list[int], answer: Any) -> CompletedGeneration | None:
+        """The fitness of genome ``index`` (``answer`` is kept for the record); completes the generation if last."""
+        self.answers[index] = (answer, row_usage)
+        record = self.ga.report(index, fitness)
+        return None if record is None else self._complete(record)
+
+    def _complete(self, record: GenerationRecord) -> CompletedGeneration:
+        now = self.clock()
+        finished, self.answers = self.answers, {}
+        assert self.batch is not None
+        rate = len(finished) / max(now - self.generation_started, 1e-9)
+        population_keys = {g.tobytes() for g in self.ga.population}
+        self.usage = {k: v for k, v in self.usage.items() if k in population_keys}
+        for index, (_, usage) in finished.items():
+            key = self.batch[index].tobytes()
+            if key in population_keys:
+                self.usage[key] = list(usage)
+        elapsed = self.elapsed_before + now - self.started
+        self._state = {'ga': self.ga.to_dict(include_history=False), 'elapsed_s': elapsed,
+                       'usage': {k.hex(): v for k, v in self.usage.items()}}
+        self.batch = None
+        best, best_fitness = self.ga.best()
+        return CompletedGeneration(record, {i: a for i, (a, _) in finished.items()}, rate, elapsed, best,
+                                   best_fitness)
+
+    def save(self, record: GenerationRecord) -> None:
+        """Checkpoint the generation just completed (call once its messages are flushed to the bag)."""
+        assert self._state is not None
+        self.store.save_checkpoint(self._state, record)
+
+    def write_outputs(self) -> None:
+        """Best table, rules, plot and history of the run so far (nothing before generation 0 is complete)."""
+        if self.ga.population is None:
+            return
+        best, _ = self.ga.best()
+        usage = self.usage.get(best.tobytes())
+        write_run_outputs(self.store.directory, self.config, self.ga, usage)
