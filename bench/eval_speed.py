@@ -159,9 +159,10 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
 
 def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
     """One episode at a time, one world per episode, per-finger calls and Python arithmetic."""
+    import tempfile
+
     from ebts_ga.core.tasks.finger_kinematics import inverse
     from ebts_sim.hand.world import hands_urdf
-    import tempfile
     p = params
     s = p.metres_per_px
     l1, l2 = p.link_lengths
@@ -182,7 +183,7 @@ def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
             pb.setGravity(0, 0, 0, physicsClientId=c)
             pb.setTimeStep(p.frame_seconds, physicsClientId=c)
             fingers = []
-            for (base, mount, tip, elbow), urdf in zip(layout, urdfs):
+            for (base, mount, tip, elbow), urdf in zip(layout, urdfs, strict=True):
                 body = pb.loadURDF(urdf, [0, 0, 0], useFixedBase=True, physicsClientId=c)
                 q = inverse(np.array(base), mount, l1, l2, np.array(tip), elbow)
                 for j in (0, 1):

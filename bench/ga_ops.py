@@ -18,7 +18,6 @@ import argparse
 import random
 import time
 
-import numpy as np
 from deap import base, creator, tools
 
 from bench_results import write_result
@@ -68,7 +67,7 @@ def deap_step(n: int):
         pop = state['population']
         elites = tools.selBest(pop, 2)
         parents = [toolbox.clone(p) for p in tools.selRoulette(pop, n)]
-        for a, b in zip(parents[0::2], parents[1::2]):
+        for a, b in zip(parents[0::2], parents[1::2], strict=True):
             tools.cxUniform(a, b, 0.5)
         for child in parents:
             tools.mutFlipBit(child, MUTATION)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Set up everything (scripts/setup.sh), then run the whole EBTS test suite.
+# Set up everything (scripts/setup.sh), then run the static checks
+# (scripts/lint.sh: ruff, mypy) and the whole EBTS test suite.
 # Extra arguments go to pytest (e.g. scripts/test.sh -k table -x).
 set -euo pipefail
 # shellcheck disable=SC1091
@@ -7,9 +8,15 @@ source "$(dirname "${BASH_SOURCE[0]}")/prepare.sh"
 # Shared-memory segments of Fast DDS processes that were killed would make
 # later participants try to use them; remove the stale ones (live ones stay).
 fastdds shm clean >/dev/null 2>&1 || true
+lint=0
+bash scripts/lint.sh || lint=$?
 rc=0
 python -m pytest "$@" || rc=$?
 if [ "$rc" -eq 5 ]; then
   echo "scripts/test.sh: pytest collected no tests: failing" >&2
+fi
+if [ "$rc" -eq 0 ] && [ "$lint" -ne 0 ]; then
+  echo "scripts/test.sh: the static checks failed (see above)" >&2
+  rc=$lint
 fi
 exit "$rc"

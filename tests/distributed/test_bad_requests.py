@@ -1,12 +1,11 @@
 """A worker answers malformed requests with error statuses, and keeps working."""
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
-from ebts_msgs.msg import EvaluationRequest, Fitness, Genome, RunInfo
 
+from ebts_msgs.msg import EvaluationRequest, Fitness, Genome, RunInfo
 from support.processes import wait_for
 from support.ros_probe import Probe
 from support.runs import start_worker

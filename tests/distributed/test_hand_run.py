@@ -3,9 +3,8 @@ from __future__ import annotations
 
 import json
 
-from support.runs import history, read_bag, reference_history, start_coordinator, wait_done
-
 from ebts_ga.core import HAND, load_table
+from support.runs import history, read_bag, reference_history, start_coordinator, wait_done
 
 
 def test_hand_run_over_ros_matches_the_in_process_run(procs, tmp_path):

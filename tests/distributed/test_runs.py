@@ -12,12 +12,18 @@ from mcap.reader import make_reader
 from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
 
-from support.processes import wait_for
-from support.runs import (checkpoint_generation, history, read_bag, reference_history, start_coordinator,
-                          start_worker, wait_done)
-from support.sockets import bound_sockets
-
 from ebts_ga.core import COLLECTIVE, load_table
+from support.processes import wait_for
+from support.runs import (
+    checkpoint_generation,
+    history,
+    read_bag,
+    reference_history,
+    start_coordinator,
+    start_worker,
+    wait_done,
+)
+from support.sockets import bound_sockets
 
 
 @pytest.fixture(scope='module')

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from ebts_ga.core import HAND, BehaviorTable
-from ebts_ga.core.tasks.hand import HandParams
-from ebts_sim.hand import HandEvaluator
 from ebts_ga.core.tasks.finger_kinematics import damped_least_squares, forward, inverse, jacobian
+from ebts_ga.core.tasks.hand import HandParams
 from ebts_sim.evaluators import make_evaluator
+from ebts_sim.hand import HandEvaluator
 
 STOP = np.zeros(256, dtype=np.uint8)
 

@@ -6,11 +6,11 @@ import time
 from collections import defaultdict
 
 import rclpy
-from ebts_msgs.msg import EvaluationRequest, EvaluationResult, RunInfo, WorkerStatus
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
 from ebts_ga.ros import interfaces as ifc
+from ebts_msgs.msg import EvaluationRequest, EvaluationResult, RunInfo, WorkerStatus
 
 
 class Probe:

@@ -12,9 +12,10 @@ import sys
 import time
 
 import rclpy
-from ebts_msgs.msg import Genome
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from ebts_msgs.msg import Genome
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 

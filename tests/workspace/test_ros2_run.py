@@ -19,7 +19,7 @@ def declared_executables(package: str) -> list[str]:
     names = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Dict):
-            for key, value in zip(node.keys, node.values):
+            for key, value in zip(node.keys, node.values, strict=True):
                 if isinstance(key, ast.Constant) and key.value == 'console_scripts':
                     names += [elt.value.split('=')[0].strip() for elt in value.elts]
     return names

@@ -4,8 +4,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ebts_ga.core.operators import (bit_flip_mutation, crossover, multi_point_crossover, one_point_crossover,
-                                    rank_best_first, roulette_select, uniform_crossover)
+from ebts_ga.core.operators import (
+    bit_flip_mutation,
+    crossover,
+    multi_point_crossover,
+    one_point_crossover,
+    rank_best_first,
+    roulette_select,
+    uniform_crossover,
+)
 
 
 def parents(seed, pairs=8, length=64):

@@ -1,4 +1,5 @@
 """The simple GA: the paper's procedure, bad fitness, determinism, resume, progress."""
+import itertools
 import json
 
 import numpy as np
@@ -142,7 +143,7 @@ def test_onemax_improves_to_near_optimum():
     ga = evolve(onemax, cfg, 150)
     assert ga.history[0].best < 45
     assert ga.history[-1].best >= 60
-    assert all(b.best >= a.best for a, b in zip(ga.history, ga.history[1:]))
+    assert all(b.best >= a.best for a, b in itertools.pairwise(ga.history))
 
 
 def test_deceptive_trap_improves_as_it_should():

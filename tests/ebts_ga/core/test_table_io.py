@@ -1,7 +1,6 @@
 """Table files: round trip, CSV/Markdown, and one clear error per malformed case."""
 import json
 import subprocess
-import sys
 
 import numpy as np
 import pytest

@@ -18,7 +18,7 @@ def fail(prog: str, message: object, status: int) -> int:
 
 
 def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
+    """Argparse type: an integer >= 1."""
     try:
         value = int(text)
     except ValueError:
@@ -29,7 +29,7 @@ def positive_int(text: str) -> int:
 
 
 def probability(text: str) -> float:
-    """argparse type: a probability in [0, 1]."""
+    """Argparse type: a probability in [0, 1]."""
     try:
         value = float(text)
     except ValueError:

@@ -59,17 +59,17 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
     """Checked parameter values (see PARAMETERS) -> (config of a new run or None to resume, options)."""
     v = dict(values)
     for name in ('heartbeat_timeout', 'request_timeout', 'worker_wait'):
-        if not float(v[name]) > 0: 
+        if not float(v[name]) > 0:
             raise SettingsError(f'{name} must be > 0, got {v[name]}')
     for name in ('max_batch', 'min_workers'):
-        if int(v[name]) < 1: 
+        if int(v[name]) < 1:
             raise SettingsError(f'{name} must be >= 1, got {v[name]}')
-    workers = int(v['workers']) 
+    workers = int(v['workers'])
     if workers < -1:
         raise SettingsError(f'workers must be -1 (one per core), 0 or a count, got {workers}')
     options = CoordinatorOptions(
         local_workers=(os.cpu_count() or 1) if workers < 0 else workers, output_dir=str(v['output_dir']),
-        resume=str(v['resume']), heartbeat_timeout=float(v['heartbeat_timeout']), 
+        resume=str(v['resume']), heartbeat_timeout=float(v['heartbeat_timeout']),
         request_timeout=float(v['request_timeout']), max_batch=int(v['max_batch']),
         min_workers=int(v['min_workers']), worker_wait=float(v['worker_wait']),
         progress=bool(v['progress']))

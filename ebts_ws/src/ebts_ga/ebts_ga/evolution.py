@@ -78,7 +78,7 @@ class Evolution:
     def _complete(self, record: GenerationRecord) -> CompletedGeneration:
         now = self.clock()
         finished, self.answers = self.answers, {}
-        assert self.batch is not None
+        assert self.batch is not None and self.ga.population is not None   # a generation was just completed
         rate = len(finished) / max(now - self.generation_started, 1e-9)
         population_keys = {g.tobytes() for g in self.ga.population}
         self.usage = {k: v for k, v in self.usage.items() if k in population_keys}

@@ -17,7 +17,7 @@ import secrets
 import socket
 from collections.abc import Mapping
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from typing import Any
 
 from . import __version__
@@ -145,7 +145,8 @@ def resolve_run_config(*, task: str = 'collective', agents: int = 2, generations
     ga = _ga_config({'genome_length': definition.spec.genome_length, 'population': int(population),
                      'elites': int(elites), 'crossover': str(crossover), 'crossover_rate': float(crossover_rate),
                      'crossover_points': int(crossover_points), 'mutation_rate': rate, 'seed': int(seed)})
-    stamp = datetime.now(timezone.utc).strftime('%Y%m%d-%H%M%S')
+    stamp = datetime.now(UTC).strftime('%Y%m%d-%H%M%S')
     run_id = _checked_run_id(run_id) if run_id else f'{task}-{agents}a-s{seed}-{stamp}-{secrets.token_hex(2)}'
-    return RunConfig(run_id=run_id, task=task, agents=int(agents), generations=generations or definition.paper_generations,
-                     ga=ga, task_params=params.to_dict(), created=stamp, host=socket.gethostname())
+    return RunConfig(run_id=run_id, task=task, agents=int(agents),
+                     generations=generations or definition.paper_generations, ga=ga,
+                     task_params=params.to_dict(), created=stamp, host=socket.gethostname())

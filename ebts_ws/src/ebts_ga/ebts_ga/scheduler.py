@@ -122,8 +122,11 @@ class Scheduler:
         return sorted(w.worker_id for w in self.workers.values() if w.alive and w.holds_run)
 
     def ready(self, required: set[str], min_workers: int, waited_long: bool) -> bool:
-        """Whether work can start: ``min_workers`` and every ``required`` worker hold the run
-        (once ``waited_long``: any one worker)."""
+        """Whether work can start.
+
+        It can once ``min_workers`` and every ``required`` worker hold the run,
+        or, once ``waited_long``, as soon as any one worker does.
+        """
         alive = set(self.alive_workers())
         enough = len(alive) >= min_workers and required <= alive
         return bool(alive) and (enough or waited_long)

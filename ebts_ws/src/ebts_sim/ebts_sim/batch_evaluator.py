@@ -18,11 +18,12 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ebts_ga.core import TableSpec, row_counts, row_indices, validate_genome
-from ebts_ga.core.tasks import Evaluation, ScoringParams, score_episode, total
+from ebts_ga.core.tasks import EpisodeOutcome, Evaluation, ScoringParams, score_episode, total
 
 
 @dataclass
@@ -31,7 +32,7 @@ class EpisodeTrace:
 
     genome_index: int
     episode: int
-    frames: list[dict[str, np.ndarray]] = field(default_factory=list)
+    frames: list[dict[str, Any]] = field(default_factory=list)
 
 
 @dataclass
@@ -74,29 +75,33 @@ class BatchEvaluator(ABC):
     def picture(self):
         """(draw function, View) to render this task's traces with ebts_sim.render."""
 
-    def _snapshot(self) -> list[dict[str, np.ndarray]]:
+    @abstractmethod
+    def close(self) -> None:
+        """Release the physics world."""
+
+    def _snapshot(self) -> list[dict[str, Any]]:
         """Per-arena state for traces (tasks override to add what they draw)."""
         return [{} for _ in range(self._active)]
 
     # -- the loop ---------------------------------------------------------------------
     _active = 0
 
-    def evaluate(self, genomes: np.ndarray | Sequence[Sequence[int]],
+    def evaluate(self, genomes: np.ndarray | Sequence[np.ndarray | Sequence[int]],
                  episodes: Sequence[int] | None = None, record: bool = False) -> BatchResult:
         """Evaluate each genome on ``episodes`` (default: all of them).
 
         Raises ValueError for a genome of the wrong length or with values other
         than 0/1, before anything is simulated.
         """
-        genomes = [validate_genome(g, self.spec.genome_length) for g in genomes]
+        checked = [validate_genome(g, self.spec.genome_length) for g in genomes]
         episodes = list(range(self.episodes_per_evaluation) if episodes is None else episodes)
         for e in episodes:
             if not 0 <= int(e) < self.episodes_per_evaluation:
                 raise ValueError(f'episode {e} is outside 0..{self.episodes_per_evaluation - 1}')
-        tables = np.stack([g.reshape(self.spec.rows, self.spec.m) for g in genomes]) if genomes else None
-        jobs = [(g, int(e)) for g in range(len(genomes)) for e in episodes]
-        outcomes: list[list] = [[] for _ in genomes]
-        usage = np.zeros((len(genomes), self.spec.rows), dtype=np.int64)
+        tables = np.stack([g.reshape(self.spec.rows, self.spec.m) for g in checked]) if checked else None
+        jobs = [(g, int(e)) for g in range(len(checked)) for e in episodes]
+        outcomes: list[list[EpisodeOutcome]] = [[] for _ in checked]
+        usage = np.zeros((len(checked), self.spec.rows), dtype=np.int64)
         traces: list[EpisodeTrace] = []
         for start in range(0, len(jobs), self.max_arenas):
             chunk = jobs[start:start + self.max_arenas]
@@ -115,7 +120,7 @@ class BatchEvaluator(ABC):
         sc = self.scoring
         if traces is not None:
             run_traces = [EpisodeTrace(int(g), e) for g, e in chunk]
-            for t, snap in zip(run_traces, self._snapshot()):
+            for t, snap in zip(run_traces, self._snapshot(), strict=True):
                 t.frames.append(snap)
         distance = self._goal_distance()
         execution_distance = distance
@@ -130,7 +135,7 @@ class BatchEvaluator(ABC):
             if frame == sc.execution_frames:
                 execution_distance = distance
             if traces is not None:
-                for t, snap in zip(run_traces, self._snapshot()):
+                for t, snap in zip(run_traces, self._snapshot(), strict=True):
                     t.frames.append(snap)
         for a, (g, e) in enumerate(chunk):
             delivery = int(entered[a]) if inside[a] else None

@@ -36,7 +36,7 @@ class LayeredWorld:
 
     @staticmethod
     def layer_z(arena: int) -> float:
-        """z of an arena's plane [m]."""
+        """Z of an arena's plane [m]."""
         return arena * LAYER_SPACING_M
 
     def place_object(self, arena: int, xy_m: tuple[float, float]) -> None:

@@ -9,6 +9,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from PIL import Image, ImageDraw
 
@@ -33,7 +34,7 @@ class View:
         """Image coordinates of a task point."""
         return (self.pixels / 2 + x * self.scale, self.pixels / 2 - y * self.scale)
 
-    def circle(self, draw: ImageDraw.ImageDraw, x: float, y: float, r: float, **style) -> None:
+    def circle(self, draw: ImageDraw.ImageDraw, x: float, y: float, r: float, **style: Any) -> None:
         """Draw a circle of task radius ``r`` at task point (x, y)."""
         cx, cy = self.xy(x, y)
         rr = r * self.scale
@@ -41,7 +42,7 @@ class View:
 
 
 AGENT_COLOURS = ('#1f77b4', '#2ca02c', '#9467bd', '#8c564b', '#e377c2', '#17becf', '#bcbd22', '#7f7f7f')
-GOAL_STYLE = {'fill': '#fff3a0', 'outline': '#c9a800', 'width': 2}
+GOAL_STYLE: dict[str, Any] = {'fill': '#fff3a0', 'outline': '#c9a800', 'width': 2}
 
 
 def draw_trails_and_object(draw: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View,

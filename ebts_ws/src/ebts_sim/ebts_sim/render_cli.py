@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> list[Path]:
     out = Path(args.output_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for trace, outcome in zip(result.traces, result.evaluations[0].episodes):
+    for trace, outcome in zip(result.traces, result.evaluations[0].episodes, strict=True):
         title = (f'{task}, {args.agents} agents, episode {trace.episode}: E1 {outcome.e1:.1f}, '
                  f'E2 {outcome.e2:.1f}, final distance {outcome.final_distance:.0f} px')
         stem = out / f'{name}_episode{trace.episode}'

@@ -7,9 +7,14 @@ randomness. Operators return new arrays and never change their inputs.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
+
+Genomes = npt.NDArray[np.uint8]
+Mask = npt.NDArray[np.bool_]
+Indices = npt.NDArray[np.intp]
 
 
-def usable_fitness(fitness: np.ndarray) -> np.ndarray:
+def usable_fitness(fitness: npt.ArrayLike) -> Mask:
     """Boolean mask of fitness values the GA can use: finite and >= 0.
 
     NaN, +-inf and negative values (a failed or broken evaluation) are
@@ -20,18 +25,18 @@ def usable_fitness(fitness: np.ndarray) -> np.ndarray:
     return np.isfinite(f) & (f >= 0)
 
 
-def ranking_key(fitness: np.ndarray) -> np.ndarray:
+def ranking_key(fitness: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Fitness with unusable values replaced by -inf, for sorting best first."""
     f = np.asarray(fitness, dtype=np.float64)
     return np.where(usable_fitness(f), f, -np.inf)
 
 
-def rank_best_first(fitness: np.ndarray) -> np.ndarray:
+def rank_best_first(fitness: npt.ArrayLike) -> Indices:
     """Indices sorting ``fitness`` best first; ties keep their original order."""
     return np.argsort(-ranking_key(fitness), kind='stable')
 
 
-def roulette_select(fitness: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+def roulette_select(fitness: npt.ArrayLike, count: int, rng: np.random.Generator) -> Indices:
     """Indices of ``count`` parents drawn with p_i = g_i / sum_k g_k (paper eq. 1).
 
     Unusable fitness weighs 0. When no individual has positive usable fitness
@@ -47,25 +52,24 @@ def roulette_select(fitness: np.ndarray, count: int, rng: np.random.Generator) -
         total = weights.sum()
     cumulative = np.cumsum(weights)
     spins = rng.random(count) * total
-    picks = np.searchsorted(cumulative, spins, side='right')
-    return np.minimum(picks, len(f) - 1)
+    picks: Indices = np.minimum(np.searchsorted(cumulative, spins, side='right'), len(f) - 1)
+    return picks
 
 
-def uniform_crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator,
-                      swap_probability: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+def uniform_crossover(a: Genomes, b: Genomes, rng: np.random.Generator,
+                      swap_probability: float = 0.5) -> tuple[Genomes, Genomes]:
     """Swap each locus of each pair (rows of ``a`` and ``b``) with ``swap_probability``."""
     mask = rng.random(a.shape) < swap_probability
     return np.where(mask, b, a), np.where(mask, a, b)
 
 
-def one_point_crossover(a: np.ndarray, b: np.ndarray,
-                        rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def one_point_crossover(a: Genomes, b: Genomes, rng: np.random.Generator) -> tuple[Genomes, Genomes]:
     """Swap everything from one random cut point (1..G-1) on, per pair."""
     return multi_point_crossover(a, b, rng, points=1)
 
 
-def multi_point_crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator,
-                          points: int = 2) -> tuple[np.ndarray, np.ndarray]:
+def multi_point_crossover(a: Genomes, b: Genomes, rng: np.random.Generator,
+                          points: int = 2) -> tuple[Genomes, Genomes]:
     """Cut each pair at ``points`` distinct random loci; swap every other segment."""
     pairs, length = a.shape
     if not 1 <= points < length:
@@ -77,17 +81,18 @@ def multi_point_crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator
     return np.where(crossed, b, a), np.where(crossed, a, b)
 
 
-def bit_flip_mutation(genomes: np.ndarray, rate: float, rng: np.random.Generator) -> np.ndarray:
+def bit_flip_mutation(genomes: Genomes, rate: float, rng: np.random.Generator) -> Genomes:
     """Flip each bit independently with probability ``rate``."""
     flips = rng.random(genomes.shape) < rate
-    return genomes ^ flips.astype(genomes.dtype)
+    flipped: Genomes = genomes ^ flips.astype(genomes.dtype)
+    return flipped
 
 
 CROSSOVERS = ('uniform', 'one_point', 'multi_point')
 
 
-def crossover(a: np.ndarray, b: np.ndarray, kind: str, rate: float, rng: np.random.Generator,
-              points: int = 2) -> tuple[np.ndarray, np.ndarray]:
+def crossover(a: Genomes, b: Genomes, kind: str, rate: float, rng: np.random.Generator,
+              points: int = 2) -> tuple[Genomes, Genomes]:
     """Cross each pair with probability ``rate`` by ``kind``; other pairs are copied."""
     if kind == 'uniform':
         c, d = uniform_crossover(a, b, rng)

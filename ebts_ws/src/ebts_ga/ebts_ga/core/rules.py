@@ -35,14 +35,14 @@ def readable_rules(table: BehaviorTable,
         sensor_symbols = [sensor_symbols]
     used = (np.ones(spec.rows, dtype=bool) if row_usage is None
             else np.asarray(row_usage) > 0)
-    dontcares = [_bits_of(r, spec.n) for r in np.flatnonzero(~used)]
+    dontcares = [_bits_of(int(r), spec.n) for r in np.flatnonzero(~used)]
     values = spec.actuators.field_values(table.rows)
     rules: dict[str, dict[str, str]] = {}
     for f in spec.actuators.fields:
         by_value = {}
         wanted = [1] if f.bits == 1 else range(2 ** f.bits)
         for v in wanted:
-            minterms = [_bits_of(r, spec.n) for r in np.flatnonzero(used & (values[f.name] == v))]
+            minterms = [_bits_of(int(r), spec.n) for r in np.flatnonzero(used & (values[f.name] == v))]
             if not minterms:
                 continue
             by_value[f.label(v)] = str(SOPform(sensor_symbols, minterms, dontcares))

@@ -34,12 +34,16 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .genome import genomes_from_strings, genomes_to_strings
 from .operators import CROSSOVERS, bit_flip_mutation, crossover, rank_best_first, roulette_select, usable_fitness
 from .search_space import SearchSpace
 
 STATE_VERSION = 1
+
+Genomes = npt.NDArray[np.uint8]
+Floats = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -106,6 +110,15 @@ def _float_in(x: float | str) -> float:
     return float(x)
 
 
+@dataclass
+class _Batch:
+    """The genomes handed out by ``ask`` and the fitness reported for them so far."""
+
+    genomes: Genomes
+    fitness: Floats
+    known: npt.NDArray[np.bool_]
+
+
 class SimpleGA:
     """The simple GA with explicit state; see the module docstring for the procedure."""
 
@@ -113,80 +126,86 @@ class SimpleGA:
         self.config = config
         self.rng = np.random.Generator(np.random.PCG64(config.seed))
         self.generation = -1            # last completed generation (-1: none yet)
-        self.population: np.ndarray | None = None   # (N, G), best first
-        self.fitness: np.ndarray | None = None      # (N,), as reported
+        self.population: Genomes | None = None   # (N, G), best first
+        self.fitness: Floats | None = None       # (N,), as reported
         self.evaluations = 0
         self.history: list[GenerationRecord] = []
-        self._pending: np.ndarray | None = None
-        self._pending_fitness: np.ndarray | None = None
-        self._pending_known: np.ndarray | None = None
+        self._batch: _Batch | None = None
 
     # -- ask / tell ------------------------------------------------------------
-    def ask(self) -> np.ndarray:
+    def ask(self) -> Genomes:
         """The genomes of the next generation to evaluate, (N, G) uint8.
 
         Asking again before the batch is complete returns the same batch.
         """
-        if self._pending is None:
+        if self._batch is None:
             cfg = self.config
             if self.population is None:
                 batch = self.rng.integers(0, 2, (cfg.population, cfg.genome_length), dtype=np.uint8)
             else:
                 batch = self._breed()
-            self._pending = batch
-            self._pending_fitness = np.full(len(batch), np.nan)
-            self._pending_known = np.zeros(len(batch), dtype=bool)
-        return self._pending.copy()
+            self._batch = _Batch(batch, np.full(len(batch), np.nan), np.zeros(len(batch), dtype=bool))
+        return self._batch.genomes.copy()
 
     @property
-    def missing(self) -> np.ndarray:
+    def missing(self) -> npt.NDArray[np.intp]:
         """Indices of the asked genomes whose fitness has not been reported."""
-        if self._pending_known is None:
-            return np.zeros(0, dtype=np.int64)
-        return np.flatnonzero(~self._pending_known)
+        if self._batch is None:
+            return np.zeros(0, dtype=np.intp)
+        return np.flatnonzero(~self._batch.known)
+
+    def _asked(self) -> _Batch:
+        if self._batch is None:
+            raise RuntimeError('nothing was asked')
+        return self._batch
 
     def report(self, index: int, fitness: float) -> GenerationRecord | None:
         """Fitness of asked genome ``index``; completes the generation when it is the last.
 
         A second report for the same index is ignored (the first one counts).
         """
-        if self._pending is None:
-            raise RuntimeError('nothing was asked')
-        if not 0 <= index < len(self._pending):
-            raise IndexError(f'index {index} is outside the batch of {len(self._pending)}')
-        if not self._pending_known[index]:
-            self._pending_fitness[index] = float(fitness)
-            self._pending_known[index] = True
-        if self._pending_known.all():
+        batch = self._asked()
+        if not 0 <= index < len(batch.genomes):
+            raise IndexError(f'index {index} is outside the batch of {len(batch.genomes)}')
+        if not batch.known[index]:
+            batch.fitness[index] = float(fitness)
+            batch.known[index] = True
+        if batch.known.all():
             return self._complete()
         return None
 
-    def tell(self, fitness: np.ndarray) -> GenerationRecord:
+    def tell(self, fitness: npt.ArrayLike) -> GenerationRecord:
         """Fitness of the whole asked batch, in ``ask`` order; completes the generation."""
-        fitness = np.asarray(fitness, dtype=np.float64)
-        if self._pending is None:
-            raise RuntimeError('nothing was asked')
-        if fitness.shape != (len(self._pending),):
-            raise ValueError(f'expected {len(self._pending)} fitness values, got shape {fitness.shape}')
-        self._pending_fitness = fitness.copy()
-        self._pending_known[:] = True
+        values = np.asarray(fitness, dtype=np.float64)
+        batch = self._asked()
+        if values.shape != (len(batch.genomes),):
+            raise ValueError(f'expected {len(batch.genomes)} fitness values, got shape {values.shape}')
+        batch.fitness = values.copy()
+        batch.known[:] = True
         return self._complete()
 
     # -- internals -------------------------------------------------------------
-    def _breed(self) -> np.ndarray:
+    def _current(self) -> tuple[Genomes, Floats]:
+        if self.population is None or self.fitness is None:
+            raise RuntimeError('no generation has been completed')
+        return self.population, self.fitness
+
+    def _breed(self) -> Genomes:
         cfg = self.config
+        population, fitness = self._current()
         pairs = (cfg.population + 1) // 2
-        parents = roulette_select(self.fitness, 2 * pairs, self.rng)
-        a, b = self.population[parents[0::2]], self.population[parents[1::2]]
+        parents = roulette_select(fitness, 2 * pairs, self.rng)
+        a, b = population[parents[0::2]], population[parents[1::2]]
         c, d = crossover(a, b, cfg.crossover, cfg.crossover_rate, self.rng, cfg.crossover_points)
         children = np.stack([c, d], axis=1).reshape(2 * pairs, cfg.genome_length)[:cfg.population]
         return bit_flip_mutation(children, cfg.mutation_rate, self.rng)
 
     def _complete(self) -> GenerationRecord:
         cfg = self.config
-        children, child_fitness = self._pending, self._pending_fitness
+        batch = self._asked()
+        children, child_fitness = batch.genomes, batch.fitness
         self.evaluations += len(children)
-        if self.population is None:
+        if self.population is None or self.fitness is None:
             pool, pool_fitness = children, child_fitness
         else:
             elite = [i for i in range(cfg.population) if usable_fitness(self.fitness[i])][:cfg.elites]
@@ -195,14 +214,15 @@ class SimpleGA:
         order = rank_best_first(pool_fitness)[:cfg.population]
         self.population, self.fitness = pool[order], pool_fitness[order]
         self.generation += 1
-        self._pending = self._pending_fitness = self._pending_known = None
+        self._batch = None
         record = self._record()
         self.history.append(record)
         return record
 
     def _record(self) -> GenerationRecord:
-        ok = usable_fitness(self.fitness)
-        f = self.fitness[ok]
+        _, fitness = self._current()
+        ok = usable_fitness(fitness)
+        f = fitness[ok]
         if f.size:
             stats = (float(f.max()), float(f.mean()), float(f.min()), float(f.std()))
         else:
@@ -210,11 +230,10 @@ class SimpleGA:
         return GenerationRecord(self.generation, *stats, self.evaluations, int((~ok).sum()))
 
     # -- results ---------------------------------------------------------------
-    def best(self) -> tuple[np.ndarray, float]:
+    def best(self) -> tuple[Genomes, float]:
         """The best genome found so far and its fitness."""
-        if self.population is None:
-            raise RuntimeError('no generation has been completed')
-        return self.population[0].copy(), float(self.fitness[0])
+        population, fitness = self._current()
+        return population[0].copy(), float(fitness[0])
 
     def search_space(self) -> SearchSpace:
         """2^G possible tables versus the evaluations (trials) spent so far."""
@@ -222,13 +241,16 @@ class SimpleGA:
 
     # -- state -----------------------------------------------------------------
     def to_dict(self, include_history: bool = True) -> dict[str, Any]:
-        """The whole state as plain JSON-able data (``include_history=False``: all but the history,
-        which a caller that stores it elsewhere, one generation at a time, passes back to ``from_dict``)."""
+        """The whole state as plain JSON-able data.
+
+        ``include_history=False`` leaves out the history, which a caller that
+        stores it elsewhere, one generation at a time, passes back to ``from_dict``.
+        """
         pending = None
-        if self._pending is not None:
-            pending = {'genomes': genomes_to_strings(self._pending),
-                       'fitness': [_float_out(x) for x in self._pending_fitness],
-                       'known': [bool(k) for k in self._pending_known]}
+        if self._batch is not None:
+            pending = {'genomes': genomes_to_strings(self._batch.genomes),
+                       'fitness': [_float_out(x) for x in self._batch.fitness],
+                       'known': [bool(k) for k in self._batch.known]}
         return {
             'state_version': STATE_VERSION,
             'config': self.config.to_dict(),
@@ -254,9 +276,9 @@ class SimpleGA:
             ga.fitness = np.array([_float_in(x) for x in data['fitness']])
         ga.rng.bit_generator.state = data['rng']
         if data['pending'] is not None:
-            ga._pending = genomes_from_strings(data['pending']['genomes'])
-            ga._pending_fitness = np.array([_float_in(x) for x in data['pending']['fitness']])
-            ga._pending_known = np.array(data['pending']['known'], dtype=bool)
+            ga._batch = _Batch(genomes_from_strings(data['pending']['genomes']),
+                               np.array([_float_in(x) for x in data['pending']['fitness']]),
+                               np.array(data['pending']['known'], dtype=bool))
         if data['history'] is not None:
             ga.history = [GenerationRecord(**r) for r in data['history']]
         else:
@@ -267,7 +289,7 @@ class SimpleGA:
         return ga
 
 
-def evolve(fitness_fn: Callable[[np.ndarray], np.ndarray], config: GAConfig, generations: int,
+def evolve(fitness_fn: Callable[[Genomes], npt.ArrayLike], config: GAConfig, generations: int,
            on_generation: Callable[[SimpleGA, GenerationRecord], None] | None = None) -> SimpleGA:
     """Run ``generations`` generations in-process (generation 0 included).
 

@@ -34,7 +34,8 @@ def row_counts(rows: npt.ArrayLike, n_rows: int) -> npt.NDArray[np.int64]:
 def row_usage(sensor_bits: npt.ArrayLike, n: int) -> npt.NDArray[np.int64]:
     """How often each of the 2^n rows was selected by the visited sensor states (..., n)."""
     rows = row_indices(np.asarray(sensor_bits).reshape(-1, n))
-    return row_counts(rows[None, :], 1 << n)[0]
+    usage: npt.NDArray[np.int64] = row_counts(rows[None, :], 1 << n)[0]
+    return usage
 
 
 class BehaviorTable:
@@ -69,11 +70,13 @@ class BehaviorTable:
 
     def lookup(self, sensor_bits: npt.ArrayLike) -> npt.NDArray[np.uint8]:
         """Actuator bits (..., m) for sensor-bit vectors (..., n): the hot path, vectorised."""
-        return self.rows[row_indices(sensor_bits)]
+        found: npt.NDArray[np.uint8] = self.rows[row_indices(sensor_bits)]
+        return found
 
     def lookup_rows(self, rows: npt.ArrayLike) -> npt.NDArray[np.uint8]:
         """Actuator bits for precomputed row indices."""
-        return self.rows[rows]
+        found: npt.NDArray[np.uint8] = self.rows[np.asarray(rows, dtype=np.intp)]
+        return found
 
     def lookup_one(self, sensor_bits: Sequence[int | bool]) -> tuple[int, npt.NDArray[np.uint8]]:
         """(row index, actuator bits) for one agent's sensor bits, checked."""

@@ -72,7 +72,7 @@ class TableRecord:
         return doc
 
 
-def save_table(path: str | os.PathLike, record: TableRecord) -> Path:
+def save_table(path: str | os.PathLike[str], record: TableRecord) -> Path:
     """Write ``record`` as JSON (atomically and durably: a reader never sees half a file)."""
     return write_atomic(path, json.dumps(record.to_dict(), indent=2) + '\n', durable=True)
 
@@ -149,7 +149,7 @@ def table_from_dict(doc: Any, source: str = '<table>',
     return TableRecord(table, None if fitness is None else float(fitness), provenance, usage)
 
 
-def load_table(path: str | os.PathLike, expect: TableSpec | None = None) -> TableRecord:
+def load_table(path: str | os.PathLike[str], expect: TableSpec | None = None) -> TableRecord:
     """Load and validate a JSON table file; ``expect`` also checks it fits that spec."""
     source = str(path)
     try:
@@ -159,7 +159,8 @@ def load_table(path: str | os.PathLike, expect: TableSpec | None = None) -> Tabl
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        what = 'empty file' if not text.strip() else f'not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno}; truncated?)'
+        what = ('empty file' if not text.strip() else
+                f'not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno}; truncated?)')
         raise _fail(source, what) from None
     return table_from_dict(doc, source, expect)
 

@@ -21,20 +21,28 @@ import threading
 import time
 
 from builtin_interfaces.msg import Time
-from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
-from ebts_msgs.msg import (EvaluationRequest, EvaluationResult, Fitness, GenerationStats, Individual, RunInfo,
-                           WorkerEvent, WorkerStatus)
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from tqdm import tqdm
+
+from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
+from ebts_msgs.msg import (
+    EvaluationRequest,
+    EvaluationResult,
+    Fitness,
+    GenerationStats,
+    Individual,
+    RunInfo,
+    WorkerEvent,
+    WorkerStatus,
+)
 
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
 from ..evolution import CompletedGeneration, Evolution
 from ..local_workers import LocalWorkerError, LocalWorkers, worker_executable
 from ..recording.bag_writer import BagWriter, QosInfo
 from ..ros import interfaces as ifc
-from ..ros.convert import (individual_msg, request_msg, run_info_msg, stats_msg, table_msg,
-                           worker_event_msg)
+from ..ros.convert import individual_msg, request_msg, run_info_msg, stats_msg, table_msg, worker_event_msg
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..run_config import SettingsError

@@ -22,14 +22,15 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
 from ..core.atomic_write import write_atomic
-
 from .msgdefs import message_definition, type_hash
 
+_Dumper: type[yaml.SafeDumper] = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)   # libyaml when available: fast
 
-class _NoAliasDumper(getattr(yaml, 'CSafeDumper', yaml.SafeDumper)):  # libyaml when available: fast
+
+class _NoAliasDumper(_Dumper):  # type: ignore[valid-type, misc]
     """Plain YAML without anchors/aliases (every QoS entry written out), as rosbag2 writes it."""
 
-    def ignore_aliases(self, data):
+    def ignore_aliases(self, data: Any) -> bool:
         return True
 
 
@@ -191,7 +192,10 @@ class BagWriter:
         }
 
     def write_metadata(self) -> None:
-        """Atomically (re)write metadata.yaml; not fsynced: it is rewritten after every flush of the (fsynced) MCAP file."""
+        """Atomically (re)write metadata.yaml.
+
+        Not fsynced: it is rewritten after every flush of the (fsynced) MCAP file.
+        """
         write_atomic(self.directory / 'metadata.yaml', _dump({'rosbag2_bagfile_information': self._info()}),
                      durable=False)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import re
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
@@ -33,7 +33,7 @@ def _share(package: str) -> Path:
     return Path(get_package_share_directory(package)) / 'msg'
 
 
-@lru_cache(maxsize=None)
+@cache
 def msg_text(type_name: str) -> str:
     """The .msg file of a type, as installed."""
     package, name = split_type(type_name)
@@ -60,7 +60,7 @@ def field_types(text: str, package: str) -> list[str]:
     return found
 
 
-@lru_cache(maxsize=None)
+@cache
 def message_definition(type_name: str) -> str:
     """The concatenated definition of ``type_name`` and its dependencies."""
     package, name = split_type(type_name)
@@ -81,7 +81,7 @@ def message_definition(type_name: str) -> str:
     return '\n'.join(parts) + '\n'
 
 
-@lru_cache(maxsize=None)
+@cache
 def type_hash(type_name: str) -> str:
     """The RIHS01 type description hash rosidl generated for a type ('' if unknown)."""
     package, name = split_type(type_name)

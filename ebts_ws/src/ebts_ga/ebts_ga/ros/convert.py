@@ -14,9 +14,20 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from builtin_interfaces.msg import Time
+
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
-from ebts_msgs.msg import (EpisodeResult, EvaluationRequest, EvaluationResult, Fitness, GenerationStats, Genome,
-                           Individual, RunInfo, WorkerEvent, WorkerStatus)
+from ebts_msgs.msg import (
+    EpisodeResult,
+    EvaluationRequest,
+    EvaluationResult,
+    Fitness,
+    GenerationStats,
+    Genome,
+    Individual,
+    RunInfo,
+    WorkerEvent,
+    WorkerStatus,
+)
 
 from ..core import GenerationRecord, TableSpec
 from ..core.tasks import EpisodeOutcome

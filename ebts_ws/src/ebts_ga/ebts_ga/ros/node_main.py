@@ -9,7 +9,6 @@ from __future__ import annotations
 import signal
 import sys
 import threading
-
 from collections.abc import Callable
 
 import rclpy

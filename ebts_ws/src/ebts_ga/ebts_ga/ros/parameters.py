@@ -7,6 +7,8 @@ error naming the parameter instead of a traceback.
 """
 from __future__ import annotations
 
+from typing import Any
+
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
@@ -33,7 +35,7 @@ def _checked(name: str, value, default):
     raise ParameterError(f'parameter {name} must be a {type(default).__name__}, got {value!r}')
 
 
-def declare_and_read(node: Node, specs: dict[str, tuple[object, str]]) -> dict[str, object]:
+def declare_and_read(node: Node, specs: dict[str, tuple[object, str]]) -> dict[str, Any]:
     """Declare ``{name: (default, description)}`` on ``node`` and return the checked values."""
     for name, (default, text) in specs.items():
         node.declare_parameter(name, default, ParameterDescriptor(description=text, dynamic_typing=True))

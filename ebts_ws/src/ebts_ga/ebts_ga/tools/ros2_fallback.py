@@ -25,15 +25,15 @@ from collections.abc import Sequence
 from ament_index_python.packages import get_packages_with_prefixes
 
 
-class PackageNotFound(Exception):
+class PackageNotFoundError(Exception):
     """No package of that name is registered in the ament index."""
 
 
 def package_prefix(package: str) -> str:
-    """Return the install prefix of ``package`` or raise PackageNotFound."""
+    """Return the install prefix of ``package`` or raise PackageNotFoundError."""
     prefixes = get_packages_with_prefixes()
     if package not in prefixes:
-        raise PackageNotFound(package)
+        raise PackageNotFoundError(package)
     return prefixes[package]
 
 
@@ -54,7 +54,7 @@ def _run(args: argparse.Namespace) -> int | str:
     try:
         matches = [p for p in executable_paths(args.package_name)
                    if os.path.basename(p) == args.executable_name]
-    except PackageNotFound:
+    except PackageNotFoundError:
         return f"Package '{args.package_name}' not found"
     if not matches:
         return 'No executable found'
@@ -84,7 +84,7 @@ def _pkg(args: argparse.Namespace) -> int | str:
         for name in names:
             for path in executable_paths(name):
                 print(name, os.path.basename(path))
-    except PackageNotFound as exc:
+    except PackageNotFoundError as exc:
         return f"Package not found: {exc}"
     return 0
 

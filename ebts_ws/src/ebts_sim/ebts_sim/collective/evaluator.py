@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from itertools import chain
+from typing import Any
 
 import numpy as np
 import pybullet as pb
@@ -54,8 +55,8 @@ class CollectiveEvaluator(BatchEvaluator):
         self._photo_cos = math.cos(math.radians(p.photo_half_width_deg))
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
-        self.last_ir_range = np.zeros(0)     # raw IR: free distance beyond the rim [px] (ir_range = nothing)
-        self.last_photo_distance = np.zeros(0)  # raw photo: nearest source in the cone [px] (inf = none)
+        self.last_ir_range: np.ndarray = np.zeros(0)  # raw IR: free distance beyond the rim [px] (ir_range = none)
+        self.last_photo_distance: np.ndarray = np.zeros(0)  # raw photo: nearest source in the cone [px] (inf = none)
 
     # -- BatchEvaluator ---------------------------------------------------------------------
     # Positions are complex numbers x + iy [px] and directions unit complex
@@ -66,9 +67,9 @@ class CollectiveEvaluator(BatchEvaluator):
         a = len(episodes)
         w.ensure_arenas(a)
         starts = np.array(p.start_poses(self.agents))            # (k, 3)
-        self._pos = np.repeat((starts[:, 0] + 1j * starts[:, 1])[None, :], a, axis=0)
-        self._heading = np.repeat(starts[None, :, 2], a, axis=0).copy()
-        self._obj = np.zeros(a, dtype=np.complex128)
+        self._pos: np.ndarray = np.repeat((starts[:, 0] + 1j * starts[:, 1])[None, :], a, axis=0)
+        self._heading: np.ndarray = np.repeat(starts[None, :, 2], a, axis=0).copy()
+        self._obj: np.ndarray = np.zeros(a, dtype=np.complex128)
         self._goal = np.array([complex(*p.goal(e)) for e in episodes])
         for arena in range(a):
             w.reset_arena(arena, starts[:, :2], (0.0, 0.0))
@@ -124,7 +125,7 @@ class CollectiveEvaluator(BatchEvaluator):
                     * np.exp(1j * (self._heading + 0.5 * turn))).ravel()
         c = self.world.client
         reset_velocity = pb.resetBaseVelocity
-        for body, x, y in zip(self._robot_ids, velocity.real.tolist(), velocity.imag.tolist()):
+        for body, x, y in zip(self._robot_ids, velocity.real.tolist(), velocity.imag.tolist(), strict=True):
             reset_velocity(body, (x, y, 0.0), ZERO3, c)
         pb.stepSimulation(c)
         self._heading = self._heading + turn
@@ -139,8 +140,8 @@ class CollectiveEvaluator(BatchEvaluator):
     def _goal_distance(self) -> np.ndarray:
         return np.abs(self._obj - self._goal)
 
-    def _snapshot(self) -> list[dict[str, np.ndarray]]:
-        def xy(z):
+    def _snapshot(self) -> list[dict[str, Any]]:
+        def xy(z: np.ndarray) -> np.ndarray:
             return np.stack([np.real(z), np.imag(z)], axis=-1)
         return [{'robots': xy(self._pos[i]), 'heading': self._heading[i].copy(),
                  'object': xy(self._obj[i]), 'goal': xy(self._goal[i]),

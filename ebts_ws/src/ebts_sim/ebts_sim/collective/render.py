@@ -5,10 +5,10 @@ import math
 
 from PIL import ImageDraw
 
-from ..batch_evaluator import EpisodeTrace
-from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
 from ebts_ga.core.tasks.collective import CollectiveParams
 
+from ..batch_evaluator import EpisodeTrace
+from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
 
 
 def view_for(params: CollectiveParams, pixels: int = 360) -> View:
@@ -21,15 +21,16 @@ def collective_drawer(params: CollectiveParams):
     def draw(d: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View) -> None:
         p = params
         h = p.field_half_size
-        d.rectangle([*view.xy(-h, h), *view.xy(h, -h)], outline='#444444', width=max(2, int(p.wall_thickness * view.scale)))
+        d.rectangle([*view.xy(-h, h), *view.xy(h, -h)], outline='#444444',
+                    width=max(2, int(p.wall_thickness * view.scale)))
         for e in range(p.goal_count):
             gx, gy = p.goal(e)
             view.circle(d, gx, gy, p.goal_radius, outline='#dddddd')
         snap = trace.frames[frame]
-        view.circle(d, *snap['goal'], p.goal_radius, **GOAL_STYLE)
+        view.circle(d, snap['goal'][0], snap['goal'][1], p.goal_radius, **GOAL_STYLE)
         draw_trails_and_object(d, trace, frame, view, 'robots', p.object_radius)
         ir = trace.frames[min(frame + 1, len(trace.frames) - 1)].get('ir_range')
-        for k, ((x, y), heading) in enumerate(zip(snap['robots'], snap['heading'])):
+        for k, ((x, y), heading) in enumerate(zip(snap['robots'], snap['heading'], strict=True)):
             for j, angle in enumerate(p.ir_angles_deg):
                 a = heading + math.radians(angle)
                 reach = p.ir_range if ir is None else float(ir[k][j])

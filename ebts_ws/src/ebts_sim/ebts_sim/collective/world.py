@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pybullet as pb
 
-from ..layered_world import IDENTITY, ZERO3, LayeredWorld
 from ebts_ga.core.tasks.collective import CollectiveParams
+
+from ..layered_world import IDENTITY, ZERO3, LayeredWorld
 
 WALL_HALF_HEIGHT_M = 0.5
 
@@ -73,7 +74,7 @@ class ArenaWorld(LayeredWorld):
     def reset_arena(self, arena: int, robot_xy: np.ndarray, object_xy: tuple[float, float]) -> None:
         """Put an arena's robots and object at these positions [px], at rest."""
         c, s, z = self.client, self.scale, self.layer_z(arena)
-        for body, (x, y) in zip(self.robots[arena], robot_xy):
+        for body, (x, y) in zip(self.robots[arena], robot_xy, strict=True):
             pb.resetBasePositionAndOrientation(int(body), [x * s, y * s, z], IDENTITY, physicsClientId=c)
             pb.resetBaseVelocity(int(body), ZERO3, ZERO3, physicsClientId=c)
         self.place_object(arena, (object_xy[0] * s, object_xy[1] * s))

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pybullet as pb
@@ -57,7 +58,7 @@ class HandEvaluator(BatchEvaluator):
         self._element_angles = np.radians(np.array(p.element_angles_deg))
         self._half_width = math.radians(p.element_half_width_deg)
         self._thresholds = np.array(p.force_thresholds)
-        self.last_forces = np.zeros(0)   # raw: summed normal force per element (A, k, 3) [N]
+        self.last_forces: np.ndarray = np.zeros(0)   # raw: summed normal force per element (A, k, 3) [N]
 
     # -- BatchEvaluator ------------------------------------------------------------------------
     def _begin(self, episodes: Sequence[int]) -> None:
@@ -81,7 +82,6 @@ class HandEvaluator(BatchEvaluator):
         return forward(self._bases, self._mounts, self._l1, self._l2, self._q)
 
     def _sense(self) -> np.ndarray:
-        p = self.params
         a, k = len(self._object_ids), self.agents
         c = self.world.client
         hits = []       # (finger slot, normal x, normal y, force)
@@ -117,7 +117,7 @@ class HandEvaluator(BatchEvaluator):
         c = self.world.client
         motors = pb.setJointMotorControlArray
         joints, mode, force = self.world.joints, pb.VELOCITY_CONTROL, [p.joint_max_force] * (2 * k)
-        for body, rate in zip(self._hand_ids, rates):
+        for body, rate in zip(self._hand_ids, rates, strict=True):
             motors(body, joints, mode, targetVelocities=rate, forces=force, physicsClientId=c)
         pb.stepSimulation(c)
         states = pb.getJointStates
@@ -125,7 +125,7 @@ class HandEvaluator(BatchEvaluator):
         outside = (q < self.q_low) | (q > self.q_high)
         if outside.any():
             q = np.clip(q, self.q_low, self.q_high)
-            for arena, finger, joint in zip(*np.nonzero(outside)):
+            for arena, finger, joint in zip(*np.nonzero(outside), strict=True):
                 pb.resetJointState(self._hand_ids[arena], joints[2 * finger + joint],
                                    float(q[arena, finger, joint]), 0.0, physicsClientId=c)
         self._q = q
@@ -136,7 +136,7 @@ class HandEvaluator(BatchEvaluator):
     def _goal_distance(self) -> np.ndarray:
         return np.hypot(self._obj[:, 0], self._obj[:, 1])
 
-    def _snapshot(self) -> list[dict[str, np.ndarray]]:
+    def _snapshot(self) -> list[dict[str, Any]]:
         elbows, tips = self._tips()
         distal = self._mounts[None, :] + self._q[..., 0] + self._q[..., 1]
         forces = self.last_forces if len(self.last_forces) else np.zeros((len(self._obj), self.agents, 3))

@@ -5,9 +5,10 @@ import math
 
 from PIL import ImageDraw
 
+from ebts_ga.core.tasks.hand import HandParams
+
 from ..batch_evaluator import EpisodeTrace
 from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
-from ebts_ga.core.tasks.hand import HandParams
 
 GRADE_COLOURS = ('#ffffff', '#ffe066', '#ff9f1c', '#e63946')   # none, light, medium, strong
 
@@ -28,12 +29,12 @@ def hand_drawer(params: HandParams):
         snap = trace.frames[frame]
         draw_trails_and_object(d, trace, frame, view, 'tips', p.object_radius)
         for k, (base, elbow, tip, distal) in enumerate(zip(snap['bases'], snap['elbows'], snap['tips'],
-                                                           snap['distal'])):
+                                                           snap['distal'], strict=True)):
             colour = AGENT_COLOURS[k % 8]
             d.line([view.xy(*base), view.xy(*elbow), view.xy(*tip)], fill=colour, width=5)
-            view.circle(d, *base, 8, fill='#444444')
-            view.circle(d, *elbow, 5, fill=colour)
-            view.circle(d, *tip, p.fingertip_radius, fill=colour, outline='black')
+            view.circle(d, base[0], base[1], 8, fill='#444444')
+            view.circle(d, elbow[0], elbow[1], 5, fill=colour)
+            view.circle(d, tip[0], tip[1], p.fingertip_radius, fill=colour, outline='black')
             for j, angle in enumerate(p.element_angles_deg):
                 a = distal + math.radians(angle)
                 ex = tip[0] + p.fingertip_radius * math.cos(a)

@@ -121,7 +121,7 @@ class HandWorld(LayeredWorld):
         """Fingers at their start pose and at rest, the object at ``object_xy`` [px]."""
         c, s = self.client, self.params.metres_per_px
         body = int(self.hands[arena])
-        for joint, q in zip(self.joints, self.start_q.ravel()):
+        for joint, q in zip(self.joints, self.start_q.ravel(), strict=True):
             pb.resetJointState(body, joint, float(q), 0.0, physicsClientId=c)
         pb.setJointMotorControlArray(body, self.joints, pb.VELOCITY_CONTROL,
                                      targetVelocities=[0.0] * len(self.joints),

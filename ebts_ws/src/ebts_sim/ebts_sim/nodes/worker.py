@@ -27,15 +27,14 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ebts_ga.ros import interfaces as ifc
-from ebts_ga.ros.convert import (bits_from_msg, episode_msgs, result_msg, unanswered_fitness_msg,
-                                 worker_status_msg)
+from ebts_ga.ros.convert import bits_from_msg, episode_msgs, result_msg, unanswered_fitness_msg, worker_status_msg
 from ebts_ga.ros.node_main import node_main
 from ebts_ga.ros.parameters import declare_and_read, usage_text
+from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
 
 from ..batch_evaluator import BatchEvaluator
 from ..evaluators import available_tasks, make_evaluator
@@ -133,10 +132,11 @@ class Worker(Node):
     def _heartbeat(self) -> None:
         state = WorkerStatus.STATE_STOPPING if self._stop.is_set() else (
             WorkerStatus.STATE_BUSY if self.busy else WorkerStatus.STATE_IDLE)
+        runs = [run for run, setup in self.runs.items() if setup.evaluator is not None]
         self.pub_status.publish(worker_status_msg(
             stamp=self.get_clock().now().to_msg(), worker_id=self.worker_id, hostname=self.hostname,
-            pid=os.getpid(), tasks=self.tasks, runs=[run for run, setup in self.runs.items() if setup.evaluator is not None],
-            state=state, queued=len(self.jobs), evaluated=self.evaluated))
+            pid=os.getpid(), tasks=self.tasks, runs=runs, state=state, queued=len(self.jobs),
+            evaluated=self.evaluated))
 
     # -- evaluation ---------------------------------------------------------------------
     def work_one(self) -> bool:
@@ -177,11 +177,12 @@ class Worker(Node):
                 continue
             valid.append((f, bits.astype(np.uint8)))
         if valid:
+            assert setup is not None and setup.evaluator is not None   # genomes are valid only then
             try:
                 for start in range(0, len(valid), self.slice):
                     part = valid[start:start + self.slice]
                     batch = setup.evaluator.evaluate([bits for _, bits in part])
-                    for (f, _), evaluation, usage in zip(part, batch.evaluations, batch.row_usage):
+                    for (f, _), evaluation, usage in zip(part, batch.evaluations, batch.row_usage, strict=True):
                         f.status = Fitness.STATUS_OK
                         f.fitness = float(evaluation.fitness)
                         f.episodes = episode_msgs(evaluation.episodes)

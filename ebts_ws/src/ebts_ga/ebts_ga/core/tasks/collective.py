@@ -98,8 +98,11 @@ class CollectiveParams(TaskParams):
         return (self.goal_ring_radius * math.cos(angle), self.goal_ring_radius * math.sin(angle))
 
     def start_poses(self, agents: int) -> list[tuple[float, float, float]]:
-        """(x, y, heading) of each agent: No.1 top-left, No.2 bottom-left, No.3 top-right,
-        No.4 bottom-right, then the middles of the left, right, top and bottom sides."""
+        """(x, y, heading) of each agent, facing the centre.
+
+        No.1 top-left, No.2 bottom-left, No.3 top-right, No.4 bottom-right,
+        then the middles of the left, right, top and bottom sides.
+        """
         self.check_agents(agents)
         o = self.start_offset
         spots = [(-o, o), (-o, -o), (o, o), (o, -o), (-o, 0.0), (o, 0.0), (0.0, o), (0.0, -o)]

@@ -14,7 +14,7 @@ import numpy.typing as npt
 Array = npt.NDArray[np.float64]
 
 
-def forward(base: npt.ArrayLike, mount: npt.ArrayLike, l1: float, l2: float,
+def forward(base: Array, mount: Array | float, l1: float, l2: float,
             q: Array) -> tuple[Array, Array]:
     """(elbow, tip) positions (..., 2) for joint angles q (..., 2)."""
     a1 = mount + q[..., 0]
@@ -24,7 +24,7 @@ def forward(base: npt.ArrayLike, mount: npt.ArrayLike, l1: float, l2: float,
     return elbow, tip
 
 
-def jacobian(mount: npt.ArrayLike, l1: float, l2: float, q: Array) -> Array:
+def jacobian(mount: Array | float, l1: float, l2: float, q: Array) -> Array:
     """d(tip)/d(q), (..., 2, 2)."""
     a1 = mount + q[..., 0]
     a2 = a1 + q[..., 1]
@@ -42,10 +42,13 @@ def damped_least_squares(jac: Array, velocity: Array, damping: float) -> Array:
     return step
 
 
-def limited_joint_step(mount: npt.ArrayLike, l1: float, l2: float, q: Array, tip_velocity: Array,
+def limited_joint_step(mount: Array | float, l1: float, l2: float, q: Array, tip_velocity: Array,
                        damping: float, q_low: Array, q_high: Array) -> Array:
-    """Joint change for one frame (..., 2) that moves the tips by ``tip_velocity`` [px/frame]
-    as far as damped least squares and the joint limits allow: no joint passes its limit."""
+    """Joint change (..., 2) for one frame that moves the tips by ``tip_velocity`` [px/frame].
+
+    Damped least squares gives the joint velocities; they are cut so that no
+    joint passes its limit within the frame.
+    """
     qdot = damped_least_squares(jacobian(mount, l1, l2, q), tip_velocity, damping)
     limited: Array = np.clip(q + qdot, q_low, q_high) - q
     return limited

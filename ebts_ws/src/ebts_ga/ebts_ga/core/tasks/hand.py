@@ -147,7 +147,7 @@ class HandParams(TaskParams):
         layout = self.finger_layout(agents)
         start_q = np.array([inverse(np.array(b), m, l1, l2, np.array(t), e) for b, m, t, e in layout])
         low, high = self.joint_limits(agents)
-        for q, lo, hi in zip(start_q, low, high):
+        for q, lo, hi in zip(start_q, low, high, strict=True):
             if not (lo[0] <= q[0] <= hi[0] and lo[1] <= q[1] <= hi[1]):
                 raise ValueError(f'a finger start pose {np.degrees(q).round(1)} deg is outside its joint limits')
         return start_q

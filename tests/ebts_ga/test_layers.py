@@ -1,0 +1,82 @@
+"""Layers point one way: ebts_sim -> ebts_ga -> ebts_msgs; the core imports neither ROS nor PyBullet."""
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[2] / 'ebts_ws' / 'src'
+EBTS_GA = SRC / 'ebts_ga' / 'ebts_ga'
+
+
+def imported_modules(package_dir: Path) -> dict[str, set[str]]:
+    """Every absolute module each file of a package imports (relative imports resolved)."""
+    found: dict[str, set[str]] = {}
+    for path in sorted(package_dir.rglob('*.py')):
+        tree = ast.parse(path.read_text(), str(path))
+        here = path.relative_to(package_dir.parent).with_suffix('').parts
+        names: set[str] = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names.update(alias.name for alias in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:   # relative: resolve against this file's package
+                    base = list(here[:-node.level])
+                    names.add('.'.join([*base, node.module] if node.module else base))
+                else:
+                    names.add(node.module or '')
+        found[str(path.relative_to(package_dir.parent))] = names
+    return found
+
+
+def top(name: str) -> str:
+    return name.split('.')[0]
+
+
+def test_the_scan_sees_imports():
+    # the scan itself must find what is there, or the tests below would pass vacuously
+    modules = imported_modules(EBTS_GA)
+    assert 'ebts_ga.core.tasks.params' in modules['ebts_ga/core/tasks/scoring.py']
+    assert 'rclpy.qos' in modules['ebts_ga/ros/interfaces.py']
+    assert 'ebts_msgs.msg' in modules['ebts_ga/nodes/coordinator.py']
+
+
+def test_ebts_ga_never_imports_ebts_sim():
+    offenders = {f: sorted(n for n in names if top(n) == 'ebts_sim')
+                 for f, names in imported_modules(EBTS_GA).items()}
+    assert {f: n for f, n in offenders.items() if n} == {}
+
+
+def test_the_core_imports_no_ros_no_physics_and_nothing_outside_itself():
+    allowed_outside = {'numpy', 'sympy', 'math', 're', 'json', 'os', 'dataclasses', 'pathlib', 'typing',
+                       'collections', '__future__', 'functools', 'itertools'}
+    bad = {}
+    for f, names in imported_modules(EBTS_GA).items():
+        if not f.startswith('ebts_ga/core/'):
+            continue
+        outside = {n for n in names if top(n) != 'ebts_ga' and top(n) not in allowed_outside}
+        above_core = {n for n in names if top(n) == 'ebts_ga' and not n.startswith('ebts_ga.core')}
+        if outside or above_core:
+            bad[f] = sorted(outside | above_core)
+    assert bad == {}
+
+
+def test_topic_registry_imports_only_qos_types():
+    names = imported_modules(EBTS_GA)['ebts_ga/ros/interfaces.py']
+    assert names == {'__future__', 'dataclasses', 'rclpy.qos'}
+
+
+@pytest.mark.parametrize('module,forbidden', [
+    ('ebts_ga.nodes.coordinator', ('pybullet', 'ebts_sim')),
+    ('ebts_ga.ros.interfaces', ('mcap', 'yaml', 'pybullet', 'ebts_sim')),
+    ('ebts_ga.core', ('rclpy', 'pybullet', 'ebts_msgs', 'ebts_sim', 'mcap')),
+])
+def test_importing_loads_nothing_from_a_lower_layer(module, forbidden):
+    code = (f'import sys, {module}; '
+            f'print(sorted(m for m in sys.modules if m.split(".")[0] in {forbidden!r}))')
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == '[]'
