@@ -39,11 +39,12 @@ def test_the_simulator_package_is_really_gone(ros_env):
 
 @pytest.mark.parametrize('workers', ['-1', '2'])
 def test_local_workers_without_ebts_sim_fail_with_one_line_and_write_nothing(ros_env, tmp_path, workers):
-    result = coordinator(without_ebts_sim(ros_env), '-p', f'workers:={workers}', '-p', f'output_dir:={tmp_path}',
+    runs = tmp_path / 'runs'
+    result = coordinator(without_ebts_sim(ros_env), '-p', f'workers:={workers}', '-p', f'output_dir:={runs}',
                          '-p', 'run_id:=nosim', '-p', 'progress:=false')
     assert result.returncode == 2
     assert "'ebts_sim'" in one_error_line('coordinator', result)
-    assert list(tmp_path.iterdir()) == []        # no run directory: nothing was started or written
+    assert not runs.exists()        # no run directory: nothing was started or written
 
 
 def test_a_coordinator_only_host_runs_with_workers_elsewhere(procs, ros_env, tmp_path):
@@ -69,10 +70,11 @@ def test_a_coordinator_only_host_runs_with_workers_elsewhere(procs, ros_env, tmp
 ])
 def test_bad_task_settings_stop_the_coordinator_before_any_worker(ros_env, tmp_path, params, message):
     # default workers (-1): a run that got as far as its workers would have made its directory first
-    result = coordinator(ros_env, '-p', f'output_dir:={tmp_path}', '-p', 'progress:=false', *params)
+    runs = tmp_path / 'runs'
+    result = coordinator(ros_env, '-p', f'output_dir:={runs}', '-p', 'progress:=false', *params)
     assert result.returncode == 2
     assert message in one_error_line('coordinator', result)
-    assert list(tmp_path.iterdir()) == []
+    assert not runs.exists()
 
 
 @pytest.mark.parametrize('args,message', [

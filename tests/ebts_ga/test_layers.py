@@ -71,12 +71,13 @@ def test_topic_registry_imports_only_qos_types():
 
 @pytest.mark.parametrize('module,forbidden', [
     ('ebts_ga.nodes.coordinator', ('pybullet', 'ebts_sim')),
-    ('ebts_ga.ros.interfaces', ('mcap', 'yaml', 'pybullet', 'ebts_sim')),
+    # (rclpy itself loads yaml, so only the recorder's own dependencies can be absent)
+    ('ebts_ga.ros.interfaces', ('mcap', 'ebts_ga.recording', 'pybullet', 'ebts_sim')),
     ('ebts_ga.core', ('rclpy', 'pybullet', 'ebts_msgs', 'ebts_sim', 'mcap')),
 ])
 def test_importing_loads_nothing_from_a_lower_layer(module, forbidden):
     code = (f'import sys, {module}; '
-            f'print(sorted(m for m in sys.modules if m.split(".")[0] in {forbidden!r}))')
+            f'print(sorted(m for m in sys.modules if any(m == f or m.startswith(f + ".") for f in {forbidden!r})))')
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == '[]'

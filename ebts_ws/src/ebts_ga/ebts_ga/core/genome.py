@@ -23,7 +23,7 @@ def validate_genome(genome: object, length: int) -> npt.NDArray[np.uint8]:
         raise ValueError(f'genome must be numeric 0/1, got dtype {arr.dtype}')
     if not np.all((arr == 0) | (arr == 1)):
         bad = np.flatnonzero((arr != 0) & (arr != 1))[0]
-        raise ValueError(f'genome bit {bad} is {arr[bad]!r}, not 0 or 1')
+        raise ValueError(f'genome bit {bad} is {arr[bad].item()!r}, not 0 or 1')
     return arr.astype(np.uint8)
 
 
