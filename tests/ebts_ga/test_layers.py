@@ -1,35 +1,16 @@
 """Layers point one way: ebts_sim -> ebts_ga -> ebts_msgs; the core imports neither ROS nor PyBullet."""
 from __future__ import annotations
 
-import ast
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from support.imports import imported_modules
+
 SRC = Path(__file__).resolve().parents[2] / 'ebts_ws' / 'src'
 EBTS_GA = SRC / 'ebts_ga' / 'ebts_ga'
-
-
-def imported_modules(package_dir: Path) -> dict[str, set[str]]:
-    """Every absolute module each file of a package imports (relative imports resolved)."""
-    found: dict[str, set[str]] = {}
-    for path in sorted(package_dir.rglob('*.py')):
-        tree = ast.parse(path.read_text(), str(path))
-        here = path.relative_to(package_dir.parent).with_suffix('').parts
-        names: set[str] = set()
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                names.update(alias.name for alias in node.names)
-            elif isinstance(node, ast.ImportFrom):
-                if node.level:   # relative: resolve against this file's package
-                    base = list(here[:-node.level])
-                    names.add('.'.join([*base, node.module] if node.module else base))
-                else:
-                    names.add(node.module or '')
-        found[str(path.relative_to(package_dir.parent))] = names
-    return found
 
 
 def top(name: str) -> str:

@@ -3,18 +3,25 @@
 <package format="3">
   <name>ebts_ga</name>
   <version>0.1.0</version>
-  <description>EBTS core (behavior tables, simple GA; pure numpy, no ROS) and the coordinator, agent and tool nodes around it.</description>
+  <description>EBTS core (behavior tables, the simple GA and the two tasks' definitions; pure numpy, no ROS), the GA coordinator node that runs an evolution over simulator workers and records it as a rosbag2 bag (MCAP), and the table tool.</description>
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ebts_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-sympy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- pip only (no rosdep key; pinned in requirements.txt): mcap (the bag writer and reader) -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <!-- pip only: rosbags (the independent bag reader of the tests), pytest-timeout, ruff, mypy -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,4 +1,4 @@
-"""ament_python build of ebts_ga: the EBTS core and its ROS nodes and tools."""
+"""ament_python build of ebts_ga: the EBTS core, the coordinator node and the table tool."""
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -20,7 +20,7 @@ setup(
     zip_safe=True,
     maintainer='EBTS developers',
     maintainer_email='ebts@example.com',
-    description='EBTS core and the coordinator, agent and tool nodes.',
+    description='EBTS core, the GA coordinator node and the table tool.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

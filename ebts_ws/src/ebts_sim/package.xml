@@ -3,19 +3,20 @@
 <package format="3">
   <name>ebts_sim</name>
   <version>0.1.0</version>
-  <description>PyBullet tasks of EBTS (collective transport, multi-fingered hand) and the simulator worker and live world nodes.</description>
+  <description>PyBullet physics of the EBTS tasks (collective transport, multi-fingered hand): batched evaluators, the simulator worker node, and the evolve and render tools.</description>
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ebts_msgs</exec_depend>
   <exec_depend>ebts_ga</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- pip only (no rosdep key; pinned in requirements.txt): pybullet -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

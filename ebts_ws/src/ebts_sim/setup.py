@@ -1,4 +1,4 @@
-"""ament_python build of ebts_sim: PyBullet tasks, simulator worker and live world."""
+"""ament_python build of ebts_sim: PyBullet evaluators, the simulator worker node, evolve and render."""
 from setuptools import find_packages, setup
 
 PACKAGE = 'ebts_sim'
@@ -15,7 +15,7 @@ setup(
     zip_safe=True,
     maintainer='EBTS developers',
     maintainer_email='ebts@example.com',
-    description='PyBullet tasks and the simulator worker and live world nodes of EBTS.',
+    description='PyBullet evaluators of the EBTS tasks, the simulator worker node, evolve and render.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,3 +1,3 @@
-"""EBTS: the Evolutionary Behavior Table System (GA core, coordinator, agent and tools)."""
+"""EBTS: the Evolutionary Behavior Table System (the core, the coordinator node and the tools)."""
 
 __version__ = '0.1.0'

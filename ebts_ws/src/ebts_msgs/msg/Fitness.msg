@@ -2,7 +2,7 @@
 uint8 STATUS_OK = 0
 uint8 STATUS_BAD_GENOME = 1     # wrong length or values other than 0/1; nothing was simulated
 uint8 STATUS_UNKNOWN_RUN = 2    # the worker has no parameters for this run
-uint8 STATUS_UNKNOWN_TASK = 3   # the run's task is not one this worker can simulate
+uint8 STATUS_UNKNOWN_TASK = 3   # the worker cannot simulate the run's task with its parameters; see error
 uint8 STATUS_FAILED = 4         # the simulation raised; see error
 
 string run_id                   # the run

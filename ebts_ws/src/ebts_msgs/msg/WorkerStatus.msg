@@ -4,7 +4,7 @@ uint8 STATE_BUSY = 1
 uint8 STATE_STOPPING = 2
 
 builtin_interfaces/Time stamp  # when the heartbeat was sent
-string worker_id       # unique id of the worker (host:pid:random unless set)
+string worker_id       # unique id of the worker (its worker_id parameter, or <host>-<pid>)
 string hostname        # host the worker runs on
 uint32 pid             # process id on that host
 string[] tasks         # task names this worker can simulate

@@ -1,1 +1,1 @@
-"""EBTS simulation: PyBullet tasks and the nodes that run them."""
+"""EBTS simulation: the PyBullet physics of the tasks, the worker node, evolve and render."""

@@ -1,0 +1,25 @@
+"""What the modules of a package import, read from their source (ast), not by importing them."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+
+def imported_modules(package_dir: Path) -> dict[str, set[str]]:
+    """Every absolute module each file of a package imports (relative imports resolved)."""
+    found: dict[str, set[str]] = {}
+    for path in sorted(package_dir.rglob('*.py')):
+        tree = ast.parse(path.read_text(), str(path))
+        here = path.relative_to(package_dir.parent).with_suffix('').parts
+        names: set[str] = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names.update(alias.name for alias in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:   # relative: resolve against this file's package
+                    base = list(here[:-node.level])
+                    names.add('.'.join([*base, node.module] if node.module else base))
+                else:
+                    names.add(node.module or '')
+        found[str(path.relative_to(package_dir.parent))] = names
+    return found

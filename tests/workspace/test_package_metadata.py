@@ -1,0 +1,54 @@
+"""package.xml declares what each package really imports, and nothing it does not; the licence file exists."""
+from __future__ import annotations
+
+import re
+import sys
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from conftest import REPO, WORKSPACE
+from support.imports import imported_modules
+
+# imported top-level module -> the dependency that provides it (rosdep key, or 'pip:<name>')
+PROVIDERS = {
+    'numpy': 'python3-numpy', 'sympy': 'python3-sympy', 'yaml': 'python3-yaml', 'matplotlib': 'python3-matplotlib',
+    'tqdm': 'python3-tqdm', 'PIL': 'python3-pil', 'pybullet': 'pip:pybullet', 'mcap': 'pip:mcap',
+    'rclpy': 'rclpy', 'ebts_msgs': 'ebts_msgs', 'ebts_ga': 'ebts_ga', 'builtin_interfaces': 'builtin_interfaces',
+    'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',
+}
+
+
+def declared(package: str) -> set[str]:
+    text = (WORKSPACE / 'src' / package / 'package.xml').read_text()
+    root = ET.fromstring(text)
+    keys = {e.text for tag in ('depend', 'exec_depend') for e in root.iter(tag)}
+    # pip-only dependencies are named in a comment of the run-time block
+    runtime = text.split('<test_depend>')[0]
+    keys |= {f'pip:{name.strip()}' for comment in re.findall(r'<!--\s*pip only[^:]*:([^>]*)-->', runtime)
+             for name in re.sub(r'\([^)]*\)', '', comment).split(',')}
+    return {k for k in keys if k}
+
+
+def needed(package: str) -> set[str]:
+    names = {n.split('.')[0] for f in imported_modules(WORKSPACE / 'src' / package / package).values() for n in f}
+    names -= set(sys.stdlib_module_names) | {package, '__future__'}
+    unknown = names - set(PROVIDERS)
+    assert not unknown, f'{package} imports {sorted(unknown)}: add them to PROVIDERS and package.xml'
+    return {PROVIDERS[n] for n in names}
+
+
+@pytest.mark.parametrize('package', ['ebts_ga', 'ebts_sim'])
+def test_run_dependencies_are_exactly_the_imports(package):
+    assert declared(package) == needed(package)
+
+
+def test_ebts_sim_depends_on_ebts_ga_and_not_the_reverse():
+    assert 'ebts_ga' in declared('ebts_sim') and 'ebts_sim' not in declared('ebts_ga')
+
+
+def test_every_package_names_the_licence_of_the_license_file():
+    assert 'Apache License' in (REPO / 'LICENSE').read_text() and 'Version 2.0' in (REPO / 'LICENSE').read_text()
+    for package in ('ebts_msgs', 'ebts_ga', 'ebts_sim'):
+        root = ET.fromstring((WORKSPACE / 'src' / package / 'package.xml').read_text())
+        assert [e.text for e in root.iter('license')] == ['Apache-2.0']
