@@ -1,4 +1,5 @@
 """Where benchmarks put their figures: bench/results/<name>.json, and the last line of output."""
+
 from __future__ import annotations
 
 import json

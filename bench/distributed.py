@@ -15,6 +15,7 @@ The last line is one JSON object with keys evals_per_s_1_worker,
 evals_per_s_2_workers, evals_per_s_in_process; a copy goes to
 bench/results/distributed.json.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -53,10 +54,32 @@ def ros_rate(workers: int, generations: int, agents: int, out_dir: Path) -> floa
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         run_id = f'bench-{workers}w'
         result = subprocess.run(
-            ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args', '-p', f'workers:={workers}',
-             '-p', f'generations:={generations}', '-p', f'agents:={agents}', '-p', f'seed:={SEED}',
-             '-p', f'output_dir:={out_dir}', '-p', f'run_id:={run_id}', '-p', 'progress:=false'],
-            env=env, capture_output=True, text=True, timeout=1800)
+            [
+                'ros2',
+                'run',
+                'ebts_ga',
+                'coordinator',
+                '--ros-args',
+                '-p',
+                f'workers:={workers}',
+                '-p',
+                f'generations:={generations}',
+                '-p',
+                f'agents:={agents}',
+                '-p',
+                f'seed:={SEED}',
+                '-p',
+                f'output_dir:={out_dir}',
+                '-p',
+                f'run_id:={run_id}',
+                '-p',
+                'progress:=false',
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=1800,
+        )
     if result.returncode != 0:
         raise SystemExit(f'coordinator failed:\n{result.stderr[-3000:]}')
     stats = []
@@ -72,8 +95,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--generations', type=int, default=30)
     parser.add_argument('--agents', type=int, default=2)
-    parser.add_argument('--rounds', type=int, default=2,
-                        help='interleaved repetitions; the best of each configuration counts (shared machines)')
+    parser.add_argument(
+        '--rounds',
+        type=int,
+        default=2,
+        help='interleaved repetitions; the best of each configuration counts (shared machines)',
+    )
     args = parser.parse_args()
     ones, twos, locals_ = [], [], []
     for round_no in range(args.rounds):
@@ -81,16 +108,24 @@ def main() -> None:
             ones.append(ros_rate(1, args.generations, args.agents, Path(tmp)))
             twos.append(ros_rate(2, args.generations, args.agents, Path(tmp)))
         locals_.append(in_process_rate(args.generations, args.agents))
-        print(f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f}, '
-              f'in-process {locals_[-1]:.2f} evaluations/s', flush=True)
+        print(
+            f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f}, '
+            f'in-process {locals_[-1]:.2f} evaluations/s',
+            flush=True,
+        )
     one, two, local = max(ones), max(twos), max(locals_)
-    print(f'collective, {args.agents} agents, N = 10, {args.generations} generations (seed {SEED}), '
-          f'best of {args.rounds} rounds:')
+    print(
+        f'collective, {args.agents} agents, N = 10, {args.generations} generations (seed {SEED}), '
+        f'best of {args.rounds} rounds:'
+    )
     print(f'  in-process       {local:7.2f} evaluations/s')
     print(f'  ROS, 1 worker    {one:7.2f} evaluations/s  ({one / local:.2f}x in-process)')
     print(f'  ROS, 2 workers   {two:7.2f} evaluations/s  ({two / one:.2f}x one worker)')
-    result = {'evals_per_s_1_worker': round(one, 3), 'evals_per_s_2_workers': round(two, 3),
-              'evals_per_s_in_process': round(local, 3)}
+    result = {
+        'evals_per_s_1_worker': round(one, 3),
+        'evals_per_s_2_workers': round(two, 3),
+        'evals_per_s_in_process': round(local, 3),
+    }
     write_result('distributed', result)
 
 

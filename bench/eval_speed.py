@@ -17,6 +17,7 @@ The last line of output is one JSON object with keys us_per_arena_frame,
 floor_us_per_arena_frame and naive_us_per_arena_frame; a copy goes to
 bench/results/eval_speed_<task>_<agents>.json.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,6 +59,7 @@ class _CallRecorder:
             frozen = tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
             self.calls.append((target, frozen, kwargs))
             return target(*args, **kwargs)
+
         return record
 
 
@@ -104,10 +106,12 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
             pb.setGravity(0, 0, 0, physicsClientId=c)
             pb.setTimeStep(p.frame_seconds, physicsClientId=c)
             half, t = p.field_half_size * s, p.wall_thickness * s
-            for pos, ext in (([0, half + t / 2, 0], [half + 2 * t, t / 2, 0.5]),
-                             ([0, -half - t / 2, 0], [half + 2 * t, t / 2, 0.5]),
-                             ([half + t / 2, 0, 0], [t / 2, half + 2 * t, 0.5]),
-                             ([-half - t / 2, 0, 0], [t / 2, half + 2 * t, 0.5])):
+            for pos, ext in (
+                ([0, half + t / 2, 0], [half + 2 * t, t / 2, 0.5]),
+                ([0, -half - t / 2, 0], [half + 2 * t, t / 2, 0.5]),
+                ([half + t / 2, 0, 0], [t / 2, half + 2 * t, 0.5]),
+                ([-half - t / 2, 0, 0], [t / 2, half + 2 * t, 0.5]),
+            ):
                 shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=ext, physicsClientId=c)
                 pb.createMultiBody(0, shape, -1, pos, physicsClientId=c)
             robot_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=p.robot_radius * s, physicsClientId=c)
@@ -130,8 +134,9 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
                     for a in p.ir_angles_deg:
                         d = (math.cos(h + math.radians(a)), math.sin(h + math.radians(a)))
                         r0, r1 = p.robot_radius * s + 0.005, (p.robot_radius + p.ir_range) * s
-                        hit = pb.rayTest([x + d[0] * r0, y + d[1] * r0, 0], [x + d[0] * r1, y + d[1] * r1, 0],
-                                         physicsClientId=c)[0]
+                        hit = pb.rayTest(
+                            [x + d[0] * r0, y + d[1] * r0, 0], [x + d[0] * r1, y + d[1] * r1, 0], physicsClientId=c
+                        )[0]
                         bits.append(1 if hit[0] >= 0 else 0)
                     for axis in p.photo_axes_deg:
                         seen = 0
@@ -148,8 +153,12 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
                     vr = p.wheel_speeds[act[2] * 2 + act[3]]
                     v, w = (vl + vr) / 2, (vr - vl) / (2 * p.robot_radius)
                     k = s / p.frame_seconds
-                    pb.resetBaseVelocity(body, [v * math.cos(h + w / 2) * k, v * math.sin(h + w / 2) * k, 0],
-                                         [0, 0, 0], physicsClientId=c)
+                    pb.resetBaseVelocity(
+                        body,
+                        [v * math.cos(h + w / 2) * k, v * math.sin(h + w / 2) * k, 0],
+                        [0, 0, 0],
+                        physicsClientId=c,
+                    )
                     headings[i] = h + w
                 pb.stepSimulation(physicsClientId=c)
                 arena_frames += 1
@@ -163,13 +172,14 @@ def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
 
     from ebts_ga.core.tasks.finger_kinematics import inverse
     from ebts_sim.hand.world import hands_urdf
+
     p = params
     s = p.metres_per_px
     l1, l2 = p.link_lengths
     layout = p.finger_layout(agents)
     tmp = tempfile.TemporaryDirectory()
     urdfs = []
-    for i, finger in enumerate(layout):       # one body per finger: the straightforward build
+    for i, finger in enumerate(layout):  # one body per finger: the straightforward build
         path = Path(tmp.name) / f'f{i}.urdf'
         path.write_text(hands_urdf(p, [finger]))
         urdfs.append(str(path))
@@ -188,15 +198,22 @@ def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
                 q = inverse(np.array(base), mount, l1, l2, np.array(tip), elbow)
                 for j in (0, 1):
                     pb.resetJointState(body, j, float(q[j]), physicsClientId=c)
-                    pb.changeDynamics(body, j, lateralFriction=p.contact_friction, linearDamping=0,
-                                      angularDamping=0, physicsClientId=c)
+                    pb.changeDynamics(
+                        body,
+                        j,
+                        lateralFriction=p.contact_friction,
+                        linearDamping=0,
+                        angularDamping=0,
+                        physicsClientId=c,
+                    )
                 lo2, hi2 = sorted(elbow * np.radians(p.elbow_limits_deg))
                 fingers.append((body, mount, lo2, hi2))
             shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=p.object_radius * s, physicsClientId=c)
             ox, oy = p.object_start(episode)
             obj = pb.createMultiBody(p.object_mass, shape, -1, [ox * s, oy * s, 0], physicsClientId=c)
-            pb.changeDynamics(obj, -1, lateralFriction=p.contact_friction, linearDamping=p.object_damping,
-                              physicsClientId=c)
+            pb.changeDynamics(
+                obj, -1, lateralFriction=p.contact_friction, linearDamping=p.object_damping, physicsClientId=c
+            )
             for _ in range(p.scoring.frames):
                 for body, mount, lo2, hi2 in fingers:
                     q1, q2 = (st[0] for st in pb.getJointStates(body, [0, 1], physicsClientId=c))
@@ -217,14 +234,23 @@ def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
                     angle = math.radians(45 * (int(act[1]) * 4 + int(act[2]) * 2 + int(act[3])))
                     vx, vy = speed * math.cos(angle), speed * math.sin(angle)
                     a1 = mount + q1
-                    jac = np.array([[-l1 * math.sin(a1) - l2 * math.sin(a2), -l2 * math.sin(a2)],
-                                    [l1 * math.cos(a1) + l2 * math.cos(a2), l2 * math.cos(a2)]])
-                    qd = jac.T @ np.linalg.solve(jac @ jac.T + p.dls_damping ** 2 * np.eye(2), [vx, vy])
+                    jac = np.array(
+                        [
+                            [-l1 * math.sin(a1) - l2 * math.sin(a2), -l2 * math.sin(a2)],
+                            [l1 * math.cos(a1) + l2 * math.cos(a2), l2 * math.cos(a2)],
+                        ]
+                    )
+                    qd = jac.T @ np.linalg.solve(jac @ jac.T + p.dls_damping**2 * np.eye(2), [vx, vy])
                     qd1 = min(max(q1 + qd[0], lo1), hi1) - q1
                     qd2 = min(max(q2 + qd[1], lo2), hi2) - q2
-                    pb.setJointMotorControlArray(body, [0, 1], pb.VELOCITY_CONTROL,
-                                                 targetVelocities=[qd1 / p.frame_seconds, qd2 / p.frame_seconds],
-                                                 forces=[p.joint_max_force] * 2, physicsClientId=c)
+                    pb.setJointMotorControlArray(
+                        body,
+                        [0, 1],
+                        pb.VELOCITY_CONTROL,
+                        targetVelocities=[qd1 / p.frame_seconds, qd2 / p.frame_seconds],
+                        forces=[p.joint_max_force] * 2,
+                        physicsClientId=c,
+                    )
                 pb.stepSimulation(physicsClientId=c)
                 pb.getBasePositionAndOrientation(obj, physicsClientId=c)
                 arena_frames += 1
@@ -256,13 +282,16 @@ def main() -> None:
     for _ in range(args.repeats):
         ours = min(ours, evaluator_us(evaluator, genomes))
         floor = min(floor, floor_us(evaluator, genomes, calls))
-        naive = min(naive, naive_loop(args.agents, genomes[:args.naive_genomes], evaluator.params, evaluator.spec))
+        naive = min(naive, naive_loop(args.agents, genomes[: args.naive_genomes], evaluator.params, evaluator.spec))
     print(f'{args.task}, {args.agents} agents, {arenas} arenas x {frames} frames:')
     print(f'  evaluator {ours:8.2f} us/arena-frame  ({ours / floor:.2f}x the floor)')
     print(f'  floor     {floor:8.2f} us/arena-frame  (PyBullet calls only)')
     print(f'  naive     {naive:8.2f} us/arena-frame  ({naive / ours:.1f}x the evaluator)')
-    result = {'us_per_arena_frame': round(ours, 3), 'floor_us_per_arena_frame': round(floor, 3),
-              'naive_us_per_arena_frame': round(naive, 3)}
+    result = {
+        'us_per_arena_frame': round(ours, 3),
+        'floor_us_per_arena_frame': round(floor, 3),
+        'naive_us_per_arena_frame': round(naive, 3),
+    }
     write_result(f'eval_speed_{args.task}_{args.agents}', result)
 
 

@@ -12,6 +12,7 @@ Usage: bench/ga_ops.py [--seconds S]. The last line of output is one JSON
 object: us_per_generation, deap_us_per_generation (N = 10) and the same pair
 with the suffix _n1000 (N = 1000). A copy goes to bench/results/ga_ops.json.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,6 +48,7 @@ def ebts_step(n: int):
     def step():
         batch = ga.ask()
         ga.tell(batch.sum(axis=1).astype(float))
+
     return step
 
 
@@ -73,6 +75,7 @@ def deap_step(n: int):
             tools.mutFlipBit(child, MUTATION)
             child.fitness.values = (sum(child),)
         state['population'] = tools.selBest(elites + parents, n)
+
     return step
 
 
@@ -84,8 +87,10 @@ def main() -> None:
     for n, suffix in ((10, ''), (1000, '_n1000')):
         ours = time_per_call(ebts_step(n), args.seconds)
         deap = time_per_call(deap_step(n), args.seconds)
-        print(f'N={n:5d} G={G}: EBTS {ours:10.1f} us/generation   DEAP {deap:10.1f} us/generation   '
-              f'DEAP/EBTS = {deap / ours:5.1f}x')
+        print(
+            f'N={n:5d} G={G}: EBTS {ours:10.1f} us/generation   DEAP {deap:10.1f} us/generation   '
+            f'DEAP/EBTS = {deap / ours:5.1f}x'
+        )
         result[f'us_per_generation{suffix}'] = round(ours, 2)
         result[f'deap_us_per_generation{suffix}'] = round(deap, 2)
     write_result('ga_ops', result)

@@ -4,6 +4,7 @@ Tests run in a shell that sourced ebts_ws/install/setup.bash (scripts/test.sh
 does that). Every test that starts ROS processes gets its own ROS_DOMAIN_ID
 and the loopback-only DDS profile, and stops only the processes it started.
 """
+
 from __future__ import annotations
 
 import os
@@ -30,8 +31,8 @@ from support.processes import ProcessGroup  # noqa: E402
 def pytest_configure(config):
     if 'ebts_ga' not in os.environ.get('AMENT_PREFIX_PATH', ''):
         raise pytest.UsageError(
-            'the EBTS workspace is not sourced: run scripts/test.sh, or '
-            'source ebts_ws/install/setup.bash first')
+            'the EBTS workspace is not sourced: run scripts/test.sh, or source ebts_ws/install/setup.bash first'
+        )
 
 
 @pytest.fixture
@@ -42,8 +43,9 @@ def ros_env(tmp_path):
         env['ROS_DOMAIN_ID'] = str(domain)
         env['ROS_LOG_DIR'] = str(tmp_path / 'ros_log')
         env['PYTHONUNBUFFERED'] = '1'
-        assert env.get('FASTRTPS_DEFAULT_PROFILES_FILE', '').endswith('fastdds_loopback.xml'), \
+        assert env.get('FASTRTPS_DEFAULT_PROFILES_FILE', '').endswith('fastdds_loopback.xml'), (
             'tests need the loopback DDS profile (EBTS_DDS_LOOPBACK must not be 0)'
+        )
         yield env
 
 
@@ -57,5 +59,4 @@ def procs(ros_env, tmp_path):
 
 def run_cmd(argv, env=None, timeout=60, **kwargs) -> subprocess.CompletedProcess:
     """Run a command to completion, capturing text output."""
-    return subprocess.run(argv, env=env, capture_output=True, text=True,
-                          timeout=timeout, **kwargs)
+    return subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout, **kwargs)

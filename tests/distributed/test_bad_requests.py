@@ -1,4 +1,5 @@
 """A worker answers malformed requests with error statuses, and keeps working."""
+
 from __future__ import annotations
 
 import math
@@ -37,31 +38,41 @@ def test_malformed_genomes_get_error_statuses_and_no_crash(procs, ros_env):
         probe.pub_run.publish(run_info('fake'))
         probe.pub_run.publish(run_info('juggle', task='juggling'))
         probe.pub_run.publish(run_info('broken', params='{"robot_radius": "big"}'))
-        wait_for(lambda: any({'fake'} <= set(w.runs) for w in probe.messages('workers')), 30,
-                 what='the worker to learn the fake run')
+        wait_for(
+            lambda: any({'fake'} <= set(w.runs) for w in probe.messages('workers')),
+            30,
+            what='the worker to learn the fake run',
+        )
         good = np.random.default_rng(0).integers(0, 2, 128)
         cases = {
-            1: ('fake', [np.zeros(64, dtype=int)]),          # wrong length
-            2: ('fake', [np.full(128, 2)]),                   # non-binary
-            3: ('nobody', [good]),                            # unknown run
-            4: ('juggle', [good]),                            # unknown task
-            5: ('broken', [good]),                            # bad task parameters
-            6: ('fake', [good, np.zeros(3, dtype=int)]),      # one good, one bad
+            1: ('fake', [np.zeros(64, dtype=int)]),  # wrong length
+            2: ('fake', [np.full(128, 2)]),  # non-binary
+            3: ('nobody', [good]),  # unknown run
+            4: ('juggle', [good]),  # unknown task
+            5: ('broken', [good]),  # bad task parameters
+            6: ('fake', [good, np.zeros(3, dtype=int)]),  # one good, one bad
         }
         for rid, (run, genomes) in cases.items():
             probe.pub_request.publish(request(run, rid, genomes))
-        wait_for(lambda: {r.request_id for r in probe.messages('results')} >= set(cases), 60,
-                 what='answers to every request')
+        wait_for(
+            lambda: {r.request_id for r in probe.messages('results')} >= set(cases), 60, what='answers to every request'
+        )
     finally:
         probe.close()
     answers = {r.request_id: r for r in probe.messages('results')}
     statuses = {rid: [f.status for f in answers[rid].results] for rid in cases}
-    assert statuses == {1: [Fitness.STATUS_BAD_GENOME], 2: [Fitness.STATUS_BAD_GENOME],
-                        3: [Fitness.STATUS_UNKNOWN_RUN], 4: [Fitness.STATUS_UNKNOWN_TASK],
-                        5: [Fitness.STATUS_UNKNOWN_TASK], 6: [Fitness.STATUS_OK, Fitness.STATUS_BAD_GENOME]}
+    assert statuses == {
+        1: [Fitness.STATUS_BAD_GENOME],
+        2: [Fitness.STATUS_BAD_GENOME],
+        3: [Fitness.STATUS_UNKNOWN_RUN],
+        4: [Fitness.STATUS_UNKNOWN_TASK],
+        5: [Fitness.STATUS_UNKNOWN_TASK],
+        6: [Fitness.STATUS_OK, Fitness.STATUS_BAD_GENOME],
+    }
     assert '64 bits' in answers[1].results[0].error and 'juggling' in answers[4].results[0].error
     assert all(math.isnan(f.fitness) for rid in (1, 2, 3, 4, 5) for f in answers[rid].results)
     from ebts_sim.collective import CollectiveEvaluator
+
     want = CollectiveEvaluator(2).evaluate([good]).evaluations[0]
     got = answers[6].results[0]
     assert got.fitness == want.fitness and [e.e1 for e in got.episodes] == [e.e1 for e in want.episodes]

@@ -1,4 +1,5 @@
 """Coordinator and worker parameters: --params-file, -p, and clear errors for bad values."""
+
 from __future__ import annotations
 
 import json
@@ -22,8 +23,9 @@ def test_params_file_configures_a_run(procs, tmp_path):
     progress: false
     task_params: '{{"goal_radius": 40.0}}'
 """)
-    coordinator = procs.start(['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args', '--params-file', str(params)],
-                              'coordinator')
+    coordinator = procs.start(
+        ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args', '--params-file', str(params)], 'coordinator'
+    )
     wait_done(procs, coordinator, timeout=180)
     run_dir = tmp_path / 'from-file'
     assert history(run_dir) == reference_history(4, 6)[:3]
@@ -32,18 +34,37 @@ def test_params_file_configures_a_run(procs, tmp_path):
     assert config['task_params']['goal_radius'] == 40.0 and config['task_params']['goal_count'] == 8
 
 
-@pytest.mark.parametrize('args,message', [
-    (['-p', 'agents:=two'], 'parameter agents must be a int'),
-    (['-p', 'task:=juggling'], "task must be one of"),
-    (['-p', 'run_id:=../elsewhere'], 'run_id may hold'),
-    (['-p', 'crossover:=sexual'], 'crossover must be one of'),
-    (['-p', 'mutation_rate:=1.5'], 'mutation_rate must be in [0, 1]'),
-    (['-p', 'resume:=/nonexistent/run'], 'is not a run directory'),
-    (['-p', 'task_params:=not json'], 'task_params is not JSON'),
-])
+@pytest.mark.parametrize(
+    'args,message',
+    [
+        (['-p', 'agents:=two'], 'parameter agents must be a int'),
+        (['-p', 'task:=juggling'], "task must be one of"),
+        (['-p', 'run_id:=../elsewhere'], 'run_id may hold'),
+        (['-p', 'crossover:=sexual'], 'crossover must be one of'),
+        (['-p', 'mutation_rate:=1.5'], 'mutation_rate must be in [0, 1]'),
+        (['-p', 'resume:=/nonexistent/run'], 'is not a run directory'),
+        (['-p', 'task_params:=not json'], 'task_params is not JSON'),
+    ],
+)
 def test_bad_coordinator_parameters_give_one_clear_line(ros_env, tmp_path, args, message):
-    result = subprocess.run(['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args', '-p', f'output_dir:={tmp_path}',
-                             '-p', 'workers:=0', *args], env=ros_env, capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        [
+            'ros2',
+            'run',
+            'ebts_ga',
+            'coordinator',
+            '--ros-args',
+            '-p',
+            f'output_dir:={tmp_path}',
+            '-p',
+            'workers:=0',
+            *args,
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 2
     assert 'Traceback' not in result.stderr
     errors = [line for line in result.stderr.splitlines() if line.startswith('coordinator: error:')]
@@ -51,7 +72,12 @@ def test_bad_coordinator_parameters_give_one_clear_line(ros_env, tmp_path, args,
 
 
 def test_bad_worker_parameter_gives_one_clear_line(ros_env):
-    result = subprocess.run(['ros2', 'run', 'ebts_sim', 'worker', '--ros-args', '-p', 'heartbeat_period:=fast'],
-                            env=ros_env, capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        ['ros2', 'run', 'ebts_sim', 'worker', '--ros-args', '-p', 'heartbeat_period:=fast'],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert result.returncode == 2 and 'Traceback' not in result.stderr
     assert 'worker: error: parameter heartbeat_period must be a float' in result.stderr

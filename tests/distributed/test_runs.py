@@ -1,4 +1,5 @@
 """Distributed evolution: real coordinator and worker processes over DDS on loopback."""
+
 from __future__ import annotations
 
 import json
@@ -35,16 +36,18 @@ def reference():
         if (seed, generations) not in cache:
             cache[seed, generations] = reference_history(seed, generations)
         return cache[seed, generations]
+
     return get
 
 
 def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path, reference):
-    coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=6, workers=2, seed=4,
-                                             output_dir=tmp_path / 'runs', run_id='short')
+    coordinator, run_dir = start_coordinator(
+        procs, 'coordinator', generations=6, workers=2, seed=4, output_dir=tmp_path / 'runs', run_id='short'
+    )
     out = wait_done(procs, coordinator, timeout=180)
     assert out.strip().splitlines()[-1] == str(run_dir.resolve())
     assert history(run_dir) == reference(4)
-    bag = read_bag(run_dir)                         # rosbags, not our reader
+    bag = read_bag(run_dir)  # rosbags, not our reader
     stats = bag['/ebts/generation_stats']
     assert [(s.generation, s.best, s.mean, s.worst, s.std, s.evaluations) for s in stats] == history(run_dir)
     individuals = bag['/ebts/individuals']
@@ -60,8 +63,8 @@ def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path
     assert run_info.run_id == 'short' and json.loads(run_info.ga_params_json)['seed'] == 4
     assert json.loads(run_info.task_params_json)['goal_count'] == 8
     events = bag['/ebts/worker_events']
-    assert sum(e.event == 0 for e in events) == 2       # both local workers joined
-    with open(next(run_dir.glob('*.mcap')), 'rb') as f:   # complete file: summary, CRC-checked chunks
+    assert sum(e.event == 0 for e in events) == 2  # both local workers joined
+    with open(next(run_dir.glob('*.mcap')), 'rb') as f:  # complete file: summary, CRC-checked chunks
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics.message_count == sum(len(v) for v in bag.values())
@@ -69,7 +72,7 @@ def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path
         f.seek(0)
         chunks = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
         assert chunks and all(c.uncompressed_crc != 0 for c in chunks)
-        assert len(chunks) >= 6                          # flushed at least once per generation
+        assert len(chunks) >= 6  # flushed at least once per generation
         assert {s.encoding for s in summary.schemas.values()} == {'ros2msg'}
         assert {c.message_encoding for c in summary.channels.values()} == {'cdr'}
     for name in ('best_table.md', 'fitness.png', 'metadata.yaml'):
@@ -80,8 +83,16 @@ def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path
 def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, workers):
     for i in range(workers):
         start_worker(procs, f'w{i}')
-    coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=6, workers=0, seed=4,
-                                             min_workers=workers, output_dir=tmp_path, run_id=f'n{workers}')
+    coordinator, run_dir = start_coordinator(
+        procs,
+        'coordinator',
+        generations=6,
+        workers=0,
+        seed=4,
+        min_workers=workers,
+        output_dir=tmp_path,
+        run_id=f'n{workers}',
+    )
     wait_done(procs, coordinator, timeout=240)
     assert history(run_dir) == reference(4)
     used = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
@@ -91,16 +102,21 @@ def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, work
 def _kill_when_assigned(ros_env, victim_id, action):
     """A probe that applies ``action`` the first time a request for ``victim_id`` of generation >= 2 appears."""
     from support.ros_probe import Probe
+
     fired = []
 
     def on_request(msg):
         if msg.worker_id == victim_id and msg.genomes and msg.genomes[0].generation >= 2 and not fired:
             fired.append(time.monotonic())
             action()
+
     probe = Probe(int(ros_env['ROS_DOMAIN_ID']), on_request)
     # discovery first: once the probe hears the worker, it will also hear the coordinator's requests
-    wait_for(lambda: any(w.worker_id == victim_id for w in probe.messages('workers')), 30,
-             what='the probe to hear the workers')
+    wait_for(
+        lambda: any(w.worker_id == victim_id for w in probe.messages('workers')),
+        30,
+        what='the probe to hear the workers',
+    )
     return probe, fired
 
 
@@ -110,15 +126,16 @@ def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path, 
     probe, fired = _kill_when_assigned(ros_env, 'victim', lambda: os.kill(victim.pid, signal.SIGKILL))
     try:
         # long enough that the probe has surely matched the coordinator's requests by generation 2
-        coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=14, workers=0, seed=4,
-                                                 min_workers=2, output_dir=tmp_path, run_id='kill9')
+        coordinator, run_dir = start_coordinator(
+            procs, 'coordinator', generations=14, workers=0, seed=4, min_workers=2, output_dir=tmp_path, run_id='kill9'
+        )
         wait_done(procs, coordinator, timeout=240)
     finally:
         probe.close()
     assert fired and victim.poll() == -signal.SIGKILL
     assert history(run_dir) == reference(4, 14)
     events = read_bag(run_dir)['/ebts/worker_events']
-    assert any(e.worker_id == 'victim' and e.event == 1 for e in events)   # LOST
+    assert any(e.worker_id == 'victim' and e.event == 1 for e in events)  # LOST
 
 
 def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, tmp_path, reference):
@@ -126,26 +143,35 @@ def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, 
     start_worker(procs, 'steady')
     probe, fired = _kill_when_assigned(ros_env, 'sleeper', lambda: os.kill(sleeper.pid, signal.SIGSTOP))
     try:
-        coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=14, workers=0, seed=5,
-                                                 min_workers=2, output_dir=tmp_path, run_id='sigstop')
+        coordinator, run_dir = start_coordinator(
+            procs,
+            'coordinator',
+            generations=14,
+            workers=0,
+            seed=5,
+            min_workers=2,
+            output_dir=tmp_path,
+            run_id='sigstop',
+        )
         wait_for(lambda: fired, 120, what='a request for the sleeper')
-        time.sleep(2.5)                          # beyond the heartbeat timeout: it is lost meanwhile
-        os.kill(sleeper.pid, signal.SIGCONT)     # it wakes up and answers its old request
+        time.sleep(2.5)  # beyond the heartbeat timeout: it is lost meanwhile
+        os.kill(sleeper.pid, signal.SIGCONT)  # it wakes up and answers its old request
         wait_done(procs, coordinator, timeout=240)
     finally:
         probe.close()
     assert history(run_dir) == reference(5, 14)
     kinds = [e.event for e in read_bag(run_dir)['/ebts/worker_events'] if e.worker_id == 'sleeper']
-    assert 1 in kinds and 2 in kinds and 3 in kinds   # LOST, RETURNED, LATE_RESULT (ignored)
-    assert sleeper.poll() is None               # it carries on
+    assert 1 in kinds and 2 in kinds and 3 in kinds  # LOST, RETURNED, LATE_RESULT (ignored)
+    assert sleeper.poll() is None  # it carries on
 
 
 def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path, reference):
     start_worker(procs, 'early')
-    coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=14, workers=0, seed=4,
-                                             output_dir=tmp_path, run_id='late')
+    coordinator, run_dir = start_coordinator(
+        procs, 'coordinator', generations=14, workers=0, seed=4, output_dir=tmp_path, run_id='late'
+    )
     wait_for(lambda: checkpoint_generation(run_dir) >= 1, 120, what='generation 1')
-    start_worker(procs, 'late')               # the RunInfo is latched: it learns the run now
+    start_worker(procs, 'late')  # the RunInfo is latched: it learns the run now
     wait_done(procs, coordinator, timeout=300)
     assert history(run_dir)[:6] == reference(4)
     bag = read_bag(run_dir)
@@ -156,10 +182,12 @@ def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path, reference
 def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
     start_worker(procs, 'shared0')
     start_worker(procs, 'shared1')
-    a, dir_a = start_coordinator(procs, 'coord_a', generations=6, workers=0, seed=4, min_workers=2,
-                                 output_dir=tmp_path, run_id='A')
-    b, dir_b = start_coordinator(procs, 'coord_b', generations=6, workers=0, seed=6, min_workers=2,
-                                 output_dir=tmp_path, run_id='B')
+    a, dir_a = start_coordinator(
+        procs, 'coord_a', generations=6, workers=0, seed=4, min_workers=2, output_dir=tmp_path, run_id='A'
+    )
+    b, dir_b = start_coordinator(
+        procs, 'coord_b', generations=6, workers=0, seed=6, min_workers=2, output_dir=tmp_path, run_id='B'
+    )
     wait_done(procs, a, timeout=300)
     wait_done(procs, b, timeout=300)
     assert history(dir_a) == reference(4)
@@ -172,29 +200,32 @@ def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
 def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs, tmp_path, reference):
     start_worker(procs, 'r0')
     start_worker(procs, 'r1')
-    first, run_dir = start_coordinator(procs, 'first', generations=6, workers=0, seed=4,
-                                       output_dir=tmp_path, run_id='resumed')
+    first, run_dir = start_coordinator(
+        procs, 'first', generations=6, workers=0, seed=4, output_dir=tmp_path, run_id='resumed'
+    )
     wait_for(lambda: checkpoint_generation(run_dir) >= 2, 120, what='generation 2')
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
     cut = checkpoint_generation(run_dir)
     # the cut-off bag is readable up to its last complete generation
     from ebts_ga.recording.bag_recovery import read_messages
+
     stats = [m.decode() for m in read_messages(next(run_dir.glob('*_0.mcap'))) if m.topic == '/ebts/generation_stats']
-    assert [s.generation for s in stats][:cut + 1] == list(range(cut + 1))
+    assert [s.generation for s in stats][: cut + 1] == list(range(cut + 1))
     second, _ = start_coordinator(procs, 'second', workers=0, resume=run_dir)
     wait_done(procs, second, timeout=240)
     assert history(run_dir) == reference(4)
     bag = read_bag(run_dir)
-    assert [s.generation for s in bag['/ebts/generation_stats']] == list(range(6))   # each exactly once
+    assert [s.generation for s in bag['/ebts/generation_stats']] == list(range(6))  # each exactly once
     assert [(i.generation, i.index) for i in bag['/ebts/individuals']] == [(g, k) for g in range(6) for k in range(10)]
     assert len(list(run_dir.glob('*.mcap'))) == 2
 
 
 def test_sigint_leaves_a_complete_mcap_and_sigterm_a_clean_exit(procs, tmp_path):
     start_worker(procs, 's0')
-    coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=2000, workers=0, seed=1,
-                                             output_dir=tmp_path, run_id='interrupted')
+    coordinator, run_dir = start_coordinator(
+        procs, 'coordinator', generations=2000, workers=0, seed=1, output_dir=tmp_path, run_id='interrupted'
+    )
     wait_for(lambda: checkpoint_generation(run_dir) >= 1, 120, what='generation 1')
     os.kill(coordinator.pid, signal.SIGINT)
     assert coordinator.wait(30) == 0
@@ -210,8 +241,9 @@ def test_sigint_leaves_a_complete_mcap_and_sigterm_a_clean_exit(procs, tmp_path)
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_every_node_exits_cleanly_on_signals(procs, tmp_path, signum):
     worker = start_worker(procs, 'sig')
-    coordinator, run_dir = start_coordinator(procs, 'coordinator', generations=2000, workers=1, seed=2,
-                                             output_dir=tmp_path, run_id='signals')
+    coordinator, run_dir = start_coordinator(
+        procs, 'coordinator', generations=2000, workers=1, seed=2, output_dir=tmp_path, run_id='signals'
+    )
     wait_for(lambda: checkpoint_generation(run_dir) >= 0, 120, what='generation 0')
     for proc in (coordinator, worker):
         assert not [s for s in bound_sockets(proc.pid) if not s.is_loopback]

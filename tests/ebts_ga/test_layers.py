@@ -1,4 +1,5 @@
 """Layers point one way: ebts_sim -> ebts_ga -> ebts_msgs; the core imports neither ROS nor PyBullet."""
+
 from __future__ import annotations
 
 import subprocess
@@ -26,14 +27,26 @@ def test_the_scan_sees_imports():
 
 
 def test_ebts_ga_never_imports_ebts_sim():
-    offenders = {f: sorted(n for n in names if top(n) == 'ebts_sim')
-                 for f, names in imported_modules(EBTS_GA).items()}
+    offenders = {f: sorted(n for n in names if top(n) == 'ebts_sim') for f, names in imported_modules(EBTS_GA).items()}
     assert {f: n for f, n in offenders.items() if n} == {}
 
 
 def test_the_core_imports_no_ros_no_physics_and_nothing_outside_itself():
-    allowed_outside = {'numpy', 'sympy', 'math', 're', 'json', 'os', 'dataclasses', 'pathlib', 'typing',
-                       'collections', '__future__', 'functools', 'itertools'}
+    allowed_outside = {
+        'numpy',
+        'sympy',
+        'math',
+        're',
+        'json',
+        'os',
+        'dataclasses',
+        'pathlib',
+        'typing',
+        'collections',
+        '__future__',
+        'functools',
+        'itertools',
+    }
     bad = {}
     for f, names in imported_modules(EBTS_GA).items():
         if not f.startswith('ebts_ga/core/'):
@@ -50,15 +63,20 @@ def test_topic_registry_imports_only_qos_types():
     assert names == {'__future__', 'dataclasses', 'rclpy.qos'}
 
 
-@pytest.mark.parametrize('module,forbidden', [
-    ('ebts_ga.nodes.coordinator', ('pybullet', 'ebts_sim')),
-    # (rclpy itself loads yaml, so only the recorder's own dependencies can be absent)
-    ('ebts_ga.ros.interfaces', ('mcap', 'ebts_ga.recording', 'pybullet', 'ebts_sim')),
-    ('ebts_ga.core', ('rclpy', 'pybullet', 'ebts_msgs', 'ebts_sim', 'mcap')),
-])
+@pytest.mark.parametrize(
+    'module,forbidden',
+    [
+        ('ebts_ga.nodes.coordinator', ('pybullet', 'ebts_sim')),
+        # (rclpy itself loads yaml, so only the recorder's own dependencies can be absent)
+        ('ebts_ga.ros.interfaces', ('mcap', 'ebts_ga.recording', 'pybullet', 'ebts_sim')),
+        ('ebts_ga.core', ('rclpy', 'pybullet', 'ebts_msgs', 'ebts_sim', 'mcap')),
+    ],
+)
 def test_importing_loads_nothing_from_a_lower_layer(module, forbidden):
-    code = (f'import sys, {module}; '
-            f'print(sorted(m for m in sys.modules if any(m == f or m.startswith(f + ".") for f in {forbidden!r})))')
+    code = (
+        f'import sys, {module}; '
+        f'print(sorted(m for m in sys.modules if any(m == f or m.startswith(f + ".") for f in {forbidden!r})))'
+    )
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == '[]'

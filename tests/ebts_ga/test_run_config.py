@@ -1,4 +1,5 @@
 """One resolve step for a run's settings: the coordinator, evolve and resume share it."""
+
 import json
 
 import pytest
@@ -24,23 +25,30 @@ def test_run_json_round_trips_and_a_damaged_one_is_refused():
     doc = json.loads(json.dumps(config.to_dict()))
     assert RunConfig.from_dict(doc) == config
     assert config.params().goal_radius == 30.0
-    for key, value, message in [('agents', 7, 'agents must be 1..4'), ('task', 'x', 'task must be one of'),
-                                ('run_id', '../up', 'run_id may hold'), ('ga', {'population': 1}, 'GA settings')]:
+    for key, value, message in [
+        ('agents', 7, 'agents must be 1..4'),
+        ('task', 'x', 'task must be one of'),
+        ('run_id', '../up', 'run_id may hold'),
+        ('ga', {'population': 1}, 'GA settings'),
+    ]:
         with pytest.raises(SettingsError, match=message):
             RunConfig.from_dict({**doc, key: value})
 
 
-@pytest.mark.parametrize('settings,message', [
-    ({'agents': 9}, 'agents must be 1..8, got 9'),
-    ({'task_params': '{"warp": 1}'}, 'task_params: unknown CollectiveParams parameters: warp'),
-    ({'task_params': 'not json'}, 'task_params is not JSON'),
-    ({'task_params': '[1]'}, 'task_params must be a JSON object'),
-    ({'generations': -1}, 'generations must be >= 0'),
-    ({'seed': -2}, 'seed must be >= 0'),
-    ({'crossover': 'sexual'}, 'crossover must be one of'),
-    ({'population': 1}, 'population must be >= 2'),
-    ({'run_id': 'a/b'}, 'run_id may hold'),
-])
+@pytest.mark.parametrize(
+    'settings,message',
+    [
+        ({'agents': 9}, 'agents must be 1..8, got 9'),
+        ({'task_params': '{"warp": 1}'}, 'task_params: unknown CollectiveParams parameters: warp'),
+        ({'task_params': 'not json'}, 'task_params is not JSON'),
+        ({'task_params': '[1]'}, 'task_params must be a JSON object'),
+        ({'generations': -1}, 'generations must be >= 0'),
+        ({'seed': -2}, 'seed must be >= 0'),
+        ({'crossover': 'sexual'}, 'crossover must be one of'),
+        ({'population': 1}, 'population must be >= 2'),
+        ({'run_id': 'a/b'}, 'run_id may hold'),
+    ],
+)
 def test_bad_settings_are_one_line(settings, message):
     with pytest.raises(SettingsError, match=message) as caught:
         resolve_run_config(**settings)
@@ -48,7 +56,9 @@ def test_bad_settings_are_one_line(settings, message):
 
 
 def test_recorded_qos_is_derived_from_the_topic_registry():
-    assert QosInfo.from_profile(ifc.BEST_TABLE.qos) == QosInfo(depth=20, reliability='reliable',
-                                                                durability='transient_local')
-    assert QosInfo.from_profile(ifc.INDIVIDUALS.qos) == QosInfo(depth=200, reliability='reliable',
-                                                                 durability='volatile')
+    assert QosInfo.from_profile(ifc.BEST_TABLE.qos) == QosInfo(
+        depth=20, reliability='reliable', durability='transient_local'
+    )
+    assert QosInfo.from_profile(ifc.INDIVIDUALS.qos) == QosInfo(
+        depth=200, reliability='reliable', durability='volatile'
+    )

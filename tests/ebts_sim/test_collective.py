@@ -1,4 +1,5 @@
 """The collective transport task: physics and sensing checks, fitness, determinism."""
+
 import math
 import subprocess
 import sys
@@ -17,8 +18,10 @@ FAST = np.ones(128, dtype=np.uint8)
 
 def braitenberg() -> np.ndarray:
     """Crossed wiring: light on the left speeds the right wheel (turns towards it)."""
+
     def rule(s):
         return {'left_wheel': 3 if s['photo_right'] else 1, 'right_wheel': 3 if s['photo_left'] else 1}
+
     return BehaviorTable.from_function(COLLECTIVE, rule).genome
 
 
@@ -36,7 +39,7 @@ def test_params_defaults_and_layout():
     assert all(math.isclose(math.hypot(*g), 250.0) for g in goals)
     poses = p.start_poses(4)
     assert [(x, y) for x, y, _ in poses] == [(-330, 330), (-330, -330), (330, 330), (330, -330)]
-    for x, y, h in poses:   # facing the centre
+    for x, y, h in poses:  # facing the centre
         assert math.isclose(math.cos(h), -x / math.hypot(x, y)) and math.isclose(math.sin(h), -y / math.hypot(x, y))
     with pytest.raises(ValueError):
         p.start_poses(9)
@@ -101,12 +104,12 @@ def test_ir_sees_walls_robots_and_object_never_itself():
 def test_photo_cannot_tell_object_from_goal():
     ev = CollectiveEvaluator(1)
     ev._begin([0])
-    ev._pos = np.array([[0j - 200]])          # object at the origin is 200 px ahead
+    ev._pos = np.array([[0j - 200]])  # object at the origin is 200 px ahead
     ev._heading = np.array([[0.0]])
     ev.world.reset_arena(0, np.array([[-200.0, 0.0]]), (0.0, 0.0))
     both = ev._sense()[0, 0, 3:]
     assert list(both) == [1, 1]
-    ev._heading = np.array([[math.pi]])       # facing away: the goal (+x) and object are behind
+    ev._heading = np.array([[math.pi]])  # facing away: the goal (+x) and object are behind
     assert list(ev._sense()[0, 0, 3:]) == [0, 0]
     ev._heading = np.array([[math.radians(-60)]])  # object and goal now on the left only
     assert list(ev._sense()[0, 0, 3:]) == [1, 0]
@@ -117,11 +120,11 @@ def test_object_stops_when_nobody_pushes(evaluator):
     result = evaluator.evaluate([FAST], episodes=[1], record=True)
     objects = np.array([f['object'] for f in result.traces[0].frames])
     steps = np.hypot(*np.diff(objects, axis=0).T)
-    assert steps.max() > 1.0          # it was pushed
+    assert steps.max() > 1.0  # it was pushed
     robots = np.array([f['robots'] for f in result.traces[0].frames])
     # frames where no robot is within touching distance for 40 frames: the object is at rest
     touching = (np.hypot(*(robots - objects[:, None, :]).transpose(2, 0, 1)) <= 51).any(axis=1)
-    quiet = [i for i in range(40, len(steps)) if not touching[i - 40:i + 1].any()]
+    quiet = [i for i in range(40, len(steps)) if not touching[i - 40 : i + 1].any()]
     if quiet:
         assert steps[quiet].max() < 0.05
 
@@ -155,7 +158,7 @@ def test_identical_alone_and_in_a_batch(reference):
 def test_identical_after_other_evaluations_and_for_episode_subsets(reference):
     genomes, want = reference
     ev = CollectiveEvaluator(2)
-    ev.evaluate(random_genomes(20, 11))          # leave the world in some other state
+    ev.evaluate(random_genomes(20, 11))  # leave the world in some other state
     assert ev.evaluate(genomes).evaluations == want
     part = ev.evaluate(genomes[:1], episodes=[5, 2]).evaluations[0].episodes
     assert part == tuple(e for e in want[0].episodes if e.episode in (2, 5))
@@ -164,9 +167,11 @@ def test_identical_after_other_evaluations_and_for_episode_subsets(reference):
 
 def test_identical_in_another_process(reference):
     genomes, want = reference
-    code = ('import sys, numpy as np; from ebts_sim.collective import CollectiveEvaluator; '
-            'g = np.array([[int(c) for c in line] for line in sys.argv[1:]], dtype=np.uint8); '
-            'print(" ".join(e.fitness.hex() for e in CollectiveEvaluator(2).evaluate(g).evaluations))')
+    code = (
+        'import sys, numpy as np; from ebts_sim.collective import CollectiveEvaluator; '
+        'g = np.array([[int(c) for c in line] for line in sys.argv[1:]], dtype=np.uint8); '
+        'print(" ".join(e.fitness.hex() for e in CollectiveEvaluator(2).evaluate(g).evaluations))'
+    )
     args = [''.join(map(str, g)) for g in genomes]
     out = subprocess.run([sys.executable, '-c', code, *args], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr

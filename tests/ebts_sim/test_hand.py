@@ -1,4 +1,5 @@
 """The multi-fingered hand task: kinematics, tactile sensing, sanity tables, determinism."""
+
 import math
 import subprocess
 import sys
@@ -30,8 +31,9 @@ def test_kinematics_inverse_forward_and_jacobian():
         assert np.allclose(got, tip)
         jac = jacobian(mount, 160, 120, q)
         eps = 1e-6
-        numeric = np.stack([(forward(base, mount, 160, 120, q + eps * np.eye(2)[j])[1] - got) / eps
-                            for j in range(2)], axis=-1)
+        numeric = np.stack(
+            [(forward(base, mount, 160, 120, q + eps * np.eye(2)[j])[1] - got) / eps for j in range(2)], axis=-1
+        )
         assert np.allclose(jac, numeric, atol=1e-3)
         v = np.array([3.0, -4.0])
         qdot = damped_least_squares(jac, v, 1e-6)
@@ -68,10 +70,11 @@ def toward(direction_deg: float) -> np.ndarray:
     def rule(s):
         touched = s['touch_left'] or s['touch_center'] or s['touch_right']
         return {'move': 0 if touched else 1, 'direction': code}
+
     return BehaviorTable.from_function(HAND, rule).genome
 
 
-@pytest.mark.parametrize('episode', [2, 3])   # objects a straight move of finger 1 can reach
+@pytest.mark.parametrize('episode', [2, 3])  # objects a straight move of finger 1 can reach
 def test_fingertip_moved_towards_the_object_touches_it_and_stops(hand, episode):
     p = hand.params
     obj = np.array(p.object_start(episode))
@@ -92,7 +95,7 @@ def test_fingertip_moved_towards_the_object_touches_it_and_stops(hand, episode):
 
 def test_tactile_grades_follow_the_thresholds():
     ev = HandEvaluator(1)
-    forces = np.array([0.0, 0.01, 0.02, 0.03, 0.5, 0.6, 2.0, 5.0])    # thresholds 0.02, 0.5, 2.0 N
+    forces = np.array([0.0, 0.01, 0.02, 0.03, 0.5, 0.6, 2.0, 5.0])  # thresholds 0.02, 0.5, 2.0 N
     assert list(ev.grade(forces)) == [0, 0, 1, 1, 2, 2, 3, 3]
     ev.close()
 
@@ -101,17 +104,17 @@ def test_tactile_grades_follow_the_thresholds():
 def test_fingertips_never_leave_their_workspace(seed):
     ev = HandEvaluator(4)
     genomes = np.random.default_rng(seed).integers(0, 2, (3, 256), dtype=np.uint8)
-    genomes[:, 0::4] = 1          # A1 = move in every row: the fingers keep going
+    genomes[:, 0::4] = 1  # A1 = move in every row: the fingers keep going
     result = ev.evaluate(genomes, episodes=[0, 5], record=True)
     l1, l2 = ev.params.link_lengths
     tol = 1e-12
     for trace in result.traces:
-        q = np.array([f['q'] for f in trace.frames])            # (frames, k, 2)
+        q = np.array([f['q'] for f in trace.frames])  # (frames, k, 2)
         assert np.all(q >= ev.q_low - tol) and np.all(q <= ev.q_high + tol)
         reach = np.hypot(*(np.array([f['tips'] for f in trace.frames]) - trace.frames[0]['bases']).transpose(2, 0, 1))
         assert reach.max() <= l1 + l2 + 1e-6
         moved = np.hypot(*(trace.frames[-1]['tips'] - trace.frames[0]['tips']).T)
-        assert moved.max() > 20.0      # they did move
+        assert moved.max() > 20.0  # they did move
     ev.close()
 
 
@@ -143,11 +146,17 @@ def test_identical_alone_batched_and_after_other_work(reference):
 
 def test_identical_in_another_process(reference):
     genomes, want = reference
-    code = ('import sys, numpy as np; from ebts_sim.hand import HandEvaluator; '
-            'g = np.array([[int(c) for c in a] for a in sys.argv[1:]], dtype=np.uint8); '
-            'print(" ".join(e.fitness.hex() for e in HandEvaluator(2).evaluate(g).evaluations))')
-    out = subprocess.run([sys.executable, '-c', code, *[''.join(map(str, g)) for g in genomes]],
-                         capture_output=True, text=True, timeout=120)
+    code = (
+        'import sys, numpy as np; from ebts_sim.hand import HandEvaluator; '
+        'g = np.array([[int(c) for c in a] for a in sys.argv[1:]], dtype=np.uint8); '
+        'print(" ".join(e.fitness.hex() for e in HandEvaluator(2).evaluate(g).evaluations))'
+    )
+    out = subprocess.run(
+        [sys.executable, '-c', code, *[''.join(map(str, g)) for g in genomes]],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1].split() == [w.fitness.hex() for w in want]
 

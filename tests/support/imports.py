@@ -1,4 +1,5 @@
 """What the modules of a package import, read from their source (ast), not by importing them."""
+
 from __future__ import annotations
 
 import ast
@@ -16,8 +17,8 @@ def imported_modules(package_dir: Path) -> dict[str, set[str]]:
             if isinstance(node, ast.Import):
                 names.update(alias.name for alias in node.names)
             elif isinstance(node, ast.ImportFrom):
-                if node.level:   # relative: resolve against this file's package
-                    base = list(here[:-node.level])
+                if node.level:  # relative: resolve against this file's package
+                    base = list(here[: -node.level])
                     names.add('.'.join([*base, node.module] if node.module else base))
                 else:
                     names.add(node.module or '')

@@ -1,4 +1,5 @@
 """Start real processes for tests and stop exactly those, by PID."""
+
 from __future__ import annotations
 
 import os
@@ -20,9 +21,14 @@ class ProcessGroup:
     def start(self, argv: Sequence[str], name: str, **kwargs) -> subprocess.Popen:
         """Start ``argv`` with the test's environment; output goes to ``<name>.log``."""
         log = open(self.log_dir / f'{name}.log', 'wb')
-        proc = subprocess.Popen(list(argv), env=kwargs.pop('env', self.env),
-                                stdout=log, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, **kwargs)
+        proc = subprocess.Popen(
+            list(argv),
+            env=kwargs.pop('env', self.env),
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            **kwargs,
+        )
         proc.log_path = self.log_dir / f'{name}.log'  # type: ignore[attr-defined]
         self.procs.append(proc)
         return proc

@@ -1,4 +1,5 @@
 """A test's own ROS node (own Context, the test's domain) that watches EBTS topics."""
+
 from __future__ import annotations
 
 import threading
@@ -24,10 +25,12 @@ class Probe:
         self.seen: dict[str, list] = defaultdict(list)
         self.on_request = on_request
         self.node.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos)
-        self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name,
-                                      lambda m: self._keep('results', m), ifc.RESULTS_TOPIC.qos)
-        self.node.create_subscription(WorkerStatus, ifc.WORKERS.name,
-                                      lambda m: self._keep('workers', m), ifc.WORKERS.qos)
+        self.node.create_subscription(
+            EvaluationResult, ifc.RESULTS_TOPIC.name, lambda m: self._keep('results', m), ifc.RESULTS_TOPIC.qos
+        )
+        self.node.create_subscription(
+            WorkerStatus, ifc.WORKERS.name, lambda m: self._keep('workers', m), ifc.WORKERS.qos
+        )
         self.pub_run = self.node.create_publisher(RunInfo, ifc.RUN_INFO.name, ifc.RUN_INFO.qos)
         self.pub_request = self.node.create_publisher(EvaluationRequest, ifc.REQUESTS.name, ifc.REQUESTS.qos)
         self.executor = SingleThreadedExecutor(context=self.context)

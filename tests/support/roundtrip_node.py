@@ -6,6 +6,7 @@ prints ROUNDTRIP_OK and exits 0 (or exits 1 after a timeout). Both print READY
 once their endpoints exist, then keep running until the round trip is done
 (``ping``) or they are interrupted (``echo``).
 """
+
 from __future__ import annotations
 
 import sys
@@ -49,8 +50,13 @@ def main() -> int:
         while time.monotonic() < deadline:
             pub.publish(want)
             rclpy.spin_once(node, timeout_sec=0.2)
-            if any(m.run_id == want.run_id and m.generation == want.generation
-                   and m.index == want.index and list(m.bits) == list(want.bits) for m in got):
+            if any(
+                m.run_id == want.run_id
+                and m.generation == want.generation
+                and m.index == want.index
+                and list(m.bits) == list(want.bits)
+                for m in got
+            ):
                 print('ROUNDTRIP_OK', flush=True)
                 # stay alive a moment so the test can inspect this process's sockets
                 end = time.monotonic() + hold

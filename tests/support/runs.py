@@ -1,4 +1,5 @@
 """Starting coordinators and workers as real processes, and reading their run directories."""
+
 from __future__ import annotations
 
 import csv
@@ -43,23 +44,35 @@ def wait_done(procs: ProcessGroup, proc, timeout: float) -> str:
 def history(run_dir: Path) -> list[tuple]:
     """history.csv as exact tuples (generation, best, mean, worst, std, evaluations)."""
     with open(run_dir / 'history.csv') as f:
-        return [(int(r['generation']), float(r['best']), float(r['mean']), float(r['worst']), float(r['std']),
-                 int(r['evaluations'])) for r in csv.DictReader(f)]
+        return [
+            (
+                int(r['generation']),
+                float(r['best']),
+                float(r['mean']),
+                float(r['worst']),
+                float(r['std']),
+                int(r['evaluations']),
+            )
+            for r in csv.DictReader(f)
+        ]
 
 
 def checkpoint_generation(run_dir: Path) -> int:
     import json
+
     try:
         return int(json.loads((run_dir / 'checkpoint.json').read_text())['ga']['generation'])
     except (OSError, ValueError, KeyError):
         return -1
 
 
-def reference_history(seed: int, generations: int, agents: int = 2, population: int = 10,
-                      task: str = 'collective') -> list[tuple]:
+def reference_history(
+    seed: int, generations: int, agents: int = 2, population: int = 10, task: str = 'collective'
+) -> list[tuple]:
     """The same run computed in this process, without ROS (paper GA settings of the task)."""
     from ebts_ga.run_config import resolve_run_config
     from ebts_sim.local_evolution import evolve_locally
+
     config = resolve_run_config(task=task, agents=agents, generations=generations, population=population, seed=seed)
     ga, _ = evolve_locally(config)
     return [(r.generation, r.best, r.mean, r.worst, r.std, r.evaluations) for r in ga.history]

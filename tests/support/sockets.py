@@ -1,4 +1,5 @@
 """Which IP sockets a process has bound, read from /proc (no ss needed)."""
+
 from __future__ import annotations
 
 import ipaddress
@@ -27,8 +28,7 @@ def _decode(hex_addr: str, v6: bool) -> tuple[str, int]:
     raw = bytes.fromhex(addr)
     if v6:
         # /proc prints the address as four host-order 32-bit words
-        raw = b''.join(struct.pack('<I', struct.unpack('>I', raw[i:i + 4])[0])
-                       for i in range(0, 16, 4))
+        raw = b''.join(struct.pack('<I', struct.unpack('>I', raw[i : i + 4])[0]) for i in range(0, 16, 4))
         text = socket.inet_ntop(socket.AF_INET6, raw)
     else:
         text = socket.inet_ntop(socket.AF_INET, raw[::-1])

@@ -1,4 +1,5 @@
 """The workspace builds from its sources, and sourcing it prepares a bare shell."""
+
 from __future__ import annotations
 
 import os
@@ -14,10 +15,23 @@ def test_workspace_builds_from_scratch(tmp_path):
     env['CMAKE_PREFIX_PATH'] = venv
     env.pop('PYTHONPATH', None)
     result = run_cmd(
-        ['colcon', 'build', '--base-paths', str(WORKSPACE / 'src'),
-         '--build-base', str(tmp_path / 'build'), '--install-base', str(tmp_path / 'install'),
-         '--cmake-args', f'-DPython3_EXECUTABLE={venv}/bin/python', '-DBUILD_TESTING=OFF'],
-        env=env, timeout=600, cwd=tmp_path)
+        [
+            'colcon',
+            'build',
+            '--base-paths',
+            str(WORKSPACE / 'src'),
+            '--build-base',
+            str(tmp_path / 'build'),
+            '--install-base',
+            str(tmp_path / 'install'),
+            '--cmake-args',
+            f'-DPython3_EXECUTABLE={venv}/bin/python',
+            '-DBUILD_TESTING=OFF',
+        ],
+        env=env,
+        timeout=600,
+        cwd=tmp_path,
+    )
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
     for package in ('ebts_msgs', 'ebts_ga', 'ebts_sim'):
         assert (tmp_path / 'install' / package / 'share' / package / 'package.xml').is_file()
@@ -26,13 +40,14 @@ def test_workspace_builds_from_scratch(tmp_path):
 
 
 def test_sourcing_the_workspace_alone_prepares_a_bare_shell():
-    script = (f'source {WORKSPACE}/install/setup.bash && '
-              'python3 -c "import rclpy, ebts_msgs.msg, ebts_ga, ebts_sim, numpy, pybullet;'
-              ' import os; print(os.environ[\'FASTRTPS_DEFAULT_PROFILES_FILE\'])" && '
-              'command -v ros2')
+    script = (
+        f'source {WORKSPACE}/install/setup.bash && '
+        'python3 -c "import rclpy, ebts_msgs.msg, ebts_ga, ebts_sim, numpy, pybullet;'
+        ' import os; print(os.environ[\'FASTRTPS_DEFAULT_PROFILES_FILE\'])" && '
+        'command -v ros2'
+    )
     bare = {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/local/bin:/usr/bin:/bin'}
-    result = subprocess.run(['bash', '-c', script], env=bare, capture_output=True, text=True,
-                            timeout=60, cwd=REPO)
+    result = subprocess.run(['bash', '-c', script], env=bare, capture_output=True, text=True, timeout=60, cwd=REPO)
     assert result.returncode == 0, result.stderr
     profile, ros2 = result.stdout.split()
     assert profile.endswith('share/ebts_ga/config/fastdds_loopback.xml') and os.path.isfile(profile)
@@ -40,11 +55,12 @@ def test_sourcing_the_workspace_alone_prepares_a_bare_shell():
 
 
 def test_loopback_profile_can_be_switched_off():
-    script = (f'EBTS_DDS_LOOPBACK=0 source {WORKSPACE}/install/setup.bash && '
-              'echo "profile=${FASTRTPS_DEFAULT_PROFILES_FILE:-none}"')
+    script = (
+        f'EBTS_DDS_LOOPBACK=0 source {WORKSPACE}/install/setup.bash && '
+        'echo "profile=${FASTRTPS_DEFAULT_PROFILES_FILE:-none}"'
+    )
     bare = {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/bin:/bin'}
-    result = subprocess.run(['bash', '-c', script], env=bare, capture_output=True, text=True,
-                            timeout=60)
+    result = subprocess.run(['bash', '-c', script], env=bare, capture_output=True, text=True, timeout=60)
     assert result.stdout.strip() == 'profile=none', result.stderr
 
 

@@ -1,4 +1,5 @@
 """package.xml declares what each package really imports, and nothing it does not; the licence file exists."""
+
 from __future__ import annotations
 
 import re
@@ -12,10 +13,20 @@ from support.imports import imported_modules
 
 # imported top-level module -> the dependency that provides it (rosdep key, or 'pip:<name>')
 PROVIDERS = {
-    'numpy': 'python3-numpy', 'sympy': 'python3-sympy', 'yaml': 'python3-yaml', 'matplotlib': 'python3-matplotlib',
-    'tqdm': 'python3-tqdm', 'PIL': 'python3-pil', 'pybullet': 'pip:pybullet', 'mcap': 'pip:mcap',
-    'rclpy': 'rclpy', 'ebts_msgs': 'ebts_msgs', 'ebts_ga': 'ebts_ga', 'builtin_interfaces': 'builtin_interfaces',
-    'rcl_interfaces': 'rcl_interfaces', 'ament_index_python': 'ament_index_python',
+    'numpy': 'python3-numpy',
+    'sympy': 'python3-sympy',
+    'yaml': 'python3-yaml',
+    'matplotlib': 'python3-matplotlib',
+    'tqdm': 'python3-tqdm',
+    'PIL': 'python3-pil',
+    'pybullet': 'pip:pybullet',
+    'mcap': 'pip:mcap',
+    'rclpy': 'rclpy',
+    'ebts_msgs': 'ebts_msgs',
+    'ebts_ga': 'ebts_ga',
+    'builtin_interfaces': 'builtin_interfaces',
+    'rcl_interfaces': 'rcl_interfaces',
+    'ament_index_python': 'ament_index_python',
 }
 
 
@@ -25,8 +36,11 @@ def declared(package: str) -> set[str]:
     keys = {e.text for tag in ('depend', 'exec_depend') for e in root.iter(tag)}
     # pip-only dependencies are named in a comment of the run-time block
     runtime = text.split('<test_depend>')[0]
-    keys |= {f'pip:{name.strip()}' for comment in re.findall(r'<!--\s*pip only[^:]*:([^>]*)-->', runtime)
-             for name in re.sub(r'\([^)]*\)', '', comment).split(',')}
+    keys |= {
+        f'pip:{name.strip()}'
+        for comment in re.findall(r'<!--\s*pip only[^:]*:([^>]*)-->', runtime)
+        for name in re.sub(r'\([^)]*\)', '', comment).split(',')
+    }
     return {k for k in keys if k}
 
 

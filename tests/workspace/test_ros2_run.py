@@ -1,4 +1,5 @@
 """`ros2 run` finds every declared executable; the fallback answers as ros2run does."""
+
 from __future__ import annotations
 
 import ast
@@ -42,8 +43,22 @@ def test_declared_executable_runs_through_ros2_run(package, executable):
 
 
 def test_arguments_and_ros_args_pass_through_untouched():
-    result = run_cmd(['ros2', 'run', '--prefix', 'echo', 'ebts_ga', 'table',
-                      'a b', '--ros-args', '-p', 'seed:=3', '--params-file', 'x.yaml'])
+    result = run_cmd(
+        [
+            'ros2',
+            'run',
+            '--prefix',
+            'echo',
+            'ebts_ga',
+            'table',
+            'a b',
+            '--ros-args',
+            '-p',
+            'seed:=3',
+            '--params-file',
+            'x.yaml',
+        ]
+    )
     assert result.returncode == 0, result.stderr
     path, *rest = result.stdout.split(' ', 1)
     assert path.endswith('/lib/ebts_ga/table') and os.access(path, os.X_OK)

@@ -1,4 +1,5 @@
 """An ebts_msgs message crosses DDS between two real processes, on loopback only."""
+
 from __future__ import annotations
 
 import sys
@@ -13,8 +14,7 @@ NODE = str(Path(__file__).resolve().parents[1] / 'support' / 'roundtrip_node.py'
 def test_genome_round_trips_between_processes_on_loopback_only(procs):
     echo = procs.start([sys.executable, NODE, 'echo'], 'echo')
     ping = procs.start([sys.executable, NODE, 'ping', '5'], 'ping')
-    wait_for(lambda: 'ROUNDTRIP_OK' in procs.output(ping) or ping.poll() is not None,
-             timeout=40, what='the round trip')
+    wait_for(lambda: 'ROUNDTRIP_OK' in procs.output(ping) or ping.poll() is not None, timeout=40, what='the round trip')
     assert 'ROUNDTRIP_OK' in procs.output(ping), procs.output(ping)
     # both processes are alive and hold their DDS sockets now
     assert echo.poll() is None and ping.poll() is None

@@ -1,4 +1,5 @@
 """ament_python build of ebts_ga: the EBTS core, the coordinator node and the table tool."""
+
 from glob import glob
 
 from setuptools import find_packages, setup

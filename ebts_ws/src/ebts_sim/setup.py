@@ -1,4 +1,5 @@
 """ament_python build of ebts_sim: PyBullet evaluators, the simulator worker node, evolve and render."""
+
 from setuptools import find_packages, setup
 
 PACKAGE = 'ebts_sim'

@@ -1,4 +1,5 @@
 """One genome codec and one row index / row usage, used by every part of EBTS."""
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -25,7 +26,7 @@ def test_bad_text_and_bad_arrays_are_named():
         validate_genome([0, 2, 1], 3)
 
 
-@given(st.integers(1, 6), st.integers(1, 5), st.integers(1, 7), st.integers(0, 2 ** 31))
+@given(st.integers(1, 6), st.integers(1, 5), st.integers(1, 7), st.integers(0, 2**31))
 def test_row_counts_count_each_row_of_each_arena(n, arenas, agents, seed):
     bits = np.random.default_rng(seed).integers(0, 2, (arenas, agents, n))
     rows = row_indices(bits)

@@ -1,4 +1,5 @@
 """Genetic operators: crossover keeps loci, mutation rates, the roulette wheel."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -43,12 +44,12 @@ def test_point_crossovers_swap_whole_segments(seed, points):
     a = np.zeros((6, 40), dtype=np.uint8)
     b = np.ones((6, 40), dtype=np.uint8)
     rng = np.random.default_rng(seed)
-    c, d = (one_point_crossover(a, b, rng) if points == 1 else multi_point_crossover(a, b, rng, points))
+    c, d = one_point_crossover(a, b, rng) if points == 1 else multi_point_crossover(a, b, rng, points)
     assert np.array_equal(c + d, a + b)
     for child in c:
         changes = np.count_nonzero(np.diff(child.astype(int)))
-        assert changes == points   # one switch per cut point
-        assert child[0] == 0        # the first segment stays with its parent
+        assert changes == points  # one switch per cut point
+        assert child[0] == 0  # the first segment stays with its parent
 
 
 def test_crossover_rate_zero_copies_parents():

@@ -1,4 +1,5 @@
 """Readable rules reproduce the table on every used row; unused rows are don't-cares."""
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -8,12 +9,11 @@ from ebts_ga.core import COLLECTIVE, HAND, BehaviorTable, readable_rules
 
 
 def evaluate(expr: str, spec, row: int) -> bool:
-    if expr in ('True', 'False'):   # a constant rule (every or no used row)
+    if expr in ('True', 'False'):  # a constant rule (every or no used row)
         return expr == 'True'
     names = spec.sensors.names
     env = {s: bool((row >> (spec.n - 1 - i)) & 1) for i, s in enumerate(names)}
-    value = sympify(expr, locals={n: symbols(n) for n in names}).subs(
-        {symbols(k): v for k, v in env.items()})
+    value = sympify(expr, locals={n: symbols(n) for n in names}).subs({symbols(k): v for k, v in env.items()})
     return bool(value)
 
 
@@ -39,10 +39,11 @@ def test_unused_rows_shorten_rules():
     # a table whose left wheel is fast exactly when ir_front, except on two rows never visited
     def rule(s):
         return {'left_wheel': 3 if s['ir_front'] else 0, 'right_wheel': 0}
+
     rows = BehaviorTable.from_function(COLLECTIVE, rule).rows.copy()
-    rows[0, :2] = [1, 1]   # row 0 (nothing sensed) also says fast...
+    rows[0, :2] = [1, 1]  # row 0 (nothing sensed) also says fast...
     table = BehaviorTable.from_rows(COLLECTIVE, rows)
     assert readable_rules(table)['left_wheel']['fast'] != 'ir_front'
     usage = np.ones(32, dtype=int)
-    usage[0] = 0            # ...but row 0 was never used: a don't-care
+    usage[0] = 0  # ...but row 0 was never used: a don't-care
     assert readable_rules(table, usage)['left_wheel']['fast'] == 'ir_front'

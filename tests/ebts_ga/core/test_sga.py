@@ -1,4 +1,5 @@
 """The simple GA: the paper's procedure, bad fitness, determinism, resume, progress."""
+
 import itertools
 import json
 
@@ -25,10 +26,10 @@ def test_paper_procedure_counts_and_shapes():
     ga = SimpleGA(cfg)
     first = ga.ask()
     assert first.shape == (10, 128) and first.dtype == np.uint8
-    assert np.array_equal(ga.ask(), first)          # asking again returns the same batch
+    assert np.array_equal(ga.ask(), first)  # asking again returns the same batch
     ga.tell(onemax(first))
     children = ga.ask()
-    assert children.shape == (10, 128)              # N children per generation
+    assert children.shape == (10, 128)  # N children per generation
     ga.tell(onemax(children))
     assert ga.evaluations == 20 and ga.generation == 1  # elites are not re-evaluated
     assert list(ga.fitness) == sorted(ga.fitness, reverse=True)
@@ -58,7 +59,7 @@ def test_the_best_is_never_lost(seed, elites):
     best_so_far = -np.inf
     for _ in range(15):
         batch = ga.ask()
-        ga.tell(noise.random(len(batch)) * 10)   # arbitrary fitness
+        ga.tell(noise.random(len(batch)) * 10)  # arbitrary fitness
         best_so_far = max(best_so_far, float(ga.fitness[0]))
         assert ga.fitness[0] == best_so_far
 
@@ -88,15 +89,16 @@ def test_fitness_arrival_order_does_not_matter(seed):
             assert done is None
             done = shuffled.report(int(i), fitness[i])
             if done is None:
-                assert shuffled.report(int(i), 999.0) is None   # a duplicate answer is ignored
+                assert shuffled.report(int(i), 999.0) is None  # a duplicate answer is ignored
         assert done is not None
     assert in_order.to_dict() == shuffled.to_dict()
 
 
 @pytest.mark.parametrize('cut_mid_batch', [False, True])
 def test_resume_equals_uninterrupted(cut_mid_batch):
-    cfg = GAConfig(genome_length=48, population=10, mutation_rate=0.03, crossover='multi_point',
-                   crossover_points=3, seed=21)
+    cfg = GAConfig(
+        genome_length=48, population=10, mutation_rate=0.03, crossover='multi_point', crossover_points=3, seed=21
+    )
     whole = evolve(onemax, cfg, 30)
     ga = SimpleGA(cfg)
     for _ in range(12):
@@ -105,7 +107,7 @@ def test_resume_equals_uninterrupted(cut_mid_batch):
         batch = ga.ask()
         for i in range(4):
             ga.report(i, onemax(batch)[i])
-    saved = json.loads(json.dumps(ga.to_dict()))   # through plain JSON, like a file
+    saved = json.loads(json.dumps(ga.to_dict()))  # through plain JSON, like a file
     resumed = SimpleGA.from_dict(saved)
     if cut_mid_batch:
         assert list(resumed.missing) == list(range(4, 10))
@@ -134,7 +136,7 @@ def test_bad_fitness_never_crashes_never_elite_never_selected():
     all_bad = SimpleGA(cfg)
     for _ in range(2):
         all_bad.ask()
-        all_bad.tell(np.full(10, np.nan))        # no usable elite: children fill the population
+        all_bad.tell(np.full(10, np.nan))  # no usable elite: children fill the population
     assert all_bad.population.shape == (10, 32) and all_bad.history[-1].unusable == 10
 
 
@@ -168,7 +170,7 @@ def test_config_is_validated():
 def test_search_space_accounting_matches_the_paper():
     ga = evolve(onemax, GAConfig(genome_length=128, population=10, mutation_rate=0.01, seed=0), 2000)
     space = ga.search_space()
-    assert space.trials == 20_000 and space.tables == 2 ** 128
+    assert space.trials == 20_000 and space.tables == 2**128
     assert space.describe() == '2^128 = 3.4e+38 possible tables; 20,000 trials = 5.9e-35 of them'
 
 
@@ -177,7 +179,7 @@ def test_state_without_history_restores_with_the_history_given_back():
     ga = evolve(onemax, cfg, 12)
     slim = json.loads(json.dumps(ga.to_dict(include_history=False)))
     assert slim['history'] is None
-    restored = SimpleGA.from_dict(slim, ga.history + ga.history[:3])   # extra records are dropped
+    restored = SimpleGA.from_dict(slim, ga.history + ga.history[:3])  # extra records are dropped
     assert restored.to_dict() == ga.to_dict()
     with pytest.raises(ValueError, match='history'):
         SimpleGA.from_dict(slim, ga.history[:5])

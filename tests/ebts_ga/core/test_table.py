@@ -1,4 +1,5 @@
 """Behavior tables: genome <-> table, the row-index convention, the lookups."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -11,8 +12,7 @@ from ebts_ga.core import COLLECTIVE, HAND, BehaviorTable, BitField, BitLayout, T
 def specs(draw):
     n = draw(st.integers(1, 7))
     m = draw(st.integers(1, 5))
-    return TableSpec('t', BitLayout.of(*[f's{i}' for i in range(n)]),
-                     BitLayout.of(*[f'a{i}' for i in range(m)]))
+    return TableSpec('t', BitLayout.of(*[f's{i}' for i in range(n)]), BitLayout.of(*[f'a{i}' for i in range(m)]))
 
 
 @st.composite
@@ -40,12 +40,14 @@ def test_genome_rows_round_trip(table):
 def test_vectorised_lookup_equals_the_per_row_definition(table, data):
     spec = table.spec
     k = data.draw(st.integers(1, 40))
-    sensed = np.array(data.draw(st.lists(st.lists(st.integers(0, 1), min_size=spec.n, max_size=spec.n),
-                                         min_size=k, max_size=k)), dtype=np.uint8)
+    sensed = np.array(
+        data.draw(st.lists(st.lists(st.integers(0, 1), min_size=spec.n, max_size=spec.n), min_size=k, max_size=k)),
+        dtype=np.uint8,
+    )
     got = table.lookup(sensed)
     for agent in range(k):
         row = sum(int(sensed[agent, i]) << (spec.n - 1 - i) for i in range(spec.n))  # S1 most significant
-        want = table.genome[row * spec.m:(row + 1) * spec.m]
+        want = table.genome[row * spec.m : (row + 1) * spec.m]
         assert np.array_equal(got[agent], want)
         one_row, one_bits = table.lookup_one(list(sensed[agent]))
         assert one_row == row and np.array_equal(one_bits, want)
@@ -88,8 +90,14 @@ def test_multi_bit_fields_encode_and_decode(left, right):
 
 
 def test_hand_sensor_groups_are_named():
-    assert HAND.sensors.names == ('touch_left_b1', 'touch_left_b0', 'touch_center_b1',
-                                  'touch_center_b0', 'touch_right_b1', 'touch_right_b0')
+    assert HAND.sensors.names == (
+        'touch_left_b1',
+        'touch_left_b0',
+        'touch_center_b1',
+        'touch_center_b0',
+        'touch_right_b1',
+        'touch_right_b0',
+    )
     with pytest.raises(ValueError):
         BitField('bad name')
     with pytest.raises(ValueError):
@@ -99,6 +107,7 @@ def test_hand_sensor_groups_are_named():
 def test_from_function_builds_a_braitenberg_table():
     def seek(s):
         return {'left_wheel': 3 if s['photo_right'] else 1, 'right_wheel': 3 if s['photo_left'] else 1}
+
     table = BehaviorTable.from_function(COLLECTIVE, seek)
     _, bits = table.lookup_one([0, 0, 0, 1, 0])  # light on the left -> right wheel fast
     assert list(bits) == [0, 1, 1, 1]

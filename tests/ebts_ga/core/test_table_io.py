@@ -1,4 +1,5 @@
 """Table files: round trip, CSV/Markdown, and one clear error per malformed case."""
+
 import json
 import subprocess
 
@@ -11,9 +12,12 @@ from ebts_ga.core.table_io import to_csv, to_markdown
 
 def make_record(spec=COLLECTIVE, seed=0):
     genome = np.random.default_rng(seed).integers(0, 2, spec.genome_length)
-    return TableRecord(BehaviorTable(spec, genome), 123.5,
-                       {'run_id': 'r1', 'generation': 7, 'seed': 3, 'ebts_version': '0.1.0'},
-                       np.arange(spec.rows))
+    return TableRecord(
+        BehaviorTable(spec, genome),
+        123.5,
+        {'run_id': 'r1', 'generation': 7, 'seed': 3, 'ebts_version': '0.1.0'},
+        np.arange(spec.rows),
+    )
 
 
 @pytest.mark.parametrize('spec', [COLLECTIVE, HAND])
@@ -98,8 +102,9 @@ def test_missing_file_is_a_table_error(tmp_path):
 def test_cli_reports_one_line_and_fails_without_traceback(tmp_path, case):
     path = tmp_path / 'bad.json'
     path.write_text(MALFORMED[case][0])
-    result = subprocess.run(['ros2', 'run', 'ebts_ga', 'table', 'check', str(path)],
-                            capture_output=True, text=True, timeout=60)
+    result = subprocess.run(
+        ['ros2', 'run', 'ebts_ga', 'table', 'check', str(path)], capture_output=True, text=True, timeout=60
+    )
     assert result.returncode == 1
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('table: error: ') and 'Traceback' not in result.stderr
@@ -107,12 +112,21 @@ def test_cli_reports_one_line_and_fails_without_traceback(tmp_path, case):
 
 def test_cli_checks_task_and_prints_rules(tmp_path):
     path = save_table(tmp_path / 'c.json', make_record(COLLECTIVE))
-    ok = subprocess.run(['ros2', 'run', 'ebts_ga', 'table', 'check', str(path), '--task', 'collective'],
-                        capture_output=True, text=True, timeout=60)
+    ok = subprocess.run(
+        ['ros2', 'run', 'ebts_ga', 'table', 'check', str(path), '--task', 'collective'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert ok.returncode == 0 and 'ok (collective' in ok.stdout
-    wrong = subprocess.run(['ros2', 'run', 'ebts_ga', 'table', 'check', str(path), '--task', 'hand'],
-                           capture_output=True, text=True, timeout=60)
+    wrong = subprocess.run(
+        ['ros2', 'run', 'ebts_ga', 'table', 'check', str(path), '--task', 'hand'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert wrong.returncode == 1 and "expected task 'hand'" in wrong.stderr
-    rules = subprocess.run(['ros2', 'run', 'ebts_ga', 'table', 'rules', str(path)],
-                           capture_output=True, text=True, timeout=60)
+    rules = subprocess.run(
+        ['ros2', 'run', 'ebts_ga', 'table', 'rules', str(path)], capture_output=True, text=True, timeout=60
+    )
     assert rules.returncode == 0 and 'left_wheel = ' in rules.stdout

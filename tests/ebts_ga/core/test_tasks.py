@@ -1,4 +1,5 @@
 """Each task is defined once in the core: spec, paper defaults, checked parameters, agent counts, kinematics."""
+
 import json
 
 import numpy as np
@@ -28,19 +29,22 @@ def test_parameters_survive_json_exactly(params):
     assert type(params).from_dict(json.loads(json.dumps(params.to_dict()))) == params
 
 
-@pytest.mark.parametrize('overrides,message', [
-    ({'warp': 1}, 'unknown CollectiveParams parameters: warp'),
-    ({'robot_radius': 'big'}, 'robot_radius must be a number'),
-    ({'robot_radius': True}, 'robot_radius must be a number'),
-    ({'goal_count': 2.5}, 'goal_count must be an integer'),
-    ({'wheel_speeds': 3}, 'wheel_speeds must be a list'),
-    ({'wheel_speeds': [0, 1, 'x', 3]}, r'wheel_speeds\[2\] must be a number'),
-    ({'wheel_speeds': [0, 1, 2]}, 'wheel_speeds needs 4 values'),
-    ({'scoring': 5}, 'scoring must be an object'),
-    ({'scoring': {'k2': 'x'}}, 'scoring.k2 must be a number'),
-    ({'scoring': {'k3': 1.0}}, 'unknown ScoringParams parameters: scoring.k3'),
-    ({'robot_radius': -1.0}, 'robot_radius must be > 0'),
-])
+@pytest.mark.parametrize(
+    'overrides,message',
+    [
+        ({'warp': 1}, 'unknown CollectiveParams parameters: warp'),
+        ({'robot_radius': 'big'}, 'robot_radius must be a number'),
+        ({'robot_radius': True}, 'robot_radius must be a number'),
+        ({'goal_count': 2.5}, 'goal_count must be an integer'),
+        ({'wheel_speeds': 3}, 'wheel_speeds must be a list'),
+        ({'wheel_speeds': [0, 1, 'x', 3]}, r'wheel_speeds\[2\] must be a number'),
+        ({'wheel_speeds': [0, 1, 2]}, 'wheel_speeds needs 4 values'),
+        ({'scoring': 5}, 'scoring must be an object'),
+        ({'scoring': {'k2': 'x'}}, 'scoring.k2 must be a number'),
+        ({'scoring': {'k3': 1.0}}, 'unknown ScoringParams parameters: scoring.k3'),
+        ({'robot_radius': -1.0}, 'robot_radius must be > 0'),
+    ],
+)
 def test_bad_collective_parameters_are_one_clear_value_error(overrides, message):
     with pytest.raises(ValueError, match=message):
         CollectiveParams.from_dict(overrides)
@@ -72,7 +76,7 @@ def test_a_hand_whose_fingers_cannot_reach_their_start_is_refused():
         get_task('hand').checked_params(2, {'elbow_limits_deg': [150.0, 160.0]})
 
 
-@given(st.integers(0, 10 ** 6))
+@given(st.integers(0, 10**6))
 def test_a_joint_step_never_passes_a_limit(seed):
     rng = np.random.default_rng(seed)
     p = HandParams()
@@ -84,7 +88,7 @@ def test_a_joint_step_never_passes_a_limit(seed):
     step = limited_joint_step(mounts, *p.link_lengths, q, velocity, p.dls_damping, low, high)
     assert np.all(q + step >= low - 1e-12) and np.all(q + step <= high + 1e-12)
     moving = bits[:, 0] == 1
-    assert np.all(step[~moving] == 0.0)          # A1 = 0 holds the fingertip
+    assert np.all(step[~moving] == 0.0)  # A1 = 0 holds the fingertip
 
 
 def test_a_small_step_moves_the_tip_the_way_the_table_chose():
@@ -99,7 +103,7 @@ def test_a_small_step_moves_the_tip_the_way_the_table_chose():
         step = limited_joint_step(mounts, *p.link_lengths, q, velocity, p.dls_damping, low, high)
         moved = forward(bases, mounts, *p.link_lengths, q + step)[1] - forward(bases, mounts, *p.link_lengths, q)[1]
         want = np.array([np.cos(np.radians(45 * direction)), np.sin(np.radians(45 * direction))])
-        assert np.all(moved @ want > 0.5)       # mostly along the chosen direction (DLS shortens it a little)
+        assert np.all(moved @ want > 0.5)  # mostly along the chosen direction (DLS shortens it a little)
 
 
 def test_tactile_grades_and_bits_follow_the_thresholds():

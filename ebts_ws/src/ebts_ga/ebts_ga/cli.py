@@ -4,6 +4,7 @@ A command that cannot do what it was asked prints exactly one line,
 ``<prog>: error: <what is wrong>``, on stderr and exits with a non-zero
 status; never a traceback.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -12,7 +13,7 @@ import sys
 
 def fail(prog: str, message: object, status: int) -> int:
     """Print ``prog: error: message`` on one line of stderr and return ``status``."""
-    text = ' '.join(str(message).split())   # one line, whatever the message held
+    text = ' '.join(str(message).split())  # one line, whatever the message held
     print(f'{prog}: error: {text}', file=sys.stderr)
     return status
 

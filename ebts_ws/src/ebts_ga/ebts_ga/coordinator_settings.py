@@ -6,6 +6,7 @@ the run's own ``run.json`` fixes it) and the :class:`CoordinatorOptions`,
 how this coordinator session works (workers, timeouts, output). Every bad
 value is a SettingsError before anything is started or written.
 """
+
 from __future__ import annotations
 
 import os
@@ -44,7 +45,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
 class CoordinatorOptions:
     """How one coordinator session runs (none of it changes a run's result)."""
 
-    local_workers: int        # worker processes to start here (-1 resolved to the core count)
+    local_workers: int  # worker processes to start here (-1 resolved to the core count)
     output_dir: str
     resume: str
     heartbeat_timeout: float
@@ -68,17 +69,30 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
     if workers < -1:
         raise SettingsError(f'workers must be -1 (one per core), 0 or a count, got {workers}')
     options = CoordinatorOptions(
-        local_workers=(os.cpu_count() or 1) if workers < 0 else workers, output_dir=str(v['output_dir']),
-        resume=str(v['resume']), heartbeat_timeout=float(v['heartbeat_timeout']),
-        request_timeout=float(v['request_timeout']), max_batch=int(v['max_batch']),
-        min_workers=int(v['min_workers']), worker_wait=float(v['worker_wait']),
-        progress=bool(v['progress']))
+        local_workers=(os.cpu_count() or 1) if workers < 0 else workers,
+        output_dir=str(v['output_dir']),
+        resume=str(v['resume']),
+        heartbeat_timeout=float(v['heartbeat_timeout']),
+        request_timeout=float(v['request_timeout']),
+        max_batch=int(v['max_batch']),
+        min_workers=int(v['min_workers']),
+        worker_wait=float(v['worker_wait']),
+        progress=bool(v['progress']),
+    )
     if options.resume:
         return None, options
     config = resolve_run_config(
-        task=str(v['task']), agents=int(v['agents']), generations=int(v['generations']),
-        population=int(v['population']), elites=int(v['elites']), crossover=str(v['crossover']),
-        crossover_rate=float(v['crossover_rate']), crossover_points=int(v['crossover_points']),
-        mutation_rate=float(v['mutation_rate']), seed=int(v['seed']),
-        task_params=str(v['task_params']), run_id=str(v['run_id']))
+        task=str(v['task']),
+        agents=int(v['agents']),
+        generations=int(v['generations']),
+        population=int(v['population']),
+        elites=int(v['elites']),
+        crossover=str(v['crossover']),
+        crossover_rate=float(v['crossover_rate']),
+        crossover_points=int(v['crossover_points']),
+        mutation_rate=float(v['mutation_rate']),
+        seed=int(v['seed']),
+        task_params=str(v['task_params']),
+        run_id=str(v['run_id']),
+    )
     return config, options

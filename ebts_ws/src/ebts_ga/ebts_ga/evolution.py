@@ -6,6 +6,7 @@ of the generation in flight, the row usage of the current population for the
 best table's file, the elapsed time across sessions) and composes the
 checkpoint that makes a run resumable.
 """
+
 from __future__ import annotations
 
 import time
@@ -78,7 +79,7 @@ class Evolution:
     def _complete(self, record: GenerationRecord) -> CompletedGeneration:
         now = self.clock()
         finished, self.answers = self.answers, {}
-        assert self.batch is not None and self.ga.population is not None   # a generation was just completed
+        assert self.batch is not None and self.ga.population is not None  # a generation was just completed
         rate = len(finished) / max(now - self.generation_started, 1e-9)
         population_keys = {g.tobytes() for g in self.ga.population}
         self.usage = {k: v for k, v in self.usage.items() if k in population_keys}
@@ -87,12 +88,14 @@ class Evolution:
             if key in population_keys:
                 self.usage[key] = list(usage)
         elapsed = self.elapsed_before + now - self.started
-        self._state = {'ga': self.ga.to_dict(include_history=False), 'elapsed_s': elapsed,
-                       'usage': {k.hex(): v for k, v in self.usage.items()}}
+        self._state = {
+            'ga': self.ga.to_dict(include_history=False),
+            'elapsed_s': elapsed,
+            'usage': {k.hex(): v for k, v in self.usage.items()},
+        }
         self.batch = None
         best, best_fitness = self.ga.best()
-        return CompletedGeneration(record, {i: a for i, (a, _) in finished.items()}, rate, elapsed, best,
-                                   best_fitness)
+        return CompletedGeneration(record, {i: a for i, (a, _) in finished.items()}, rate, elapsed, best, best_fitness)
 
     def save(self, record: GenerationRecord) -> None:
         """Checkpoint the generation just completed (call once its messages are flushed to the bag)."""

@@ -1,4 +1,5 @@
 """Simulator worker processes a coordinator starts on its own machine (``workers`` parameter)."""
+
 from __future__ import annotations
 
 import os
@@ -23,8 +24,10 @@ def worker_executable() -> str:
     try:
         path = Path(get_package_prefix('ebts_sim')) / 'lib' / 'ebts_sim' / 'worker'
     except PackageNotFoundError:
-        raise LocalWorkerError("local workers need the package 'ebts_sim', which is not installed here "
-                               '(use workers:=0 and start workers on another host)') from None
+        raise LocalWorkerError(
+            "local workers need the package 'ebts_sim', which is not installed here "
+            '(use workers:=0 and start workers on another host)'
+        ) from None
     if not os.access(path, os.X_OK):
         raise LocalWorkerError(f'no executable worker at {path}')
     return str(path)
@@ -42,9 +45,12 @@ class LocalWorkers:
         for i in range(count):
             worker_id = f'{run_id}-local{i}'
             log = open(log_dir / f'worker{i}.log', 'ab')
-            proc = subprocess.Popen([exe, '--ros-args', '-p', f'worker_id:={worker_id}',
-                                     '-r', f'__node:=ebts_worker_local{i}'],
-                                    stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+            proc = subprocess.Popen(
+                [exe, '--ros-args', '-p', f'worker_id:={worker_id}', '-r', f'__node:=ebts_worker_local{i}'],
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+            )
             log.close()
             self.procs.append((worker_id, proc))
 

@@ -1,4 +1,5 @@
 """Pictures of a run people would rather look at than numbers: the fitness curve."""
+
 from __future__ import annotations
 
 import os
@@ -19,8 +20,14 @@ def plot_fitness(history: Sequence[GenerationRecord], path: str | os.PathLike, t
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
     ax.plot(gens, [r.best for r in history], label='best', color='tab:red', lw=1.8)
     ax.plot(gens, [r.mean for r in history], label='mean', color='tab:blue', lw=1.0, alpha=0.8)
-    ax.fill_between(gens, [r.worst for r in history], [r.best for r in history], color='tab:blue', alpha=0.1,
-                    label='population range')
+    ax.fill_between(
+        gens,
+        [r.worst for r in history],
+        [r.best for r in history],
+        color='tab:blue',
+        alpha=0.1,
+        label='population range',
+    )
     ax.set_xlabel('generation')
     ax.set_ylabel('fitness (sum of E1 + E2 over episodes)')
     ax.set_title(title)

@@ -9,6 +9,7 @@ in, the number of generations and the run id. Every problem is a
 worker or physics world exists. ``RunConfig.to_dict`` is ``run.json``;
 ``RunConfig.from_dict`` reads it back, checked the same way, for resume.
 """
+
 from __future__ import annotations
 
 import json
@@ -37,11 +38,11 @@ class RunConfig:
     run_id: str
     task: str
     agents: int
-    generations: int                  # incl. generation 0
+    generations: int  # incl. generation 0
     ga: GAConfig
-    task_params: dict[str, Any]       # every task parameter, as plain data
+    task_params: dict[str, Any]  # every task parameter, as plain data
     ebts_version: str = __version__
-    created: str = ''                 # UTC, %Y%m%d-%H%M%S
+    created: str = ''  # UTC, %Y%m%d-%H%M%S
     host: str = ''
 
     @property
@@ -69,9 +70,17 @@ class RunConfig:
 
     def to_dict(self) -> dict[str, Any]:
         """The plain-data form (``run.json``)."""
-        return {'run_id': self.run_id, 'task': self.task, 'agents': self.agents, 'generations': self.generations,
-                'ga': self.ga.to_dict(), 'task_params': self.task_params, 'ebts_version': self.ebts_version,
-                'created': self.created, 'host': self.host}
+        return {
+            'run_id': self.run_id,
+            'task': self.task,
+            'agents': self.agents,
+            'generations': self.generations,
+            'ga': self.ga.to_dict(),
+            'task_params': self.task_params,
+            'ebts_version': self.ebts_version,
+            'created': self.created,
+            'host': self.host,
+        }
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> 'RunConfig':
@@ -81,10 +90,17 @@ class RunConfig:
             task = get_task(data['task'])
             agents = int(data['agents'])
             params = task.checked_params(agents, data['task_params']).to_dict()
-            return cls(run_id=_checked_run_id(str(data['run_id'])), task=task.name, agents=agents,
-                       generations=int(data['generations']), ga=ga, task_params=params,
-                       ebts_version=str(data.get('ebts_version', '')), created=str(data.get('created', '')),
-                       host=str(data.get('host', '')))
+            return cls(
+                run_id=_checked_run_id(str(data['run_id'])),
+                task=task.name,
+                agents=agents,
+                generations=int(data['generations']),
+                ga=ga,
+                task_params=params,
+                ebts_version=str(data.get('ebts_version', '')),
+                created=str(data.get('created', '')),
+                host=str(data.get('host', '')),
+            )
         except SettingsError:
             raise
         except (KeyError, TypeError, ValueError) as exc:
@@ -121,10 +137,21 @@ def parse_task_params(text: str | Mapping[str, Any] | None) -> dict[str, Any]:
     return overrides
 
 
-def resolve_run_config(*, task: str = 'collective', agents: int = 2, generations: int = 0, population: int = 10,
-                       elites: int = 2, crossover: str = 'uniform', crossover_rate: float = 1.0,
-                       crossover_points: int = 2, mutation_rate: float | None = None, seed: int = 0,
-                       task_params: str | Mapping[str, Any] | None = None, run_id: str = '') -> RunConfig:
+def resolve_run_config(
+    *,
+    task: str = 'collective',
+    agents: int = 2,
+    generations: int = 0,
+    population: int = 10,
+    elites: int = 2,
+    crossover: str = 'uniform',
+    crossover_rate: float = 1.0,
+    crossover_points: int = 2,
+    mutation_rate: float | None = None,
+    seed: int = 0,
+    task_params: str | Mapping[str, Any] | None = None,
+    run_id: str = '',
+) -> RunConfig:
     """Check the settings of a new run and fill in the task's defaults.
 
     ``generations`` 0 and ``mutation_rate`` None (or negative) take the task's
@@ -142,11 +169,27 @@ def resolve_run_config(*, task: str = 'collective', agents: int = 2, generations
     if seed < 0:
         raise SettingsError(f'seed must be >= 0, got {seed}')
     rate = definition.paper_mutation_rate if mutation_rate is None or mutation_rate < 0 else float(mutation_rate)
-    ga = _ga_config({'genome_length': definition.spec.genome_length, 'population': int(population),
-                     'elites': int(elites), 'crossover': str(crossover), 'crossover_rate': float(crossover_rate),
-                     'crossover_points': int(crossover_points), 'mutation_rate': rate, 'seed': int(seed)})
+    ga = _ga_config(
+        {
+            'genome_length': definition.spec.genome_length,
+            'population': int(population),
+            'elites': int(elites),
+            'crossover': str(crossover),
+            'crossover_rate': float(crossover_rate),
+            'crossover_points': int(crossover_points),
+            'mutation_rate': rate,
+            'seed': int(seed),
+        }
+    )
     stamp = datetime.now(UTC).strftime('%Y%m%d-%H%M%S')
     run_id = _checked_run_id(run_id) if run_id else f'{task}-{agents}a-s{seed}-{stamp}-{secrets.token_hex(2)}'
-    return RunConfig(run_id=run_id, task=task, agents=int(agents),
-                     generations=generations or definition.paper_generations, ga=ga,
-                     task_params=params.to_dict(), created=stamp, host=socket.gethostname())
+    return RunConfig(
+        run_id=run_id,
+        task=task,
+        agents=int(agents),
+        generations=generations or definition.paper_generations,
+        ga=ga,
+        task_params=params.to_dict(),
+        created=stamp,
+        host=socket.gethostname(),
+    )

@@ -17,6 +17,7 @@ Resuming reads ``run.json`` and ``checkpoint.json``, rewrites the last MCAP
 file as a complete one holding only what belongs to complete generations (a
 kill -9 may have cut it), and opens the next file.
 """
+
 from __future__ import annotations
 
 import json
@@ -44,8 +45,7 @@ def _write_json(path: Path, data: Any) -> None:
 class RunStore:
     """Owns a run directory and the bag writer of this session."""
 
-    def __init__(self, directory: Path, config: RunConfig, checkpoint: dict[str, Any] | None,
-                 bag: BagWriter):
+    def __init__(self, directory: Path, config: RunConfig, checkpoint: dict[str, Any] | None, bag: BagWriter):
         self.directory = directory
         self.config = config
         self.checkpoint = checkpoint
@@ -67,8 +67,9 @@ class RunStore:
         except OSError as exc:
             raise RunStoreError(f'cannot create {directory}: {exc.strerror}') from None
         _write_json(directory / 'run.json', config.to_dict())
-        return cls(directory, config, None, BagWriter(directory, config.run_id,
-                                                      custom_data={'ebts_run_id': config.run_id}))
+        return cls(
+            directory, config, None, BagWriter(directory, config.run_id, custom_data={'ebts_run_id': config.run_id})
+        )
 
     @classmethod
     def resume(cls, directory: str | os.PathLike[str]) -> 'RunStore':
@@ -82,7 +83,7 @@ class RunStore:
         try:
             checkpoint = json.loads((directory / 'checkpoint.json').read_text())
         except FileNotFoundError:
-            checkpoint = None    # killed before generation 0 completed: start over
+            checkpoint = None  # killed before generation 0 completed: start over
         except ValueError as exc:
             raise RunStoreError(f'{directory}/checkpoint.json is damaged: {exc}') from None
         last = -1 if checkpoint is None else int(checkpoint['ga']['generation'])
@@ -90,24 +91,37 @@ class RunStore:
         if files:
             # the newest file may have been cut by a kill -9: rewrite it complete
             newest = directory / files.pop().path
-            kept = surviving_messages(newest, lambda m: _belongs_to_complete_generation(m, last)) \
-                if newest.exists() else []
+            kept = (
+                surviving_messages(newest, lambda m: _belongs_to_complete_generation(m, last))
+                if newest.exists()
+                else []
+            )
             moved = newest.with_name(newest.name + '.interrupted')
             if newest.exists():
                 os.replace(newest, moved)
             counts = cls._counts_before(directory, files)
             for t in topics.values():
                 t.count = counts.get(t.name, 0)
-            recovered = BagWriter(directory, config.run_id, previous_files=files, previous_topics=topics,
-                                  custom_data={'ebts_run_id': config.run_id})
+            recovered = BagWriter(
+                directory,
+                config.run_id,
+                previous_files=files,
+                previous_topics=topics,
+                custom_data={'ebts_run_id': config.run_id},
+            )
             for m in kept:
                 recovered.add_topic(m.topic, m.type_name, topics[m.topic].qos if m.topic in topics else None)
                 recovered.write_serialized(m.topic, m.data, m.log_time_ns)
             recovered.close()
             files, topics = recovered.files + [recovered.file], recovered.topics
             moved.unlink(missing_ok=True)
-        bag = BagWriter(directory, config.run_id, previous_files=files, previous_topics=topics,
-                        custom_data={'ebts_run_id': config.run_id})
+        bag = BagWriter(
+            directory,
+            config.run_id,
+            previous_files=files,
+            previous_topics=topics,
+            custom_data={'ebts_run_id': config.run_id},
+        )
         return cls(directory, config, checkpoint, bag)
 
     @staticmethod
@@ -116,17 +130,27 @@ class RunStore:
             info = yaml.safe_load((directory / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
         except (OSError, KeyError, TypeError, yaml.YAMLError):
             return [], {}
-        files = [FileInfo(f['path'], f['starting_time']['nanoseconds_since_epoch'],
-                          f['starting_time']['nanoseconds_since_epoch'] + f['duration']['nanoseconds'],
-                          f['message_count']) for f in info.get('files', [])]
+        files = [
+            FileInfo(
+                f['path'],
+                f['starting_time']['nanoseconds_since_epoch'],
+                f['starting_time']['nanoseconds_since_epoch'] + f['duration']['nanoseconds'],
+                f['message_count'],
+            )
+            for f in info.get('files', [])
+        ]
         topics = {}
         for t in info.get('topics_with_message_count', []):
             meta = t['topic_metadata']
             qos = (meta.get('offered_qos_profiles') or [{}])[0]
-            topics[meta['name']] = TopicInfo(meta['name'], meta['type'],
-                                             QosInfo(int(qos.get('depth', 10)), qos.get('reliability', 'reliable'),
-                                                     qos.get('durability', 'volatile')),
-                                             int(t['message_count']))
+            topics[meta['name']] = TopicInfo(
+                meta['name'],
+                meta['type'],
+                QosInfo(
+                    int(qos.get('depth', 10)), qos.get('reliability', 'reliable'), qos.get('durability', 'volatile')
+                ),
+                int(t['message_count']),
+            )
         return files, topics
 
     @staticmethod

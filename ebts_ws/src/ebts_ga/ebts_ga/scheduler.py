@@ -15,6 +15,7 @@ asks it what to send. The scheduler
 Which worker evaluated a genome never matters: a fitness is a pure function
 of the genome, the task parameters and the episode.
 """
+
 from __future__ import annotations
 
 import math
@@ -53,8 +54,14 @@ class Events:
 class Scheduler:
     """Load-balanced assignment of evaluations to workers, with failure handling."""
 
-    def __init__(self, *, heartbeat_timeout: float = 3.0, request_timeout: float = 600.0,
-                 max_batch: int = 64, first_request_id: int = 1):
+    def __init__(
+        self,
+        *,
+        heartbeat_timeout: float = 3.0,
+        request_timeout: float = 600.0,
+        max_batch: int = 64,
+        first_request_id: int = 1,
+    ):
         if not (heartbeat_timeout > 0 and request_timeout > 0 and max_batch >= 1):
             raise ValueError('heartbeat_timeout, request_timeout and max_batch must be positive')
         self.heartbeat_timeout = heartbeat_timeout

@@ -13,6 +13,7 @@ Determinism: a task must make each arena's physics independent of every other
 arena and of earlier episodes (see each task's world module); the loop itself
 does nothing that depends on the batch.
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -40,8 +41,8 @@ class BatchResult:
     """Evaluations of a batch, with the rows each genome's agents used."""
 
     evaluations: list[Evaluation]
-    row_usage: np.ndarray              # (K, 2^n) frames x agents per row
-    traces: list[EpisodeTrace]         # empty unless record=True
+    row_usage: np.ndarray  # (K, 2^n) frames x agents per row
+    traces: list[EpisodeTrace]  # empty unless record=True
 
 
 class BatchEvaluator(ABC):
@@ -86,8 +87,12 @@ class BatchEvaluator(ABC):
     # -- the loop ---------------------------------------------------------------------
     _active = 0
 
-    def evaluate(self, genomes: np.ndarray | Sequence[np.ndarray | Sequence[int]],
-                 episodes: Sequence[int] | None = None, record: bool = False) -> BatchResult:
+    def evaluate(
+        self,
+        genomes: np.ndarray | Sequence[np.ndarray | Sequence[int]],
+        episodes: Sequence[int] | None = None,
+        record: bool = False,
+    ) -> BatchResult:
         """Evaluate each genome on ``episodes`` (default: all of them).
 
         Raises ValueError for a genome of the wrong length or with values other
@@ -104,13 +109,13 @@ class BatchEvaluator(ABC):
         usage = np.zeros((len(checked), self.spec.rows), dtype=np.int64)
         traces: list[EpisodeTrace] = []
         for start in range(0, len(jobs), self.max_arenas):
-            chunk = jobs[start:start + self.max_arenas]
+            chunk = jobs[start : start + self.max_arenas]
             self._run_chunk(chunk, tables, outcomes, usage, traces if record else None)
         return BatchResult([total(o) for o in outcomes], usage, traces)
 
     def _run_chunk(self, chunk, tables, outcomes, usage, traces) -> None:
         arena_genome = np.array([g for g, _ in chunk])
-        arena_tables = tables[arena_genome]                     # (A, rows, m)
+        arena_tables = tables[arena_genome]  # (A, rows, m)
         self._active = len(chunk)
         self._begin([e for _, e in chunk])
         arena_ix = np.arange(len(chunk))[:, None]
@@ -125,7 +130,7 @@ class BatchEvaluator(ABC):
         distance = self._goal_distance()
         execution_distance = distance
         for frame in range(1, sc.frames + 1):
-            rows = row_indices(self._sense())                   # (A, agents)
+            rows = row_indices(self._sense())  # (A, agents)
             visits += row_counts(rows, self.spec.rows)
             self._act(arena_tables[arena_ix, rows])
             distance = self._goal_distance()
@@ -139,9 +144,7 @@ class BatchEvaluator(ABC):
                     t.frames.append(snap)
         for a, (g, e) in enumerate(chunk):
             delivery = int(entered[a]) if inside[a] else None
-            outcomes[g].append(score_episode(e, float(execution_distance[a]), float(distance[a]),
-                                             delivery, sc))
+            outcomes[g].append(score_episode(e, float(execution_distance[a]), float(distance[a]), delivery, sc))
         np.add.at(usage, arena_genome, visits)
         if traces is not None:
             traces.extend(run_traces)
-

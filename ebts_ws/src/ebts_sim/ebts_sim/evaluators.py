@@ -1,4 +1,5 @@
 """Which evaluator simulates which task: the one place that maps a task name to its PyBullet evaluator."""
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
@@ -11,11 +12,13 @@ from .batch_evaluator import BatchEvaluator
 
 def _collective() -> type[BatchEvaluator]:
     from .collective import CollectiveEvaluator
+
     return CollectiveEvaluator
 
 
 def _hand() -> type[BatchEvaluator]:
     from .hand import HandEvaluator
+
     return HandEvaluator
 
 

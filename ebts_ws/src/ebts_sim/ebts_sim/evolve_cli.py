@@ -8,6 +8,7 @@ The last line printed is the output directory. Bad settings (an unknown
 task, agents the task does not allow, a bad ``--task-params``) give one line
 and exit status 2 before any physics world is built.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,8 +33,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='evolve', description='Evolve a behavior table in-process (no ROS).')
     parser.add_argument('--task', default='collective', choices=sorted(TASKS))
     parser.add_argument('--agents', type=positive_int, default=2)
-    parser.add_argument('--generations', type=positive_int, help="generations incl. the initial one "
-                        "(default: the task's paper value, 2000 collective / 1000 hand)")
+    parser.add_argument(
+        '--generations',
+        type=positive_int,
+        help="generations incl. the initial one (default: the task's paper value, 2000 collective / 1000 hand)",
+    )
     parser.add_argument('--population', type=positive_int, default=10)
     parser.add_argument('--elites', type=int, default=2)
     parser.add_argument('--crossover', default='uniform', choices=CROSSOVERS)
@@ -48,18 +52,32 @@ def build_parser() -> argparse.ArgumentParser:
 
 def config_from_args(args: argparse.Namespace) -> RunConfig:
     """The run the arguments describe (SettingsError on a bad one)."""
-    return resolve_run_config(task=args.task, agents=args.agents, generations=args.generations or 0,
-                              population=args.population, elites=args.elites, crossover=args.crossover,
-                              crossover_rate=args.crossover_rate, mutation_rate=args.mutation_rate, seed=args.seed,
-                              task_params=args.task_params,
-                              run_id=f'local-{args.task}-{args.agents}-seed{args.seed}')
+    return resolve_run_config(
+        task=args.task,
+        agents=args.agents,
+        generations=args.generations or 0,
+        population=args.population,
+        elites=args.elites,
+        crossover=args.crossover,
+        crossover_rate=args.crossover_rate,
+        mutation_rate=args.mutation_rate,
+        seed=args.seed,
+        task_params=args.task_params,
+        run_id=f'local-{args.task}-{args.agents}-seed{args.seed}',
+    )
 
 
 def run(config: RunConfig, output_dir: Path, show_progress: bool) -> Path:
     """Evolve and write the outputs; returns the output directory."""
     output_dir.mkdir(parents=True, exist_ok=True)
-    bar = tqdm(total=config.generations, desc=f'{config.task} x{config.agents}', unit='gen', file=sys.stderr,
-               disable=not show_progress, dynamic_ncols=True)
+    bar = tqdm(
+        total=config.generations,
+        desc=f'{config.task} x{config.agents}',
+        unit='gen',
+        file=sys.stderr,
+        disable=not show_progress,
+        dynamic_ncols=True,
+    )
     started = last = time.perf_counter()
 
     def on_generation(ga: SimpleGA, record: GenerationRecord) -> None:
@@ -70,14 +88,24 @@ def run(config: RunConfig, output_dir: Path, show_progress: bool) -> Path:
         bar.set_postfix(best=f'{record.best:.1f}', mean=f'{record.mean:.1f}', evals_s=f'{rate_now:.0f}')
         bar.update(1)
         if not show_progress and (record.generation % 10 == 0 or record.generation + 1 == config.generations):
-            print(f'generation {record.generation}: best {record.best:.2f} mean {record.mean:.2f} '
-                  f'({rate_now:.0f} evaluations/s)', file=sys.stderr)
+            print(
+                f'generation {record.generation}: best {record.best:.2f} mean {record.mean:.2f} '
+                f'({rate_now:.0f} evaluations/s)',
+                file=sys.stderr,
+            )
+
     try:
         ga, usage = evolve_locally(config, on_generation)
     finally:
         bar.close()
-    write_run_outputs(output_dir, config, ga, usage, title=f'EBTS {config.task}, {config.agents} agents, '
-                      f'seed {config.ga.seed}', wall_seconds=round(time.perf_counter() - started, 1))
+    write_run_outputs(
+        output_dir,
+        config,
+        ga,
+        usage,
+        title=f'EBTS {config.task}, {config.agents} agents, seed {config.ga.seed}',
+        wall_seconds=round(time.perf_counter() - started, 1),
+    )
     return output_dir
 
 

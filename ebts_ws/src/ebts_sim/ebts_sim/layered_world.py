@@ -9,12 +9,13 @@ in any arena slot, next to any other arenas, after any other episodes (each
 starts from a reset whose start poses touch nothing). Bullet is asked for
 deterministic pair ordering; bodies never sleep.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pybullet as pb
 
-LAYER_SPACING_M = 4.0      # vertical distance between arenas (bodies are < 1 m tall)
+LAYER_SPACING_M = 4.0  # vertical distance between arenas (bodies are < 1 m tall)
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
 ZERO3 = (0.0, 0.0, 0.0)
 
@@ -25,9 +26,10 @@ class LayeredWorld:
     def __init__(self, frame_seconds: float):
         self.client = pb.connect(pb.DIRECT)
         pb.setGravity(0, 0, 0, physicsClientId=self.client)
-        pb.setPhysicsEngineParameter(fixedTimeStep=frame_seconds, numSubSteps=1,
-                                     deterministicOverlappingPairs=1, physicsClientId=self.client)
-        self.objects = np.zeros(0, dtype=np.int64)   # the transported object of each arena
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=frame_seconds, numSubSteps=1, deterministicOverlappingPairs=1, physicsClientId=self.client
+        )
+        self.objects = np.zeros(0, dtype=np.int64)  # the transported object of each arena
 
     @property
     def arenas(self) -> int:
@@ -42,8 +44,9 @@ class LayeredWorld:
     def place_object(self, arena: int, xy_m: tuple[float, float]) -> None:
         """Put an arena's object at (x, y) [m] in its plane, at rest."""
         body = int(self.objects[arena])
-        pb.resetBasePositionAndOrientation(body, [xy_m[0], xy_m[1], self.layer_z(arena)], IDENTITY,
-                                           physicsClientId=self.client)
+        pb.resetBasePositionAndOrientation(
+            body, [xy_m[0], xy_m[1], self.layer_z(arena)], IDENTITY, physicsClientId=self.client
+        )
         pb.resetBaseVelocity(body, ZERO3, ZERO3, physicsClientId=self.client)
 
     def close(self) -> None:

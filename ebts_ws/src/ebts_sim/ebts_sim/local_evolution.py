@@ -4,6 +4,7 @@
 for a given :class:`~ebts_ga.run_config.RunConfig` it computes exactly what a
 distributed run of that configuration computes.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -20,13 +21,16 @@ from .evaluators import make_evaluator
 
 def fitness_function(evaluator: BatchEvaluator) -> Callable[[npt.NDArray[np.uint8]], npt.NDArray[np.float64]]:
     """The evaluator as the core's ``evolve`` wants it: a batch of genomes -> their fitness."""
+
     def fitness(genomes: npt.NDArray[np.uint8]) -> npt.NDArray[np.float64]:
         return np.array([e.fitness for e in evaluator.evaluate(genomes).evaluations])
+
     return fitness
 
 
-def evolve_locally(config: RunConfig, on_generation: Callable[[SimpleGA, GenerationRecord], None] | None = None
-                   ) -> tuple[SimpleGA, npt.NDArray[np.int64]]:
+def evolve_locally(
+    config: RunConfig, on_generation: Callable[[SimpleGA, GenerationRecord], None] | None = None
+) -> tuple[SimpleGA, npt.NDArray[np.int64]]:
     """Run ``config`` to its last generation; returns the GA and the best genome's row usage."""
     evaluator = make_evaluator(config.task, config.agents, config.task_params)
     try:

@@ -3,6 +3,7 @@
 A task supplies ``draw(image_draw, trace, frame_index, view)``; this module
 lays out the panels, the labels and the animation.
 """
+
 from __future__ import annotations
 
 import os
@@ -22,8 +23,8 @@ DEFAULT_STRIP_FRAMES = (1, 30, 60, 90, 120, 150, 180, 270)
 class View:
     """Maps task coordinates [px, origin at the centre, y up] to image pixels."""
 
-    half_size: float       # task units from the centre to the image edge
-    pixels: int = 360      # image width and height
+    half_size: float  # task units from the centre to the image edge
+    pixels: int = 360  # image width and height
 
     @property
     def scale(self) -> float:
@@ -45,10 +46,11 @@ AGENT_COLOURS = ('#1f77b4', '#2ca02c', '#9467bd', '#8c564b', '#e377c2', '#17becf
 GOAL_STYLE: dict[str, Any] = {'fill': '#fff3a0', 'outline': '#c9a800', 'width': 2}
 
 
-def draw_trails_and_object(draw: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View,
-                           agents_key: str, object_radius: float) -> None:
+def draw_trails_and_object(
+    draw: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View, agents_key: str, object_radius: float
+) -> None:
     """The object's and each agent's path up to ``frame``, then the object itself."""
-    history = trace.frames[:frame + 1]
+    history = trace.frames[: frame + 1]
     if len(history) > 1:
         draw.line([view.xy(*s['object']) for s in history], fill='#f4a460', width=2)
         for k in range(len(history[-1][agents_key])):
@@ -70,16 +72,21 @@ def render_frame(trace: EpisodeTrace, frame: int, draw_frame: DrawFrame, view: V
     return image
 
 
-def render_strip(trace: EpisodeTrace, draw_frame: DrawFrame, view: View, path: str | os.PathLike,
-                 frames: Sequence[int] = DEFAULT_STRIP_FRAMES, title: str = '') -> Path:
+def render_strip(
+    trace: EpisodeTrace,
+    draw_frame: DrawFrame,
+    view: View,
+    path: str | os.PathLike,
+    frames: Sequence[int] = DEFAULT_STRIP_FRAMES,
+    title: str = '',
+) -> Path:
     """A horizontal strip of frames (paper Fig. 11 style) as PNG."""
     last = len(trace.frames) - 1
     frames = [min(f, last) for f in frames]
     panels = [render_frame(trace, f, draw_frame, view) for f in frames]
     gap, top = 6, 22
     strip = Image.new('RGB', (len(panels) * (view.pixels + gap) - gap, view.pixels + top), 'white')
-    ImageDraw.Draw(strip).text((4, 4), title or f'genome {trace.genome_index}, episode {trace.episode}',
-                               fill='black')
+    ImageDraw.Draw(strip).text((4, 4), title or f'genome {trace.genome_index}, episode {trace.episode}', fill='black')
     for i, panel in enumerate(panels):
         strip.paste(panel, (i * (view.pixels + gap), top))
     path = Path(path)
@@ -87,14 +94,14 @@ def render_strip(trace: EpisodeTrace, draw_frame: DrawFrame, view: View, path: s
     return path
 
 
-def render_gif(trace: EpisodeTrace, draw_frame: DrawFrame, view: View, path: str | os.PathLike,
-               every: int = 3, frame_ms: int = 60) -> Path:
+def render_gif(
+    trace: EpisodeTrace, draw_frame: DrawFrame, view: View, path: str | os.PathLike, every: int = 3, frame_ms: int = 60
+) -> Path:
     """The whole episode as an animated GIF (every ``every``-th frame)."""
     indices = list(range(0, len(trace.frames), every))
     if indices[-1] != len(trace.frames) - 1:
         indices.append(len(trace.frames) - 1)
-    images = [render_frame(trace, f, draw_frame, view).convert('P', palette=Image.Palette.ADAPTIVE)
-              for f in indices]
+    images = [render_frame(trace, f, draw_frame, view).convert('P', palette=Image.Palette.ADAPTIVE) for f in indices]
     path = Path(path)
     images[0].save(path, save_all=True, append_images=images[1:], duration=frame_ms, loop=0)
     return path

@@ -7,6 +7,7 @@ Writes ``<name>_episode<E>.png`` (a strip of frames like the paper's Fig. 11)
 and ``<name>_episode<E>.gif`` (the whole episode) into the output directory
 and prints their paths.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,8 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--genome', help="the genome as a string of '0'/'1' (instead of a table file)")
     parser.add_argument('--task', help='task of --genome (collective, hand)')
     parser.add_argument('--agents', type=positive_int, default=2)
-    parser.add_argument('--episode', type=int, action='append',
-                        help='episode to render (repeatable; default 0)')
+    parser.add_argument('--episode', type=int, action='append', help='episode to render (repeatable; default 0)')
     parser.add_argument('--output-dir', default='.', help='where the PNG and GIF go')
     return parser
 
@@ -58,8 +58,10 @@ def run(args: argparse.Namespace) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for trace, outcome in zip(result.traces, result.evaluations[0].episodes, strict=True):
-        title = (f'{task}, {args.agents} agents, episode {trace.episode}: E1 {outcome.e1:.1f}, '
-                 f'E2 {outcome.e2:.1f}, final distance {outcome.final_distance:.0f} px')
+        title = (
+            f'{task}, {args.agents} agents, episode {trace.episode}: E1 {outcome.e1:.1f}, '
+            f'E2 {outcome.e2:.1f}, final distance {outcome.final_distance:.0f} px'
+        )
         stem = out / f'{name}_episode{trace.episode}'
         written.append(render_strip(trace, draw, view, stem.with_suffix('.png'), title=title))
         written.append(render_gif(trace, draw, view, stem.with_suffix('.gif')))

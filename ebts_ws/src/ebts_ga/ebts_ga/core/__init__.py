@@ -12,6 +12,7 @@ actuator order: ``genome[r * m + j]`` is actuator bit ``A(j+1)`` of row ``r``.
 Multi-bit fields (a 2-bit force grade, a 2-bit wheel speed, a 3-bit direction)
 are stored most significant bit first as well.
 """
+
 from .genome import genome_from_string, genome_to_string, validate_genome
 from .rules import readable_rules
 from .search_space import SearchSpace
@@ -22,9 +23,30 @@ from .table_io import TableFileError, TableRecord, load_table, save_table
 from .tasks import COLLECTIVE, HAND, TASKS, Task, TaskParams, get_task
 
 __all__ = [
-    'BitField', 'BitLayout', 'TableSpec', 'BehaviorTable', 'row_counts', 'row_indices', 'row_usage',
-    'genome_from_string', 'genome_to_string', 'validate_genome',
-    'TableFileError', 'TableRecord', 'load_table', 'save_table',
-    'GAConfig', 'GenerationRecord', 'SimpleGA', 'evolve', 'SearchSpace', 'readable_rules',
-    'COLLECTIVE', 'HAND', 'TASKS', 'Task', 'TaskParams', 'get_task',
+    'BitField',
+    'BitLayout',
+    'TableSpec',
+    'BehaviorTable',
+    'row_counts',
+    'row_indices',
+    'row_usage',
+    'genome_from_string',
+    'genome_to_string',
+    'validate_genome',
+    'TableFileError',
+    'TableRecord',
+    'load_table',
+    'save_table',
+    'GAConfig',
+    'GenerationRecord',
+    'SimpleGA',
+    'evolve',
+    'SearchSpace',
+    'readable_rules',
+    'COLLECTIVE',
+    'HAND',
+    'TASKS',
+    'Task',
+    'TaskParams',
+    'get_task',
 ]

@@ -1,4 +1,5 @@
 """Writing a file so that a reader (or a run resumed after kill -9) never sees half of it."""
+
 from __future__ import annotations
 
 import os

@@ -4,6 +4,7 @@ Every place that turns a genome into text or back (table files, GA
 checkpoints, ``--genome`` arguments) uses these functions, so there is one
 codec and one set of checks.
 """
+
 from __future__ import annotations
 
 import numpy as np

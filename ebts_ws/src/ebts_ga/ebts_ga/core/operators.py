@@ -4,6 +4,7 @@ Genomes are uint8 arrays of 0/1, one row per individual. Every random draw
 comes from the ``numpy.random.Generator`` passed in; nothing touches global
 randomness. Operators return new arrays and never change their inputs.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -56,8 +57,9 @@ def roulette_select(fitness: npt.ArrayLike, count: int, rng: np.random.Generator
     return picks
 
 
-def uniform_crossover(a: Genomes, b: Genomes, rng: np.random.Generator,
-                      swap_probability: float = 0.5) -> tuple[Genomes, Genomes]:
+def uniform_crossover(
+    a: Genomes, b: Genomes, rng: np.random.Generator, swap_probability: float = 0.5
+) -> tuple[Genomes, Genomes]:
     """Swap each locus of each pair (rows of ``a`` and ``b``) with ``swap_probability``."""
     mask = rng.random(a.shape) < swap_probability
     return np.where(mask, b, a), np.where(mask, a, b)
@@ -68,8 +70,7 @@ def one_point_crossover(a: Genomes, b: Genomes, rng: np.random.Generator) -> tup
     return multi_point_crossover(a, b, rng, points=1)
 
 
-def multi_point_crossover(a: Genomes, b: Genomes, rng: np.random.Generator,
-                          points: int = 2) -> tuple[Genomes, Genomes]:
+def multi_point_crossover(a: Genomes, b: Genomes, rng: np.random.Generator, points: int = 2) -> tuple[Genomes, Genomes]:
     """Cut each pair at ``points`` distinct random loci; swap every other segment."""
     pairs, length = a.shape
     if not 1 <= points < length:
@@ -91,8 +92,9 @@ def bit_flip_mutation(genomes: Genomes, rate: float, rng: np.random.Generator) -
 CROSSOVERS = ('uniform', 'one_point', 'multi_point')
 
 
-def crossover(a: Genomes, b: Genomes, kind: str, rate: float, rng: np.random.Generator,
-              points: int = 2) -> tuple[Genomes, Genomes]:
+def crossover(
+    a: Genomes, b: Genomes, kind: str, rate: float, rng: np.random.Generator, points: int = 2
+) -> tuple[Genomes, Genomes]:
     """Cross each pair with probability ``rate`` by ``kind``; other pairs are copied."""
     if kind == 'uniform':
         c, d = uniform_crossover(a, b, rng)

@@ -8,6 +8,7 @@ the minimiser may use them to shorten the expression.
 
 Notation of the expressions: ``&`` and, ``|`` or, ``~`` not.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,8 +22,7 @@ def _bits_of(row: int, n: int) -> list[int]:
     return [(row >> k) & 1 for k in range(n - 1, -1, -1)]
 
 
-def readable_rules(table: BehaviorTable,
-                   row_usage: np.ndarray | None = None) -> dict[str, dict[str, str]]:
+def readable_rules(table: BehaviorTable, row_usage: np.ndarray | None = None) -> dict[str, dict[str, str]]:
     """``{field: {value label: expression}}`` for each actuator field of ``table``.
 
     A 1-bit field gets the expression for value 1 only (0 is its complement on
@@ -33,14 +33,13 @@ def readable_rules(table: BehaviorTable,
     sensor_symbols = symbols(list(spec.sensors.names))
     if spec.n == 1:
         sensor_symbols = [sensor_symbols]
-    used = (np.ones(spec.rows, dtype=bool) if row_usage is None
-            else np.asarray(row_usage) > 0)
+    used = np.ones(spec.rows, dtype=bool) if row_usage is None else np.asarray(row_usage) > 0
     dontcares = [_bits_of(int(r), spec.n) for r in np.flatnonzero(~used)]
     values = spec.actuators.field_values(table.rows)
     rules: dict[str, dict[str, str]] = {}
     for f in spec.actuators.fields:
         by_value = {}
-        wanted = [1] if f.bits == 1 else range(2 ** f.bits)
+        wanted = [1] if f.bits == 1 else range(2**f.bits)
         for v in wanted:
             minterms = [_bits_of(int(r), spec.n) for r in np.flatnonzero(used & (values[f.name] == v))]
             if not minterms:

@@ -1,4 +1,5 @@
 """Search-space accounting as in the paper: 2^G possible tables versus trials spent."""
+
 from __future__ import annotations
 
 import math

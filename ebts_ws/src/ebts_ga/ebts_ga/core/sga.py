@@ -26,6 +26,7 @@ arrive cannot change anything. ``to_dict``/``from_dict`` capture the whole
 state (population, fitness, generation, RNG state, the batch in flight) as
 plain JSON-able data: a restored GA continues exactly as the original would.
 """
+
 from __future__ import annotations
 
 import math
@@ -125,9 +126,9 @@ class SimpleGA:
     def __init__(self, config: GAConfig):
         self.config = config
         self.rng = np.random.Generator(np.random.PCG64(config.seed))
-        self.generation = -1            # last completed generation (-1: none yet)
-        self.population: Genomes | None = None   # (N, G), best first
-        self.fitness: Floats | None = None       # (N,), as reported
+        self.generation = -1  # last completed generation (-1: none yet)
+        self.population: Genomes | None = None  # (N, G), best first
+        self.fitness: Floats | None = None  # (N,), as reported
         self.evaluations = 0
         self.history: list[GenerationRecord] = []
         self._batch: _Batch | None = None
@@ -197,7 +198,7 @@ class SimpleGA:
         parents = roulette_select(fitness, 2 * pairs, self.rng)
         a, b = population[parents[0::2]], population[parents[1::2]]
         c, d = crossover(a, b, cfg.crossover, cfg.crossover_rate, self.rng, cfg.crossover_points)
-        children = np.stack([c, d], axis=1).reshape(2 * pairs, cfg.genome_length)[:cfg.population]
+        children = np.stack([c, d], axis=1).reshape(2 * pairs, cfg.genome_length)[: cfg.population]
         return bit_flip_mutation(children, cfg.mutation_rate, self.rng)
 
     def _complete(self) -> GenerationRecord:
@@ -208,10 +209,10 @@ class SimpleGA:
         if self.population is None or self.fitness is None:
             pool, pool_fitness = children, child_fitness
         else:
-            elite = [i for i in range(cfg.population) if usable_fitness(self.fitness[i])][:cfg.elites]
+            elite = [i for i in range(cfg.population) if usable_fitness(self.fitness[i])][: cfg.elites]
             pool = np.concatenate([self.population[elite], children])
             pool_fitness = np.concatenate([self.fitness[elite], child_fitness])
-        order = rank_best_first(pool_fitness)[:cfg.population]
+        order = rank_best_first(pool_fitness)[: cfg.population]
         self.population, self.fitness = pool[order], pool_fitness[order]
         self.generation += 1
         self._batch = None
@@ -248,9 +249,11 @@ class SimpleGA:
         """
         pending = None
         if self._batch is not None:
-            pending = {'genomes': genomes_to_strings(self._batch.genomes),
-                       'fitness': [_float_out(x) for x in self._batch.fitness],
-                       'known': [bool(k) for k in self._batch.known]}
+            pending = {
+                'genomes': genomes_to_strings(self._batch.genomes),
+                'fitness': [_float_out(x) for x in self._batch.fitness],
+                'known': [bool(k) for k in self._batch.known],
+            }
         return {
             'state_version': STATE_VERSION,
             'config': self.config.to_dict(),
@@ -276,9 +279,11 @@ class SimpleGA:
             ga.fitness = np.array([_float_in(x) for x in data['fitness']])
         ga.rng.bit_generator.state = data['rng']
         if data['pending'] is not None:
-            ga._batch = _Batch(genomes_from_strings(data['pending']['genomes']),
-                               np.array([_float_in(x) for x in data['pending']['fitness']]),
-                               np.array(data['pending']['known'], dtype=bool))
+            ga._batch = _Batch(
+                genomes_from_strings(data['pending']['genomes']),
+                np.array([_float_in(x) for x in data['pending']['fitness']]),
+                np.array(data['pending']['known'], dtype=bool),
+            )
         if data['history'] is not None:
             ga.history = [GenerationRecord(**r) for r in data['history']]
         else:
@@ -289,8 +294,12 @@ class SimpleGA:
         return ga
 
 
-def evolve(fitness_fn: Callable[[Genomes], npt.ArrayLike], config: GAConfig, generations: int,
-           on_generation: Callable[[SimpleGA, GenerationRecord], None] | None = None) -> SimpleGA:
+def evolve(
+    fitness_fn: Callable[[Genomes], npt.ArrayLike],
+    config: GAConfig,
+    generations: int,
+    on_generation: Callable[[SimpleGA, GenerationRecord], None] | None = None,
+) -> SimpleGA:
     """Run ``generations`` generations in-process (generation 0 included).
 
     ``fitness_fn`` maps a (k, G) batch of genomes to k fitness values.

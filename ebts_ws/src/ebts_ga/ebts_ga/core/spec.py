@@ -1,4 +1,5 @@
 """Sensor and actuator layouts of a behavior table: named fields of bits."""
+
 from __future__ import annotations
 
 import re
@@ -28,9 +29,8 @@ class BitField:
             raise ValueError(f'field name {self.name!r} is not an identifier')
         if not 1 <= self.bits <= 16:
             raise ValueError(f'field {self.name!r}: bits must be 1..16, got {self.bits}')
-        if self.labels and len(self.labels) != 2 ** self.bits:
-            raise ValueError(f'field {self.name!r}: {2 ** self.bits} labels needed, '
-                             f'got {len(self.labels)}')
+        if self.labels and len(self.labels) != 2**self.bits:
+            raise ValueError(f'field {self.name!r}: {2**self.bits} labels needed, got {len(self.labels)}')
 
     @property
     def bit_names(self) -> tuple[str, ...]:
@@ -106,7 +106,7 @@ class BitLayout:
         values = {}
         for f, at in self.offsets():
             weights = 1 << np.arange(f.bits - 1, -1, -1)
-            values[f.name] = bits[..., at:at + f.bits].astype(np.int64) @ weights
+            values[f.name] = bits[..., at : at + f.bits].astype(np.int64) @ weights
         return values
 
     def encode(self, **values: int) -> np.ndarray:
@@ -117,9 +117,9 @@ class BitLayout:
         out = np.zeros(self.width, dtype=np.uint8)
         for f, at in self.offsets():
             v = int(values.get(f.name, 0))
-            if not 0 <= v < 2 ** f.bits:
-                raise ValueError(f'field {f.name!r} takes 0..{2 ** f.bits - 1}, got {v}')
-            out[at:at + f.bits] = [(v >> k) & 1 for k in range(f.bits - 1, -1, -1)]
+            if not 0 <= v < 2**f.bits:
+                raise ValueError(f'field {f.name!r} takes 0..{2**f.bits - 1}, got {v}')
+            out[at : at + f.bits] = [(v >> k) & 1 for k in range(f.bits - 1, -1, -1)]
         return out
 
     def to_list(self) -> list[dict[str, Any]]:
@@ -162,11 +162,11 @@ class TableSpec:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
-        return {'task': self.task, 'sensor_fields': self.sensors.to_list(),
-                'actuator_fields': self.actuators.to_list()}
+        return {'task': self.task, 'sensor_fields': self.sensors.to_list(), 'actuator_fields': self.actuators.to_list()}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> 'TableSpec':
         """Inverse of ``to_dict``."""
-        return cls(str(data['task']), BitLayout.from_list(data['sensor_fields']),
-                   BitLayout.from_list(data['actuator_fields']))
+        return cls(
+            str(data['task']), BitLayout.from_list(data['sensor_fields']), BitLayout.from_list(data['actuator_fields'])
+        )

@@ -2,6 +2,7 @@
 
 See the package docstring for the row-index convention.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
@@ -61,7 +62,7 @@ class BehaviorTable:
 
         Handy for hand-written tables (e.g. a Braitenberg vehicle).
         """
-        all_bits = ((np.arange(spec.rows)[:, None] >> np.arange(spec.n - 1, -1, -1)) & 1)
+        all_bits = (np.arange(spec.rows)[:, None] >> np.arange(spec.n - 1, -1, -1)) & 1
         rows = np.zeros((spec.rows, spec.m), dtype=np.uint8)
         for r in range(spec.rows):
             sensed = {k: int(v) for k, v in spec.sensors.field_values(all_bits[r]).items()}
@@ -91,9 +92,9 @@ class BehaviorTable:
         return genome_to_string(self.genome)
 
     def __eq__(self, other: object) -> bool:
-        return (isinstance(other, BehaviorTable) and other.spec == self.spec
-                and np.array_equal(other.genome, self.genome))
+        return (
+            isinstance(other, BehaviorTable) and other.spec == self.spec and np.array_equal(other.genome, self.genome)
+        )
 
     def __repr__(self) -> str:
         return f'BehaviorTable({self.spec.task!r}, n={self.spec.n}, m={self.spec.m})'
-

@@ -16,6 +16,7 @@ JSON layout (``format: ebts-table``, ``format_version: 1``)::
 Every problem with a file raises :class:`TableFileError`, whose message names
 the file and what is wrong with it.
 """
+
 from __future__ import annotations
 
 import json
@@ -58,13 +59,15 @@ class TableRecord:
         """The JSON document of this record."""
         spec = self.spec
         doc: dict[str, Any] = {
-            'format': FORMAT, 'format_version': FORMAT_VERSION,
+            'format': FORMAT,
+            'format_version': FORMAT_VERSION,
             'task': spec.task,
-            'sensors': list(spec.sensors.names), 'actuators': list(spec.actuators.names),
-            'sensor_fields': spec.sensors.to_list(), 'actuator_fields': spec.actuators.to_list(),
+            'sensors': list(spec.sensors.names),
+            'actuators': list(spec.actuators.names),
+            'sensor_fields': spec.sensors.to_list(),
+            'actuator_fields': spec.actuators.to_list(),
             'genome': self.table.genome_string(),
-            'fitness': (None if self.fitness is None or not math.isfinite(self.fitness)
-                        else float(self.fitness)),
+            'fitness': (None if self.fitness is None or not math.isfinite(self.fitness) else float(self.fitness)),
             'provenance': dict(self.provenance),
         }
         if self.row_usage is not None:
@@ -100,8 +103,7 @@ def _layout(doc: dict[str, Any], key: str, source: str) -> BitLayout:
     return layout
 
 
-def table_from_dict(doc: Any, source: str = '<table>',
-                    expect: TableSpec | None = None) -> TableRecord:
+def table_from_dict(doc: Any, source: str = '<table>', expect: TableSpec | None = None) -> TableRecord:
     """Validate a parsed table document and build its record."""
     if not isinstance(doc, dict):
         raise _fail(source, 'a table file holds a JSON object')
@@ -114,8 +116,7 @@ def table_from_dict(doc: Any, source: str = '<table>',
         raise _fail(source, f'missing {", ".join(missing)}')
     if not isinstance(doc['task'], str) or not doc['task']:
         raise _fail(source, '"task" must be a non-empty string')
-    spec = TableSpec(doc['task'], _layout(doc, 'sensors', source),
-                     _layout(doc, 'actuators', source))
+    spec = TableSpec(doc['task'], _layout(doc, 'sensors', source), _layout(doc, 'actuators', source))
     if spec.n > 16:
         raise _fail(source, f'{spec.n} sensor bits: at most 16 are supported')
     genome = doc['genome']
@@ -126,13 +127,19 @@ def table_from_dict(doc: Any, source: str = '<table>',
     except ValueError as exc:
         raise _fail(source, str(exc)) from None
     if len(genome) != spec.genome_length:
-        raise _fail(source, f'genome has {len(genome)} bits; {spec.n} sensors and '
-                            f'{spec.m} actuators need 2^{spec.n} * {spec.m} = {spec.genome_length}')
+        raise _fail(
+            source,
+            f'genome has {len(genome)} bits; {spec.n} sensors and '
+            f'{spec.m} actuators need 2^{spec.n} * {spec.m} = {spec.genome_length}',
+        )
     if expect is not None and spec != expect:
-        raise _fail(source, f'table is for task {spec.task!r} with sensors {list(spec.sensors.names)} '
-                            f'and actuators {list(spec.actuators.names)}; expected task '
-                            f'{expect.task!r} with sensors {list(expect.sensors.names)} and '
-                            f'actuators {list(expect.actuators.names)}')
+        raise _fail(
+            source,
+            f'table is for task {spec.task!r} with sensors {list(spec.sensors.names)} '
+            f'and actuators {list(spec.actuators.names)}; expected task '
+            f'{expect.task!r} with sensors {list(expect.sensors.names)} and '
+            f'actuators {list(expect.actuators.names)}',
+        )
     fitness = doc.get('fitness')
     if fitness is not None and (isinstance(fitness, bool) or not isinstance(fitness, (int, float))):
         raise _fail(source, '"fitness" must be a number or null')
@@ -141,8 +148,11 @@ def table_from_dict(doc: Any, source: str = '<table>',
         raise _fail(source, '"provenance" must be an object')
     usage = doc.get('row_usage')
     if usage is not None:
-        if (not isinstance(usage, list) or len(usage) != spec.rows or
-                not all(isinstance(u, int) and not isinstance(u, bool) and u >= 0 for u in usage)):
+        if (
+            not isinstance(usage, list)
+            or len(usage) != spec.rows
+            or not all(isinstance(u, int) and not isinstance(u, bool) and u >= 0 for u in usage)
+        ):
             raise _fail(source, f'"row_usage" must list {spec.rows} non-negative counts')
         usage = np.asarray(usage, dtype=np.int64)
     table = BehaviorTable(spec, bits)
@@ -159,8 +169,11 @@ def load_table(path: str | os.PathLike[str], expect: TableSpec | None = None) ->
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        what = ('empty file' if not text.strip() else
-                f'not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno}; truncated?)')
+        what = (
+            'empty file'
+            if not text.strip()
+            else f'not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno}; truncated?)'
+        )
         raise _fail(source, what) from None
     return table_from_dict(doc, source, expect)
 
@@ -177,8 +190,12 @@ def truth_table_rows(record: TableRecord) -> list[dict[str, Any]]:
         sensors = _row_bits(spec, r)
         actuators = [int(b) for b in record.table.rows[r]]
         values = spec.actuators.field_values(np.asarray(actuators))
-        entry = {'row': r, 'sensors': sensors, 'actuators': actuators,
-                 'fields': {f.name: f.label(int(values[f.name])) for f in spec.actuators.fields}}
+        entry = {
+            'row': r,
+            'sensors': sensors,
+            'actuators': actuators,
+            'fields': {f.name: f.label(int(values[f.name])) for f in spec.actuators.fields},
+        }
         if record.row_usage is not None:
             entry['used'] = int(record.row_usage[r])
         out.append(entry)
@@ -188,8 +205,7 @@ def truth_table_rows(record: TableRecord) -> list[dict[str, Any]]:
 def to_csv(record: TableRecord) -> str:
     """The truth table as CSV: row, sensor bits, actuator bits, field values[, used]."""
     spec = record.spec
-    header = ['row', *spec.sensors.names, *spec.actuators.names,
-              *(f.name for f in spec.actuators.fields)]
+    header = ['row', *spec.sensors.names, *spec.actuators.names, *(f.name for f in spec.actuators.fields)]
     if record.row_usage is not None:
         header.append('used')
     lines = [','.join(header)]
@@ -209,10 +225,10 @@ def to_markdown(record: TableRecord, rules: dict[str, dict[str, str]] | None = N
     lines.append(f'- fitness: {fit}')
     for key, value in record.provenance.items():
         lines.append(f'- {key}: {value}')
-    lines.append(f'- {spec.n} sensor bits, {spec.m} actuator bits, {spec.rows} rows, '
-                 f'genome length {spec.genome_length}')
-    lines.append('- row index = sensor bits as a binary number, '
-                 f'{spec.sensors.names[0]} most significant')
+    lines.append(
+        f'- {spec.n} sensor bits, {spec.m} actuator bits, {spec.rows} rows, genome length {spec.genome_length}'
+    )
+    lines.append(f'- row index = sensor bits as a binary number, {spec.sensors.names[0]} most significant')
     if rules:
         lines += ['', '## Rules', '']
         for field_name, by_value in rules.items():

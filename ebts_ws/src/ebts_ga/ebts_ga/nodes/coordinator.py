@@ -12,6 +12,7 @@ ebts_ga.coordinator_settings, its messages built by ebts_ga.ros.convert.
 Parameters (``--ros-args -p name:=value`` or ``--params-file``): see
 ``ros2 run ebts_ga coordinator --help``.
 """
+
 from __future__ import annotations
 
 import math
@@ -61,7 +62,7 @@ class Coordinator(Node):
         self._stop = stop
         config, self.options = resolve_coordinator_settings(declare_and_read(self, PARAMETERS))
         o = self.options
-        executable = worker_executable() if o.local_workers > 0 else ''   # before anything is written
+        executable = worker_executable() if o.local_workers > 0 else ''  # before anything is written
         self.store = RunStore.resume(o.resume) if config is None else RunStore.create(o.output_dir, config)
         self.config = self.store.config
         self.run_id = self.config.run_id
@@ -69,8 +70,12 @@ class Coordinator(Node):
         self.bag: BagWriter = self.store.bag
         for topic in RECORDED:
             self.bag.add_topic(topic.name, topic.type_name, QosInfo.from_profile(topic.qos))
-        self.scheduler = Scheduler(heartbeat_timeout=o.heartbeat_timeout, request_timeout=o.request_timeout,
-                                   max_batch=o.max_batch, first_request_id=secrets.randbelow(1 << 40) + 1)
+        self.scheduler = Scheduler(
+            heartbeat_timeout=o.heartbeat_timeout,
+            request_timeout=o.request_timeout,
+            max_batch=o.max_batch,
+            first_request_id=secrets.randbelow(1 << 40) + 1,
+        )
         self.pub_run = self.create_publisher(RunInfo, ifc.RUN_INFO.name, ifc.RUN_INFO.qos)
         self.pub_requests = self.create_publisher(EvaluationRequest, ifc.REQUESTS.name, ifc.REQUESTS.qos)
         self.pub_stats = self.create_publisher(GenerationStats, ifc.GENERATIONS.name, ifc.GENERATIONS.qos)
@@ -86,14 +91,23 @@ class Coordinator(Node):
         self._started_work = False
         self.started = time.monotonic()
         ga = self.evolution.ga
-        self.progress = tqdm(total=self.config.generations, initial=ga.generation + 1, unit='gen', file=sys.stderr,
-                             desc=self.run_id, disable=not o.progress, dynamic_ncols=True)
+        self.progress = tqdm(
+            total=self.config.generations,
+            initial=ga.generation + 1,
+            unit='gen',
+            file=sys.stderr,
+            desc=self.run_id,
+            disable=not o.progress,
+            dynamic_ncols=True,
+        )
         self.local = LocalWorkers(o.local_workers, self.run_id, self.store.directory / 'workers', executable)
         for worker_id, proc in self.local.procs:
             self._event(worker_id, WorkerEvent.SPAWNED, f'pid {proc.pid}')
-        self.get_logger().info(f'run {self.run_id} in {self.store.directory}: {self.config.task}, '
-                               f'{self.config.agents} agents, generations {ga.generation + 1}..'
-                               f'{self.config.generations - 1}, {o.local_workers} local workers')
+        self.get_logger().info(
+            f'run {self.run_id} in {self.store.directory}: {self.config.task}, '
+            f'{self.config.agents} agents, generations {ga.generation + 1}..'
+            f'{self.config.generations - 1}, {o.local_workers} local workers'
+        )
 
     def _stamp(self) -> Time:
         return self.get_clock().now().to_msg()
@@ -118,13 +132,16 @@ class Coordinator(Node):
             return
         assignment = self.scheduler.answer(msg.request_id, msg.worker_id)
         if assignment is None:
-            self._event(msg.worker_id, WorkerEvent.LATE_RESULT,
-                        f'request {msg.request_id} was answered already or re-assigned; ignored')
+            self._event(
+                msg.worker_id,
+                WorkerEvent.LATE_RESULT,
+                f'request {msg.request_id} was answered already or re-assigned; ignored',
+            )
             return
         wanted = set(assignment.indices)
         for result in msg.results:
             if assignment.generation != self.scheduler.generation:
-                break      # that generation is complete (its last answer came in this message)
+                break  # that generation is complete (its last answer came in this message)
             if result.generation != assignment.generation or result.index not in wanted:
                 continue
             wanted.discard(result.index)
@@ -134,8 +151,9 @@ class Coordinator(Node):
     def _accept(self, result: Fitness, worker_id: str) -> None:
         fitness = float(result.fitness)
         if result.status != Fitness.STATUS_OK:
-            self._event(worker_id, WorkerEvent.ERROR_RESULT, f'genome {result.index}: status {result.status}: '
-                                                              f'{result.error}')
+            self._event(
+                worker_id, WorkerEvent.ERROR_RESULT, f'genome {result.index}: status {result.status}: {result.error}'
+            )
             fitness = math.nan
         assert self.evolution.batch is not None
         individual = individual_msg(self.run_id, result, self.evolution.batch[result.index], fitness, worker_id)
@@ -148,22 +166,33 @@ class Coordinator(Node):
     def _generation_complete(self, done: CompletedGeneration) -> None:
         record = done.record
         if not self.evolution.done:
-            self._dispatch(time.monotonic())   # workers start on the next generation while this one is written
+            self._dispatch(time.monotonic())  # workers start on the next generation while this one is written
         for index in sorted(done.answers):
             self.bag.write(ifc.INDIVIDUALS.name, done.answers[index])
             self.pub_individuals.publish(done.answers[index])
-        stats = stats_msg(self.run_id, record, self.config.spec.genome_length, done.elapsed_s, done.evals_per_s,
-                          len(self.scheduler.alive_workers()))
+        stats = stats_msg(
+            self.run_id,
+            record,
+            self.config.spec.genome_length,
+            done.elapsed_s,
+            done.evals_per_s,
+            len(self.scheduler.alive_workers()),
+        )
         self.bag.write(ifc.GENERATIONS.name, stats)
         self.pub_stats.publish(stats)
-        table = table_msg(self.run_id, self.config.spec, done.best, done.best_fitness, record.generation,
-                          self.config.ga.seed)
+        table = table_msg(
+            self.run_id, self.config.spec, done.best, done.best_fitness, record.generation, self.config.ga.seed
+        )
         self.bag.write(ifc.BEST_TABLE.name, table)
         self.pub_best.publish(table)
         self.bag.flush()
-        self.evolution.save(record)   # after the flush: the bag holds this generation
-        self.progress.set_postfix(best=f'{record.best:.1f}', mean=f'{record.mean:.1f}',
-                                  evals_s=f'{done.evals_per_s:.1f}', workers=len(self.scheduler.alive_workers()))
+        self.evolution.save(record)  # after the flush: the bag holds this generation
+        self.progress.set_postfix(
+            best=f'{record.best:.1f}',
+            mean=f'{record.mean:.1f}',
+            evals_s=f'{done.evals_per_s:.1f}',
+            workers=len(self.scheduler.alive_workers()),
+        )
         self.progress.update(1)
 
     def _dispatch(self, now: float) -> None:
@@ -174,15 +203,19 @@ class Coordinator(Node):
         batch = self.evolution.batch
         assert batch is not None
         for a in self.scheduler.assign(now):
-            self.pub_requests.publish(request_msg(self.run_id, a.worker_id, a.request_id, a.generation, a.indices,
-                                                  batch))
+            self.pub_requests.publish(
+                request_msg(self.run_id, a.worker_id, a.request_id, a.generation, a.indices, batch)
+            )
 
     def _tick(self) -> None:
         now = time.monotonic()
         events = self.scheduler.check(now)
         for worker_id in events.lost:
-            self._event(worker_id, WorkerEvent.LOST,
-                        f'no heartbeat for {self.scheduler.heartbeat_timeout:.1f} s; its work is re-assigned')
+            self._event(
+                worker_id,
+                WorkerEvent.LOST,
+                f'no heartbeat for {self.scheduler.heartbeat_timeout:.1f} s; its work is re-assigned',
+            )
         for a in events.timed_out:
             self._event(a.worker_id, WorkerEvent.LOST, f'request {a.request_id} unanswered; re-assigned')
         for worker_id, code in self.local.exited():
@@ -194,8 +227,9 @@ class Coordinator(Node):
         """Work starts once min_workers and every local worker hold the run (after worker_wait: anyone)."""
         if not self._started_work:
             local = {worker_id for worker_id, _ in self.local.procs}
-            self._started_work = self.scheduler.ready(local, self.options.min_workers,
-                                                      now - self.started > self.options.worker_wait)
+            self._started_work = self.scheduler.ready(
+                local, self.options.min_workers, now - self.started > self.options.worker_wait
+            )
         return self._started_work
 
     def run(self) -> int:
@@ -210,8 +244,10 @@ class Coordinator(Node):
                 self._tick()
                 if not self.scheduler.alive_workers():
                     if time.monotonic() - waiting_since > self.options.worker_wait:
-                        self.get_logger().error(f'no worker for {self.options.worker_wait:.0f} s; giving up '
-                                                '(start workers with `ros2 run ebts_sim worker`)')
+                        self.get_logger().error(
+                            f'no worker for {self.options.worker_wait:.0f} s; giving up '
+                            '(start workers with `ros2 run ebts_sim worker`)'
+                        )
                         status = 3
                         break
                 else:
@@ -220,8 +256,10 @@ class Coordinator(Node):
             executor.remove_node(self)
             self.finish()
         if self._stop.is_set() and not self.evolution.done:
-            self.get_logger().info(f'interrupted after generation {self.evolution.ga.generation}; '
-                                   f'resume with -p resume:={self.store.directory}')
+            self.get_logger().info(
+                f'interrupted after generation {self.evolution.ga.generation}; '
+                f'resume with -p resume:={self.store.directory}'
+            )
         return status
 
     def finish(self) -> None:
@@ -245,10 +283,14 @@ def _run(stop: threading.Event) -> int:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run ebts_ga coordinator``."""
-    usage = usage_text('ebts_ga coordinator', 'Runs an EBTS evolution over ROS 2 simulator workers and '
-                       'records it to <output_dir>/<run id>.', PARAMETERS)
-    return node_main('coordinator', usage, args, _run,
-                     (SettingsError, RunStoreError, LocalWorkerError, ValueError, RuntimeError))
+    usage = usage_text(
+        'ebts_ga coordinator',
+        'Runs an EBTS evolution over ROS 2 simulator workers and records it to <output_dir>/<run id>.',
+        PARAMETERS,
+    )
+    return node_main(
+        'coordinator', usage, args, _run, (SettingsError, RunStoreError, LocalWorkerError, ValueError, RuntimeError)
+    )
 
 
 if __name__ == '__main__':

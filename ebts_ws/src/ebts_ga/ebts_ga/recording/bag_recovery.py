@@ -7,6 +7,7 @@ file can be rewritten complete (summary included) with only the messages a
 predicate accepts -- the coordinator keeps those of complete generations
 before it resumes a run.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -55,13 +56,11 @@ def read_messages(path: str | os.PathLike) -> Iterator[RecordedMessage]:
                     channels[record.id] = record
                 elif isinstance(record, Message):
                     channel = channels[record.channel_id]
-                    yield RecordedMessage(channel.topic, schemas[channel.schema_id].name,
-                                          record.log_time, record.data)
+                    yield RecordedMessage(channel.topic, schemas[channel.schema_id].name, record.log_time, record.data)
         except (McapError, EOFError, ValueError, KeyError, OSError):
             return  # the rest of the file is missing or damaged
 
 
-def surviving_messages(path: str | os.PathLike,
-                       keep: Callable[[RecordedMessage], bool]) -> list[RecordedMessage]:
+def surviving_messages(path: str | os.PathLike, keep: Callable[[RecordedMessage], bool]) -> list[RecordedMessage]:
     """The readable messages of a (possibly cut-off) file that ``keep`` accepts."""
     return [m for m in read_messages(path) if keep(m)]

@@ -5,6 +5,7 @@ depth first, each after a line of 80 ``=`` and a ``MSG: pkg/Type`` line --
 what rosbag2, Foxglove and rosbags expect. The files come from the installed
 packages (the ament index), so the record always matches the code that wrote it.
 """
+
 from __future__ import annotations
 
 import json
@@ -14,8 +15,23 @@ from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
 
-PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
-              'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
+PRIMITIVES = {
+    'bool',
+    'byte',
+    'char',
+    'float32',
+    'float64',
+    'int8',
+    'uint8',
+    'int16',
+    'uint16',
+    'int32',
+    'uint32',
+    'int64',
+    'uint64',
+    'string',
+    'wstring',
+}
 SEPARATOR = '=' * 80
 
 

@@ -4,6 +4,7 @@ Nodes call these builders instead of filling messages field by field, so a
 message's meaning (what each field holds, NaN for an unknown fitness, -1 for
 "not delivered") is written down once.
 """
+
 from __future__ import annotations
 
 import json
@@ -61,8 +62,9 @@ def run_info_msg(config: RunConfig, stamp: Time) -> RunInfo:
     return msg
 
 
-def request_msg(run_id: str, worker_id: str, request_id: int, generation: int, indices: Sequence[int],
-                batch: npt.NDArray[np.uint8]) -> EvaluationRequest:
+def request_msg(
+    run_id: str, worker_id: str, request_id: int, generation: int, indices: Sequence[int], batch: npt.NDArray[np.uint8]
+) -> EvaluationRequest:
     """A request for one worker: the genomes ``indices`` of ``generation`` (rows of ``batch``)."""
     request = EvaluationRequest()
     request.run_id = run_id
@@ -103,8 +105,9 @@ def individual_msg(run_id: str, result: Fitness, bits: npt.ArrayLike, fitness: f
     return individual
 
 
-def stats_msg(run_id: str, record: GenerationRecord, genome_length: int, elapsed_s: float,
-              evals_per_s: float, workers_alive: int) -> GenerationStats:
+def stats_msg(
+    run_id: str, record: GenerationRecord, genome_length: int, elapsed_s: float, evals_per_s: float, workers_alive: int
+) -> GenerationStats:
     """A completed generation as GenerationStats."""
     msg = GenerationStats()
     msg.run_id = run_id
@@ -118,8 +121,9 @@ def stats_msg(run_id: str, record: GenerationRecord, genome_length: int, elapsed
     return msg
 
 
-def table_msg(run_id: str, spec: TableSpec, genome: npt.ArrayLike, fitness: float, generation: int,
-              seed: int) -> BehaviorTableMsg:
+def table_msg(
+    run_id: str, spec: TableSpec, genome: npt.ArrayLike, fitness: float, generation: int, seed: int
+) -> BehaviorTableMsg:
     """A behavior table as a BehaviorTable message."""
     msg = BehaviorTableMsg()
     msg.run_id = run_id
@@ -158,8 +162,9 @@ def unanswered_fitness_msg(run_id: str, genome: Genome) -> Fitness:
     return msg
 
 
-def result_msg(request: EvaluationRequest, worker_id: str, results: list[Fitness],
-               eval_seconds: float) -> EvaluationResult:
+def result_msg(
+    request: EvaluationRequest, worker_id: str, results: list[Fitness], eval_seconds: float
+) -> EvaluationResult:
     """A worker's answer to one request."""
     answer = EvaluationResult()
     answer.run_id = request.run_id
@@ -170,8 +175,18 @@ def result_msg(request: EvaluationRequest, worker_id: str, results: list[Fitness
     return answer
 
 
-def worker_status_msg(*, stamp: Time, worker_id: str, hostname: str, pid: int, tasks: Sequence[str],
-                      runs: Sequence[str], state: int, queued: int, evaluated: int) -> WorkerStatus:
+def worker_status_msg(
+    *,
+    stamp: Time,
+    worker_id: str,
+    hostname: str,
+    pid: int,
+    tasks: Sequence[str],
+    runs: Sequence[str],
+    state: int,
+    queued: int,
+    evaluated: int,
+) -> WorkerStatus:
     """A worker's heartbeat."""
     msg = WorkerStatus()
     msg.stamp = stamp

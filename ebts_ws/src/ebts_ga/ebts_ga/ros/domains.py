@@ -5,6 +5,7 @@ The ros-jazzy-domain-coordinator package reserves a domain by binding TCP port
 does the same on 127.0.0.1 (a reservation made by either one still excludes
 the other on this machine).
 """
+
 from __future__ import annotations
 
 import contextlib

@@ -4,6 +4,7 @@ rclpy's own signal handlers are not installed; SIGINT and SIGTERM set a stop
 event instead, which each node's loop checks, so a node can finish what must
 be finished (close its record, stop its workers) and exit with status 0.
 """
+
 from __future__ import annotations
 
 import signal
@@ -32,12 +33,17 @@ def init_without_signal_handlers(args: list[str] | None = None) -> threading.Eve
 
 def wants_help(argv: list[str]) -> bool:
     """True when the user asked for ``--help``/``-h`` before any ``--ros-args``."""
-    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    own = argv[1 : argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     return '-h' in own or '--help' in own
 
 
-def node_main(prog: str, usage: str, argv: list[str] | None, run: Callable[[threading.Event], int],
-              errors: tuple[type[BaseException], ...]) -> int:
+def node_main(
+    prog: str,
+    usage: str,
+    argv: list[str] | None,
+    run: Callable[[threading.Event], int],
+    errors: tuple[type[BaseException], ...],
+) -> int:
     """The shared ``main`` of EBTS nodes: ``--help``, rclpy without its signal handlers, one-line errors.
 
     ``run(stop_event)`` creates the node, spins it until done or stopped and

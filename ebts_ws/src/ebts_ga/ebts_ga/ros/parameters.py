@@ -5,6 +5,7 @@ type of their default here, so that ``-p crossover_rate:=1`` (an integer for
 a float) simply works and a wrong value (``-p agents:=two``) gives a one-line
 error naming the parameter instead of a traceback.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -44,7 +45,12 @@ def declare_and_read(node: Node, specs: dict[str, tuple[object, str]]) -> dict[s
 
 def usage_text(command: str, summary: str, specs: dict[str, tuple[object, str]]) -> str:
     """``--help`` text of a node: how to call it, what it does, and each parameter with its default."""
-    lines = [f'usage: ros2 run {command} [--ros-args -p NAME:=VALUE ... | --params-file FILE]', '', summary, '',
-             'parameters:']
+    lines = [
+        f'usage: ros2 run {command} [--ros-args -p NAME:=VALUE ... | --params-file FILE]',
+        '',
+        summary,
+        '',
+        'parameters:',
+    ]
     lines += [f'  {name} (default {default!r}): {text}' for name, (default, text) in specs.items()]
     return '\n'.join(lines)

@@ -14,6 +14,7 @@ environment hook of ebts_ga). It mirrors ros2cli where it is implemented:
 Where a real ROS 2 install provides ``ros2``, the hook does not put this one
 on PATH.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,8 +53,7 @@ def executable_paths(package: str) -> list[str]:
 
 def _run(args: argparse.Namespace) -> int | str:
     try:
-        matches = [p for p in executable_paths(args.package_name)
-                   if os.path.basename(p) == args.executable_name]
+        matches = [p for p in executable_paths(args.package_name) if os.path.basename(p) == args.executable_name]
     except PackageNotFoundError:
         return f"Package '{args.package_name}' not found"
     if not matches:
@@ -91,16 +91,13 @@ def _pkg(args: argparse.Namespace) -> int | str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the fallback command (subset of ros2cli)."""
-    parser = argparse.ArgumentParser(
-        prog='ros2', description='EBTS fallback ros2 command (run and pkg verbs only).')
+    parser = argparse.ArgumentParser(prog='ros2', description='EBTS fallback ros2 command (run and pkg verbs only).')
     verbs = parser.add_subparsers(dest='verb', metavar='VERB')
     run = verbs.add_parser('run', help='Run a package specific executable')
-    run.add_argument('--prefix', metavar='PREFIX',
-                     help='Prefix command, which should go before the executable')
+    run.add_argument('--prefix', metavar='PREFIX', help='Prefix command, which should go before the executable')
     run.add_argument('package_name', help='Name of the ROS package')
     run.add_argument('executable_name', help='Name of the executable')
-    run.add_argument('argv', nargs=argparse.REMAINDER,
-                     help='Pass arbitrary arguments to the executable')
+    run.add_argument('argv', nargs=argparse.REMAINDER, help='Pass arbitrary arguments to the executable')
     run.set_defaults(func=_run)
     pkg = verbs.add_parser('pkg', help='Various package related sub-commands')
     pkg_verbs = pkg.add_subparsers(dest='pkg_verb', metavar='PKG_VERB', required=True)

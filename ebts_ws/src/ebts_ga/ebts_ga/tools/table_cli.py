@@ -7,6 +7,7 @@
 A bad file gives one line on stderr (``table: error: FILE: problem``) and exit
 status 1, never a traceback.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,8 +41,7 @@ def run(args: argparse.Namespace) -> int:
     record = load_table(args.file, expect)
     if args.verb == 'check':
         spec = record.spec
-        print(f'{args.file}: ok ({spec.task}, {spec.n} sensor bits, {spec.m} actuator bits, '
-              f'fitness {record.fitness})')
+        print(f'{args.file}: ok ({spec.task}, {spec.n} sensor bits, {spec.m} actuator bits, fitness {record.fitness})')
     elif args.verb == 'show':
         if args.format == 'csv':
             sys.stdout.write(to_csv(record))

@@ -15,6 +15,7 @@ robot moves as a differential drive (forward speed = mean of the wheels,
 turn rate = difference / axle, axle = robot diameter), its velocity set each
 frame and collisions resolved by PyBullet.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,7 +32,7 @@ from ..batch_evaluator import BatchEvaluator
 from ..layered_world import ZERO3
 from .world import ArenaWorld
 
-RAY_BATCH_LIMIT = 16384   # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
+RAY_BATCH_LIMIT = 16384  # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
 
 
 class CollectiveEvaluator(BatchEvaluator):
@@ -66,7 +67,7 @@ class CollectiveEvaluator(BatchEvaluator):
         p, w = self.params, self.world
         a = len(episodes)
         w.ensure_arenas(a)
-        starts = np.array(p.start_poses(self.agents))            # (k, 3)
+        starts = np.array(p.start_poses(self.agents))  # (k, 3)
         self._pos: np.ndarray = np.repeat((starts[:, 0] + 1j * starts[:, 1])[None, :], a, axis=0)
         self._heading: np.ndarray = np.repeat(starts[None, :, 2], a, axis=0).copy()
         self._obj: np.ndarray = np.zeros(a, dtype=np.complex128)
@@ -87,9 +88,9 @@ class CollectiveEvaluator(BatchEvaluator):
     def _sense(self) -> np.ndarray:
         p = self.params
         a, k = self._heading.shape
-        facing = np.exp(1j * self._heading)                               # (A, k)
+        facing = np.exp(1j * self._heading)  # (A, k)
         # IR rays of all robots of all arenas in one batch
-        dirs = facing[:, :, None] * self._ir_rotations                    # (A, k, 3)
+        dirs = facing[:, :, None] * self._ir_rotations  # (A, k, 3)
         s = p.metres_per_px
         start = ((self._pos[:, :, None] + (p.robot_radius + 0.5) * dirs) * s).ravel()
         end = ((self._pos[:, :, None] + (p.robot_radius + p.ir_range) * dirs) * s).ravel()
@@ -101,28 +102,31 @@ class CollectiveEvaluator(BatchEvaluator):
         else:
             hits = []
             for i in range(0, len(start), RAY_BATCH_LIMIT):
-                hits += pb.rayTestBatch(self._ray_from[i:i + RAY_BATCH_LIMIT], self._ray_to[i:i + RAY_BATCH_LIMIT],
-                                        numThreads=1, physicsClientId=c)
+                hits += pb.rayTestBatch(
+                    self._ray_from[i : i + RAY_BATCH_LIMIT],
+                    self._ray_to[i : i + RAY_BATCH_LIMIT],
+                    numThreads=1,
+                    physicsClientId=c,
+                )
         fraction = np.array([h[2] if h[0] >= 0 else 2.0 for h in hits]).reshape(a, k, -1)
         ir_hit = fraction <= 1.0
         self.last_ir_range = np.where(ir_hit, (p.ir_range - 0.5) * fraction + 0.5, p.ir_range)
         # photo sensors: the sources are the object and the goal
-        d = np.stack([self._obj, self._goal], axis=1)[:, None, :] - self._pos[:, :, None]   # (A, k, src)
+        d = np.stack([self._obj, self._goal], axis=1)[:, None, :] - self._pos[:, :, None]  # (A, k, src)
         dist = np.abs(d)
-        axes = facing[:, :, None] * self._photo_rotations                 # (A, k, sensor)
-        along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real      # (A, k, sensor, src)
+        axes = facing[:, :, None] * self._photo_rotations  # (A, k, sensor)
+        along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real  # (A, k, sensor, src)
         dist4 = dist[:, :, None, :]
         seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
         self.last_photo_distance = np.where(seen, dist4, np.inf).min(axis=-1)
-        bits = np.concatenate([ir_hit, seen.any(axis=-1)], axis=-1)       # (A, k, 5)
+        bits = np.concatenate([ir_hit, seen.any(axis=-1)], axis=-1)  # (A, k, 5)
         return bits.astype(np.uint8)
 
     def _act(self, actuators: np.ndarray) -> None:
         p = self.params
         left, right = wheel_speeds(actuators, self._speeds)
         turn = (right - left) / (2.0 * p.robot_radius)
-        velocity = ((left + right) * (0.5 * self._velocity_scale)
-                    * np.exp(1j * (self._heading + 0.5 * turn))).ravel()
+        velocity = ((left + right) * (0.5 * self._velocity_scale) * np.exp(1j * (self._heading + 0.5 * turn))).ravel()
         c = self.world.client
         reset_velocity = pb.resetBaseVelocity
         for body, x, y in zip(self._robot_ids, velocity.real.tolist(), velocity.imag.tolist(), strict=True):
@@ -130,11 +134,17 @@ class CollectiveEvaluator(BatchEvaluator):
         pb.stepSimulation(c)
         self._heading = self._heading + turn
         pose = pb.getBasePositionAndOrientation
-        xyz = np.fromiter(chain.from_iterable([pose(body, c)[0] for body in self._robot_ids]),
-                          dtype=np.float64, count=3 * len(self._robot_ids)).reshape(-1, 3)
+        xyz = np.fromiter(
+            chain.from_iterable([pose(body, c)[0] for body in self._robot_ids]),
+            dtype=np.float64,
+            count=3 * len(self._robot_ids),
+        ).reshape(-1, 3)
         self._pos = ((xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m).reshape(self._pos.shape)
-        xyz = np.fromiter(chain.from_iterable([pose(body, c)[0] for body in self._object_ids]),
-                          dtype=np.float64, count=3 * len(self._object_ids)).reshape(-1, 3)
+        xyz = np.fromiter(
+            chain.from_iterable([pose(body, c)[0] for body in self._object_ids]),
+            dtype=np.float64,
+            count=3 * len(self._object_ids),
+        ).reshape(-1, 3)
         self._obj = (xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m
 
     def _goal_distance(self) -> np.ndarray:
@@ -143,14 +153,22 @@ class CollectiveEvaluator(BatchEvaluator):
     def _snapshot(self) -> list[dict[str, Any]]:
         def xy(z: np.ndarray) -> np.ndarray:
             return np.stack([np.real(z), np.imag(z)], axis=-1)
-        return [{'robots': xy(self._pos[i]), 'heading': self._heading[i].copy(),
-                 'object': xy(self._obj[i]), 'goal': xy(self._goal[i]),
-                 'ir_range': self.last_ir_range[i].copy() if len(self.last_ir_range) else None}
-                for i in range(len(self._obj))]
+
+        return [
+            {
+                'robots': xy(self._pos[i]),
+                'heading': self._heading[i].copy(),
+                'object': xy(self._obj[i]),
+                'goal': xy(self._goal[i]),
+                'ir_range': self.last_ir_range[i].copy() if len(self.last_ir_range) else None,
+            }
+            for i in range(len(self._obj))
+        ]
 
     def picture(self):
         """(draw function, view) for ebts_sim.render."""
         from .render import collective_drawer, view_for
+
         return collective_drawer(self.params), view_for(self.params)
 
     def close(self) -> None:

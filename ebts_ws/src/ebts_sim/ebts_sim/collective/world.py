@@ -8,6 +8,7 @@ episode cannot reach into the next one.
 
 Units: the task works in px; PyBullet in metres (``metres_per_px``).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -29,19 +30,27 @@ class ArenaWorld(LayeredWorld):
         self.agents = agents
         self.scale = params.metres_per_px
         s = self.scale
-        self._robot_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=params.robot_radius * s,
-                                                    physicsClientId=self.client)
-        self._object_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=params.object_radius * s,
-                                                     physicsClientId=self.client)
+        self._robot_shape = pb.createCollisionShape(
+            pb.GEOM_SPHERE, radius=params.robot_radius * s, physicsClientId=self.client
+        )
+        self._object_shape = pb.createCollisionShape(
+            pb.GEOM_SPHERE, radius=params.object_radius * s, physicsClientId=self.client
+        )
         half, t = params.field_half_size * s, params.wall_thickness * s
         long_side = [half + 2 * t, t / 2, WALL_HALF_HEIGHT_M]
         short_side = [t / 2, half + 2 * t, WALL_HALF_HEIGHT_M]
         self._wall_shape = pb.createCollisionShapeArray(
-            [pb.GEOM_BOX] * 4, halfExtents=[long_side, long_side, short_side, short_side],
-            collisionFramePositions=[[0, half + t / 2, 0], [0, -half - t / 2, 0],
-                                     [half + t / 2, 0, 0], [-half - t / 2, 0, 0]],
-            physicsClientId=self.client)
-        self.robots = np.zeros((0, agents), dtype=np.int64)   # body ids (arena, agent)
+            [pb.GEOM_BOX] * 4,
+            halfExtents=[long_side, long_side, short_side, short_side],
+            collisionFramePositions=[
+                [0, half + t / 2, 0],
+                [0, -half - t / 2, 0],
+                [half + t / 2, 0, 0],
+                [-half - t / 2, 0, 0],
+            ],
+            physicsClientId=self.client,
+        )
+        self.robots = np.zeros((0, agents), dtype=np.int64)  # body ids (arena, agent)
         self.walls: list[int] = []
 
     def ensure_arenas(self, count: int) -> None:
@@ -56,17 +65,34 @@ class ArenaWorld(LayeredWorld):
                 body = pb.createMultiBody(p.robot_mass, self._robot_shape, -1, [0, 0, z], physicsClientId=c)
                 row.append(body)
             robots.append(row)
-            objects.append(pb.createMultiBody(p.object_mass, self._object_shape, -1, [0, 0, z],
-                                              physicsClientId=c))
-        for body in [b for r in robots[self.arenas:] for b in r]:
-            pb.changeDynamics(body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
-                              restitution=0.0, linearDamping=0.0, angularDamping=0.0,
-                              activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=c)
-        for body in objects[self.arenas:]:
-            pb.changeDynamics(body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
-                              restitution=0.0, linearDamping=p.object_damping, angularDamping=0.0,
-                              activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=c)
-        for body in self.walls[len(self.objects):]:
+            objects.append(pb.createMultiBody(p.object_mass, self._object_shape, -1, [0, 0, z], physicsClientId=c))
+        for body in [b for r in robots[self.arenas :] for b in r]:
+            pb.changeDynamics(
+                body,
+                -1,
+                lateralFriction=0.0,
+                spinningFriction=0.0,
+                rollingFriction=0.0,
+                restitution=0.0,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+                physicsClientId=c,
+            )
+        for body in objects[self.arenas :]:
+            pb.changeDynamics(
+                body,
+                -1,
+                lateralFriction=0.0,
+                spinningFriction=0.0,
+                rollingFriction=0.0,
+                restitution=0.0,
+                linearDamping=p.object_damping,
+                angularDamping=0.0,
+                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+                physicsClientId=c,
+            )
+        for body in self.walls[len(self.objects) :]:
             pb.changeDynamics(body, -1, lateralFriction=0.0, restitution=0.0, physicsClientId=c)
         self.robots = np.array(robots, dtype=np.int64).reshape(-1, self.agents)
         self.objects = np.array(objects, dtype=np.int64)

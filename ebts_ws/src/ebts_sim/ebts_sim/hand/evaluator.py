@@ -20,6 +20,7 @@ coupling of a fast proximal joint, a push of the object), the joint is put
 back on the limit at rest. So a fingertip never leaves its kinematic
 workspace.
 """
+
 from __future__ import annotations
 
 import math
@@ -51,14 +52,14 @@ class HandEvaluator(BatchEvaluator):
         self.world = HandWorld(self.params, agents)
         p = self.params
         layout = self.world.layout
-        self._bases = np.array([b for b, _, _, _ in layout])                # (k, 2) px
-        self._mounts = np.array([m for _, m, _, _ in layout])               # (k,)
+        self._bases = np.array([b for b, _, _, _ in layout])  # (k, 2) px
+        self._mounts = np.array([m for _, m, _, _ in layout])  # (k,)
         self._l1, self._l2 = p.link_lengths
-        self.q_low, self.q_high = p.joint_limits(agents)                    # (k, 2) each
+        self.q_low, self.q_high = p.joint_limits(agents)  # (k, 2) each
         self._element_angles = np.radians(np.array(p.element_angles_deg))
         self._half_width = math.radians(p.element_half_width_deg)
         self._thresholds = np.array(p.force_thresholds)
-        self.last_forces: np.ndarray = np.zeros(0)   # raw: summed normal force per element (A, k, 3) [N]
+        self.last_forces: np.ndarray = np.zeros(0)  # raw: summed normal force per element (A, k, 3) [N]
 
     # -- BatchEvaluator ------------------------------------------------------------------------
     def _begin(self, episodes: Sequence[int]) -> None:
@@ -68,14 +69,17 @@ class HandEvaluator(BatchEvaluator):
         starts = [p.object_start(e) for e in episodes]
         for arena, xy in enumerate(starts):
             w.reset_arena(arena, xy)
-        self._q = np.repeat(w.start_q[None], a, axis=0)                    # (A, k, 2)
+        self._q = np.repeat(w.start_q[None], a, axis=0)  # (A, k, 2)
         self._obj = np.array(starts, dtype=np.float64).reshape(a, 2)
         self._hand_ids = [int(b) for b in w.hands[:a]]
         self._object_ids = [int(b) for b in w.objects[:a]]
         k = self.agents
         # (body, fingertip link) -> arena * k + finger
-        self._finger_slot = {(body, link): arena * k + i for arena, body in enumerate(self._hand_ids)
-                             for i, link in enumerate(w.distal_links)}
+        self._finger_slot = {
+            (body, link): arena * k + i
+            for arena, body in enumerate(self._hand_ids)
+            for i, link in enumerate(w.distal_links)
+        }
         self.last_forces = np.zeros((a, self.agents, 3))
 
     def _tips(self) -> tuple[np.ndarray, np.ndarray]:
@@ -84,14 +88,14 @@ class HandEvaluator(BatchEvaluator):
     def _sense(self) -> np.ndarray:
         a, k = len(self._object_ids), self.agents
         c = self.world.client
-        hits = []       # (finger slot, normal x, normal y, force)
+        hits = []  # (finger slot, normal x, normal y, force)
         contacts = pb.getContactPoints
         slot = self._finger_slot
         for obj in self._object_ids:
             for pt in contacts(obj, physicsClientId=c):
                 finger = slot.get((pt[2], pt[4]))
                 if finger is not None and pt[9] > 0.0:
-                    normal = pt[7]          # on the fingertip, pointing towards the object
+                    normal = pt[7]  # on the fingertip, pointing towards the object
                     hits.append((finger, normal[0], normal[1], pt[9]))
         forces = np.zeros(a * k * 3)
         if hits:
@@ -99,7 +103,7 @@ class HandEvaluator(BatchEvaluator):
             fingers = h[:, 0].astype(np.int64)
             q = self._q.reshape(-1, 2)[fingers]
             distal = self._mounts[fingers % k] + q[:, 0] + q[:, 1]
-            rel = np.angle((h[:, 1] + 1j * h[:, 2]) * np.exp(-1j * distal))      # contact angle on the tip
+            rel = np.angle((h[:, 1] + 1j * h[:, 2]) * np.exp(-1j * distal))  # contact angle on the tip
             gap = np.abs(np.angle(np.exp(1j * (rel[:, None] - self._element_angles[None, :]))))
             element = np.argmin(gap, axis=1)
             felt = gap[np.arange(len(h)), element] <= self._half_width
@@ -110,9 +114,10 @@ class HandEvaluator(BatchEvaluator):
     def _act(self, actuators: np.ndarray) -> None:
         p = self.params
         a, k = len(self._object_ids), self.agents
-        velocity = fingertip_velocity(actuators, p.fingertip_speed)              # px/frame
-        qdot = limited_joint_step(self._mounts, self._l1, self._l2, self._q, velocity, p.dls_damping,
-                                  self.q_low, self.q_high)                     # rad/frame, never past a limit
+        velocity = fingertip_velocity(actuators, p.fingertip_speed)  # px/frame
+        qdot = limited_joint_step(
+            self._mounts, self._l1, self._l2, self._q, velocity, p.dls_damping, self.q_low, self.q_high
+        )  # rad/frame, never past a limit
         rates = (qdot / p.frame_seconds).reshape(a, 2 * k).tolist()
         c = self.world.client
         motors = pb.setJointMotorControlArray
@@ -126,8 +131,13 @@ class HandEvaluator(BatchEvaluator):
         if outside.any():
             q = np.clip(q, self.q_low, self.q_high)
             for arena, finger, joint in zip(*np.nonzero(outside), strict=True):
-                pb.resetJointState(self._hand_ids[arena], joints[2 * finger + joint],
-                                   float(q[arena, finger, joint]), 0.0, physicsClientId=c)
+                pb.resetJointState(
+                    self._hand_ids[arena],
+                    joints[2 * finger + joint],
+                    float(q[arena, finger, joint]),
+                    0.0,
+                    physicsClientId=c,
+                )
         self._q = q
         pose = pb.getBasePositionAndOrientation
         xyz = np.array([pose(body, c)[0] for body in self._object_ids])
@@ -141,9 +151,19 @@ class HandEvaluator(BatchEvaluator):
         distal = self._mounts[None, :] + self._q[..., 0] + self._q[..., 1]
         forces = self.last_forces if len(self.last_forces) else np.zeros((len(self._obj), self.agents, 3))
         grades = self.grade(forces)
-        return [{'bases': self._bases.copy(), 'elbows': elbows[i], 'tips': tips[i], 'distal': distal[i],
-                 'q': self._q[i].copy(), 'grades': grades[i], 'object': self._obj[i].copy(),
-                 'goal': np.zeros(2)} for i in range(len(self._obj))]
+        return [
+            {
+                'bases': self._bases.copy(),
+                'elbows': elbows[i],
+                'tips': tips[i],
+                'distal': distal[i],
+                'q': self._q[i].copy(),
+                'grades': grades[i],
+                'object': self._obj[i].copy(),
+                'goal': np.zeros(2),
+            }
+            for i in range(len(self._obj))
+        ]
 
     def grade(self, forces: np.ndarray) -> np.ndarray:
         """Tactile grades 0 none .. 3 strong of summed normal forces [N], by ``force_thresholds``."""
@@ -156,6 +176,7 @@ class HandEvaluator(BatchEvaluator):
     def picture(self):
         """(draw function, view) for ebts_sim.render."""
         from .render import hand_drawer, view_for
+
         return hand_drawer(self.params), view_for(self.params)
 
     def close(self) -> None:

@@ -1,4 +1,5 @@
 """Drawing one frame of a hand-task trace (see ebts_sim.render)."""
+
 from __future__ import annotations
 
 import math
@@ -10,7 +11,7 @@ from ebts_ga.core.tasks.hand import HandParams
 from ..batch_evaluator import EpisodeTrace
 from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
 
-GRADE_COLOURS = ('#ffffff', '#ffe066', '#ff9f1c', '#e63946')   # none, light, medium, strong
+GRADE_COLOURS = ('#ffffff', '#ffe066', '#ff9f1c', '#e63946')  # none, light, medium, strong
 
 
 def view_for(params: HandParams, pixels: int = 360) -> View:
@@ -20,6 +21,7 @@ def view_for(params: HandParams, pixels: int = 360) -> View:
 
 def hand_drawer(params: HandParams):
     """A draw function for ``render_strip``/``render_gif`` of this task."""
+
     def draw(d: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View) -> None:
         p = params
         view.circle(d, 0.0, 0.0, p.goal_radius, **GOAL_STYLE)
@@ -28,8 +30,9 @@ def hand_drawer(params: HandParams):
             view.circle(d, x, y, 3, fill='#cccccc')
         snap = trace.frames[frame]
         draw_trails_and_object(d, trace, frame, view, 'tips', p.object_radius)
-        for k, (base, elbow, tip, distal) in enumerate(zip(snap['bases'], snap['elbows'], snap['tips'],
-                                                           snap['distal'], strict=True)):
+        for k, (base, elbow, tip, distal) in enumerate(
+            zip(snap['bases'], snap['elbows'], snap['tips'], snap['distal'], strict=True)
+        ):
             colour = AGENT_COLOURS[k % 8]
             d.line([view.xy(*base), view.xy(*elbow), view.xy(*tip)], fill=colour, width=5)
             view.circle(d, base[0], base[1], 8, fill='#444444')
@@ -40,4 +43,5 @@ def hand_drawer(params: HandParams):
                 ex = tip[0] + p.fingertip_radius * math.cos(a)
                 ey = tip[1] + p.fingertip_radius * math.sin(a)
                 view.circle(d, ex, ey, 5, fill=GRADE_COLOURS[int(snap['grades'][k][j])], outline='black')
+
     return draw

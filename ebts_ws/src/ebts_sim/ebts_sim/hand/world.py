@@ -8,6 +8,7 @@ is a disk (a sphere in the plane) with contact friction, so fingertips can
 push it and pinch it. See ebts_sim.layered_world for why arenas stacked in z
 compute identically.
 """
+
 from __future__ import annotations
 
 import math
@@ -42,12 +43,17 @@ def hands_urdf(params: HandParams, layout: list[tuple]) -> str:
 
     def inertial(length):
         i = m * length * length / 12 + 1e-6
-        return (f'<inertial><origin xyz="{length / 2} 0 0"/><mass value="{m}"/>'
-                f'<inertia ixx="1e-6" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial>')
+        return (
+            f'<inertial><origin xyz="{length / 2} 0 0"/><mass value="{m}"/>'
+            f'<inertia ixx="1e-6" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial>'
+        )
 
-    parts = ['<?xml version="1.0"?>', '<robot name="ebts_hands">',
-             '  <link name="palm"><inertial><mass value="0"/>'
-             '<inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>']
+    parts = [
+        '<?xml version="1.0"?>',
+        '<robot name="ebts_hands">',
+        '  <link name="palm"><inertial><mass value="0"/>'
+        '<inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>',
+    ]
     for i, (base, mount, _, elbow) in enumerate(layout):
         lo2, hi2 = (e_lo, e_hi) if elbow > 0 else (-e_hi, -e_lo)
         parts.append(f"""  <joint name="finger{i}_base" type="revolute">
@@ -81,11 +87,12 @@ class HandWorld(LayeredWorld):
         self._urdf = Path(self._dir.name) / 'hands.urdf'
         self._urdf.write_text(hands_urdf(params, self.layout))
         self.start_q = params.start_joint_angles(agents)
-        self._object_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=params.object_radius * params.metres_per_px,
-                                                     physicsClientId=self.client)
-        self.hands = np.zeros(0, dtype=np.int64)   # the fingers' multibody of each arena
-        self.joints: list[int] = []                # joint indices, finger by finger: base, elbow
-        self.distal_links: list[int] = []          # link index of each finger's fingertip
+        self._object_shape = pb.createCollisionShape(
+            pb.GEOM_SPHERE, radius=params.object_radius * params.metres_per_px, physicsClientId=self.client
+        )
+        self.hands = np.zeros(0, dtype=np.int64)  # the fingers' multibody of each arena
+        self.joints: list[int] = []  # joint indices, finger by finger: base, elbow
+        self.distal_links: list[int] = []  # link index of each finger's fingertip
 
     def ensure_arenas(self, count: int) -> None:
         """Build arena slots until there are at least ``count``."""
@@ -94,25 +101,49 @@ class HandWorld(LayeredWorld):
         for arena in range(self.arenas, count):
             z = self.layer_z(arena)
             # self-collision on: fingertips of different fingers collide, as separate fingers would
-            body = pb.loadURDF(str(self._urdf), [0, 0, z], IDENTITY, useFixedBase=True,
-                               flags=pb.URDF_USE_INERTIA_FROM_FILE | pb.URDF_USE_SELF_COLLISION
-                               | pb.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS, physicsClientId=c)
+            body = pb.loadURDF(
+                str(self._urdf),
+                [0, 0, z],
+                IDENTITY,
+                useFixedBase=True,
+                flags=pb.URDF_USE_INERTIA_FROM_FILE
+                | pb.URDF_USE_SELF_COLLISION
+                | pb.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS,
+                physicsClientId=c,
+            )
             if not self.joints:
-                names = {pb.getJointInfo(body, j, physicsClientId=c)[1].decode(): j
-                         for j in range(pb.getNumJoints(body, physicsClientId=c))}
+                names = {
+                    pb.getJointInfo(body, j, physicsClientId=c)[1].decode(): j
+                    for j in range(pb.getNumJoints(body, physicsClientId=c))
+                }
                 for i in range(self.agents):
                     self.joints += [names[f'finger{i}_base'], names[f'finger{i}_elbow']]
                     self.distal_links.append(names[f'finger{i}_elbow'])
             for link in range(-1, pb.getNumJoints(body, physicsClientId=c)):
-                pb.changeDynamics(body, link, linearDamping=0.0, angularDamping=0.0,
-                                  lateralFriction=p.contact_friction, restitution=0.0, physicsClientId=c)
+                pb.changeDynamics(
+                    body,
+                    link,
+                    linearDamping=0.0,
+                    angularDamping=0.0,
+                    lateralFriction=p.contact_friction,
+                    restitution=0.0,
+                    physicsClientId=c,
+                )
             pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=c)
             hands.append(body)
             obj = pb.createMultiBody(p.object_mass, self._object_shape, -1, [0, 0, z], physicsClientId=c)
-            pb.changeDynamics(obj, -1, lateralFriction=p.contact_friction, spinningFriction=0.0,
-                              rollingFriction=0.0, restitution=0.0, linearDamping=p.object_damping,
-                              angularDamping=p.object_damping,
-                              activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=c)
+            pb.changeDynamics(
+                obj,
+                -1,
+                lateralFriction=p.contact_friction,
+                spinningFriction=0.0,
+                rollingFriction=0.0,
+                restitution=0.0,
+                linearDamping=p.object_damping,
+                angularDamping=p.object_damping,
+                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+                physicsClientId=c,
+            )
             objects.append(obj)
         self.hands = np.array(hands, dtype=np.int64)
         self.objects = np.array(objects, dtype=np.int64)
@@ -123,9 +154,14 @@ class HandWorld(LayeredWorld):
         body = int(self.hands[arena])
         for joint, q in zip(self.joints, self.start_q.ravel(), strict=True):
             pb.resetJointState(body, joint, float(q), 0.0, physicsClientId=c)
-        pb.setJointMotorControlArray(body, self.joints, pb.VELOCITY_CONTROL,
-                                     targetVelocities=[0.0] * len(self.joints),
-                                     forces=[self.params.joint_max_force] * len(self.joints), physicsClientId=c)
+        pb.setJointMotorControlArray(
+            body,
+            self.joints,
+            pb.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * len(self.joints),
+            forces=[self.params.joint_max_force] * len(self.joints),
+            physicsClientId=c,
+        )
         self.place_object(arena, (object_xy[0] * s, object_xy[1] * s))
 
     def close(self) -> None:

@@ -15,6 +15,7 @@ simulation): between requests the node spins; a large request is simulated
 in slices of ``slice_genomes`` genomes with the node spun in between, so
 heartbeats keep flowing while it simulates.
 """
+
 from __future__ import annotations
 
 import json
@@ -39,7 +40,7 @@ from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo,
 from ..batch_evaluator import BatchEvaluator
 from ..evaluators import available_tasks, make_evaluator
 
-MAX_EVALUATORS = 4   # evaluators (PyBullet worlds) kept for recent runs
+MAX_EVALUATORS = 4  # evaluators (PyBullet worlds) kept for recent runs
 
 PARAMETERS: dict[str, tuple[object, str]] = {
     'worker_id': ('', "unique id of this worker ('' = <host>-<pid>)"),
@@ -79,7 +80,7 @@ class Worker(Node):
         self._evaluators: dict[tuple, BatchEvaluator] = {}
         self.jobs: deque[EvaluationRequest] = deque()
         self.busy = False
-        self.pump = lambda: None   # set by the main loop: spins the node once without waiting
+        self.pump = lambda: None  # set by the main loop: spins the node once without waiting
         self.evaluated = 0
         self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
         self.pub_status = self.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
@@ -105,8 +106,10 @@ class Worker(Node):
                     self._evaluators[key] = evaluator
                     self._forget_old_evaluators(keep=key)
                 if evaluator.spec.genome_length != msg.genome_length:
-                    raise ValueError(f'genome length {msg.genome_length} does not fit task {msg.task!r} '
-                                     f'({evaluator.spec.genome_length})')
+                    raise ValueError(
+                        f'genome length {msg.genome_length} does not fit task {msg.task!r} '
+                        f'({evaluator.spec.genome_length})'
+                    )
                 setup.evaluator = evaluator
             except (ValueError, TypeError) as exc:
                 setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'bad run parameters: {exc}'
@@ -130,13 +133,25 @@ class Worker(Node):
             self.jobs.append(msg)
 
     def _heartbeat(self) -> None:
-        state = WorkerStatus.STATE_STOPPING if self._stop.is_set() else (
-            WorkerStatus.STATE_BUSY if self.busy else WorkerStatus.STATE_IDLE)
+        state = (
+            WorkerStatus.STATE_STOPPING
+            if self._stop.is_set()
+            else (WorkerStatus.STATE_BUSY if self.busy else WorkerStatus.STATE_IDLE)
+        )
         runs = [run for run, setup in self.runs.items() if setup.evaluator is not None]
-        self.pub_status.publish(worker_status_msg(
-            stamp=self.get_clock().now().to_msg(), worker_id=self.worker_id, hostname=self.hostname,
-            pid=os.getpid(), tasks=self.tasks, runs=runs, state=state, queued=len(self.jobs),
-            evaluated=self.evaluated))
+        self.pub_status.publish(
+            worker_status_msg(
+                stamp=self.get_clock().now().to_msg(),
+                worker_id=self.worker_id,
+                hostname=self.hostname,
+                pid=os.getpid(),
+                tasks=self.tasks,
+                runs=runs,
+                state=state,
+                queued=len(self.jobs),
+                evaluated=self.evaluated,
+            )
+        )
 
     # -- evaluation ---------------------------------------------------------------------
     def work_one(self) -> bool:
@@ -172,15 +187,18 @@ class Worker(Node):
             length = setup.evaluator.spec.genome_length
             if bits.shape != (length,) or not np.all((bits == 0) | (bits == 1)):
                 f.status = Fitness.STATUS_BAD_GENOME
-                f.error = (f'genome has {bits.size} bits, task needs {length}' if bits.size != length
-                           else 'genome bits must be 0 or 1')
+                f.error = (
+                    f'genome has {bits.size} bits, task needs {length}'
+                    if bits.size != length
+                    else 'genome bits must be 0 or 1'
+                )
                 continue
             valid.append((f, bits.astype(np.uint8)))
         if valid:
-            assert setup is not None and setup.evaluator is not None   # genomes are valid only then
+            assert setup is not None and setup.evaluator is not None  # genomes are valid only then
             try:
                 for start in range(0, len(valid), self.slice):
-                    part = valid[start:start + self.slice]
+                    part = valid[start : start + self.slice]
                     batch = setup.evaluator.evaluate([bits for _, bits in part])
                     for (f, _), evaluation, usage in zip(part, batch.evaluations, batch.row_usage, strict=True):
                         f.status = Fitness.STATUS_OK
@@ -188,7 +206,7 @@ class Worker(Node):
                         f.episodes = episode_msgs(evaluation.episodes)
                         f.row_usage = [int(u) for u in usage]
                     self.evaluated += len(part)
-                    self.pump()   # heartbeats (and new requests) between slices
+                    self.pump()  # heartbeats (and new requests) between slices
             except Exception as exc:  # a simulation failure is reported, not fatal
                 for f, _ in valid:
                     f.status, f.error = Fitness.STATUS_FAILED, f'simulation failed: {exc!r}'
@@ -200,8 +218,11 @@ class Worker(Node):
             evaluator.close()
 
 
-USAGE = usage_text('ebts_sim worker', 'A PyBullet simulator worker: evaluates the genomes EBTS coordinators '
-                   'on this ROS domain send to it.', PARAMETERS)
+USAGE = usage_text(
+    'ebts_sim worker',
+    'A PyBullet simulator worker: evaluates the genomes EBTS coordinators on this ROS domain send to it.',
+    PARAMETERS,
+)
 
 
 def _run(stop: threading.Event) -> int:
@@ -210,8 +231,9 @@ def _run(stop: threading.Event) -> int:
     executor.add_node(node)
 
     def pump():
-        for _ in range(8):   # each spin handles at most one ready callback
+        for _ in range(8):  # each spin handles at most one ready callback
             executor.spin_once(timeout_sec=0.0)
+
     node.pump = pump
     try:
         while not stop.is_set():

@@ -7,6 +7,7 @@ agent counts) and the episode scoring. ebts_sim adds only the PyBullet worlds
 that simulate a task; anything that must check or explain a task (the
 coordinator, ``evolve``, an agent node on a robot) reads it here.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -43,12 +44,22 @@ class Task:
 
 
 TASKS: dict[str, Task] = {
-    'collective': Task('collective', COLLECTIVE, CollectiveParams, paper_generations=2000,
-                       paper_mutation_rate=0.01,      # paper: 2,000 generations, Pm 1 %
-                       summary='collective object transport by 1..8 mobile robots'),
-    'hand': Task('hand', HAND, HandParams, paper_generations=1000,
-                 paper_mutation_rate=0.10,            # paper: 1,000 generations, Pm 10 %
-                 summary='object transfer by the fingertips of 1 or 2 hands (2 or 4 fingertips)'),
+    'collective': Task(
+        'collective',
+        COLLECTIVE,
+        CollectiveParams,
+        paper_generations=2000,
+        paper_mutation_rate=0.01,  # paper: 2,000 generations, Pm 1 %
+        summary='collective object transport by 1..8 mobile robots',
+    ),
+    'hand': Task(
+        'hand',
+        HAND,
+        HandParams,
+        paper_generations=1000,
+        paper_mutation_rate=0.10,  # paper: 1,000 generations, Pm 10 %
+        summary='object transfer by the fingertips of 1 or 2 hands (2 or 4 fingertips)',
+    ),
 }
 
 
@@ -60,5 +71,18 @@ def get_task(name: str) -> Task:
         raise ValueError(f'task must be one of {", ".join(sorted(TASKS))}, got {name!r}') from None
 
 
-__all__ = ['COLLECTIVE', 'HAND', 'TASKS', 'CollectiveParams', 'EpisodeOutcome', 'Evaluation', 'HandParams',
-           'ScoringParams', 'Task', 'TaskParams', 'get_task', 'score_episode', 'total']
+__all__ = [
+    'COLLECTIVE',
+    'HAND',
+    'TASKS',
+    'CollectiveParams',
+    'EpisodeOutcome',
+    'Evaluation',
+    'HandParams',
+    'ScoringParams',
+    'Task',
+    'TaskParams',
+    'get_task',
+    'score_episode',
+    'total',
+]

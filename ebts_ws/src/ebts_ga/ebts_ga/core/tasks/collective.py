@@ -10,6 +10,7 @@ origin at its centre) and frames. Defaults marked "paper" are in the source
 text; those marked "ours" stand for numbers the text lost or never gave
 (DESIGN.md section 2). The physics lives in ebts_sim.collective.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,7 +31,7 @@ COLLECTIVE = TableSpec(
     BitLayout.of(BitField('left_wheel', 2, WHEEL_SPEEDS), BitField('right_wheel', 2, WHEEL_SPEEDS)),
 )
 
-MAX_ROBOTS = 8   # the four corners, then the middles of the four sides
+MAX_ROBOTS = 8  # the four corners, then the middles of the four sides
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -38,33 +39,33 @@ class CollectiveParams(TaskParams):
     """Parameters of the collective transport task."""
 
     # field
-    field_half_size: float = 400.0        # paper: 800 x 800 px field, origin at the centre
-    wall_thickness: float = 20.0          # ours
+    field_half_size: float = 400.0  # paper: 800 x 800 px field, origin at the centre
+    wall_thickness: float = 20.0  # ours
     # robots
-    robot_radius: float = 20.0            # ours
+    robot_radius: float = 20.0  # ours
     wheel_speeds: tuple[float, float, float, float] = (0.0, 2.0, 4.0, 6.0)  # ours: px/frame for 00/01/10/11
-    start_offset: float = 330.0           # ours: agents start at (+-330, +-330), facing the centre
-    robot_mass: float = 1.0               # ours [kg]; robots are velocity-driven, mass only weighs contacts
+    start_offset: float = 330.0  # ours: agents start at (+-330, +-330), facing the centre
+    robot_mass: float = 1.0  # ours [kg]; robots are velocity-driven, mass only weighs contacts
     # IR sensors S1..S3
     ir_angles_deg: tuple[float, float, float] = (0.0, 45.0, -45.0)  # paper: front, +45 deg, -45 deg
-    ir_range: float = 60.0                # ours: ray length beyond the rim [px]
+    ir_range: float = 60.0  # ours: ray length beyond the rim [px]
     # photo sensors S4 (left), S5 (right)
     photo_axes_deg: tuple[float, float] = (30.0, -30.0)  # ours
-    photo_half_width_deg: float = 45.0    # ours
-    photo_range: float = 500.0            # ours [px]
+    photo_half_width_deg: float = 45.0  # ours
+    photo_range: float = 500.0  # ours [px]
     # object
-    object_radius: float = 30.0           # ours
-    object_mass: float = 0.5              # ours [kg]
-    object_damping: float = 0.99          # ours: share of its speed the object loses per second (planar friction)
+    object_radius: float = 30.0  # ours
+    object_mass: float = 0.5  # ours [kg]
+    object_damping: float = 0.99  # ours: share of its speed the object loses per second (planar friction)
     # goals: one per episode
-    goal_ring_radius: float = 250.0       # ours: 8 goals on this circle (paper Fig. 8b)
-    goal_count: int = 8                   # paper
-    goal_radius: float = 40.0             # ours: the goal area
+    goal_ring_radius: float = 250.0  # ours: 8 goals on this circle (paper Fig. 8b)
+    goal_count: int = 8  # paper
+    goal_radius: float = 40.0  # ours: the goal area
     # time and fitness
     scoring: ScoringParams = field(default_factory=ScoringParams)  # K1, d_min, K2, 180 + 90 frames
     # simulation
-    frame_seconds: float = 0.1            # ours: physics time per frame
-    metres_per_px: float = 0.01           # ours: PyBullet works in metres
+    frame_seconds: float = 0.1  # ours: physics time per frame
+    metres_per_px: float = 0.01  # ours: PyBullet works in metres
 
     def __post_init__(self) -> None:
         if self.goal_count < 1:
@@ -75,8 +76,18 @@ class CollectiveParams(TaskParams):
             raise ValueError('ir_angles_deg needs 3 values and photo_axes_deg 2 (the table has 3 IR and 2 photo bits)')
         if not 0.0 <= self.object_damping < 1.0:
             raise ValueError('object_damping must be in [0, 1)')
-        for name in ('field_half_size', 'robot_radius', 'ir_range', 'photo_range', 'object_radius',
-                     'goal_radius', 'robot_mass', 'object_mass', 'frame_seconds', 'metres_per_px'):
+        for name in (
+            'field_half_size',
+            'robot_radius',
+            'ir_range',
+            'photo_range',
+            'object_radius',
+            'goal_radius',
+            'robot_mass',
+            'object_mass',
+            'frame_seconds',
+            'metres_per_px',
+        ):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} must be > 0')
         inner = self.field_half_size - self.robot_radius
@@ -109,8 +120,9 @@ class CollectiveParams(TaskParams):
         return [(x, y, math.atan2(-y, -x)) for x, y in spots[:agents]]
 
 
-def wheel_speeds(actuator_bits: npt.NDArray[np.integer], speeds: npt.NDArray[np.float64]
-                 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+def wheel_speeds(
+    actuator_bits: npt.NDArray[np.integer], speeds: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """(left, right) wheel speeds [px/frame] that actuator bits (..., 4) select from the 4 ``speeds``."""
     left = speeds[actuator_bits[..., 0] * 2 + actuator_bits[..., 1]]
     right = speeds[actuator_bits[..., 2] * 2 + actuator_bits[..., 3]]

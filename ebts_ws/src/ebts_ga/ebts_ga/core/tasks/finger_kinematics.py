@@ -6,6 +6,7 @@ mounting direction ``mount`` (so the first link points at ``mount + q1``),
 simulator and a deployed fingertip agent turn a fingertip velocity into joint
 velocities with the same :func:`limited_joint_step`.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,8 +15,7 @@ import numpy.typing as npt
 Array = npt.NDArray[np.float64]
 
 
-def forward(base: Array, mount: Array | float, l1: float, l2: float,
-            q: Array) -> tuple[Array, Array]:
+def forward(base: Array, mount: Array | float, l1: float, l2: float, q: Array) -> tuple[Array, Array]:
     """(elbow, tip) positions (..., 2) for joint angles q (..., 2)."""
     a1 = mount + q[..., 0]
     a2 = a1 + q[..., 1]
@@ -29,21 +29,30 @@ def jacobian(mount: Array | float, l1: float, l2: float, q: Array) -> Array:
     a1 = mount + q[..., 0]
     a2 = a1 + q[..., 1]
     s1, c1, s2, c2 = np.sin(a1), np.cos(a1), np.sin(a2), np.cos(a2)
-    return np.stack([np.stack([-l1 * s1 - l2 * s2, -l2 * s2], axis=-1),
-                     np.stack([l1 * c1 + l2 * c2, l2 * c2], axis=-1)], axis=-2)
+    return np.stack(
+        [np.stack([-l1 * s1 - l2 * s2, -l2 * s2], axis=-1), np.stack([l1 * c1 + l2 * c2, l2 * c2], axis=-1)], axis=-2
+    )
 
 
 def damped_least_squares(jac: Array, velocity: Array, damping: float) -> Array:
     """Joint velocities q' = J^T (J J^T + lambda^2 I)^-1 v, (..., 2): well behaved near singularities."""
     jjt = jac @ np.swapaxes(jac, -1, -2)
-    jjt = jjt + (damping ** 2) * np.eye(2)
+    jjt = jjt + (damping**2) * np.eye(2)
     solved = np.linalg.solve(jjt, velocity[..., None])[..., 0]
     step: Array = (np.swapaxes(jac, -1, -2) @ solved[..., None])[..., 0]
     return step
 
 
-def limited_joint_step(mount: Array | float, l1: float, l2: float, q: Array, tip_velocity: Array,
-                       damping: float, q_low: Array, q_high: Array) -> Array:
+def limited_joint_step(
+    mount: Array | float,
+    l1: float,
+    l2: float,
+    q: Array,
+    tip_velocity: Array,
+    damping: float,
+    q_low: Array,
+    q_high: Array,
+) -> Array:
     """Joint change (..., 2) for one frame that moves the tips by ``tip_velocity`` [px/frame].
 
     Damped least squares gives the joint velocities; they are cut so that no
@@ -54,8 +63,7 @@ def limited_joint_step(mount: Array | float, l1: float, l2: float, q: Array, tip
     return limited
 
 
-def inverse(base: npt.ArrayLike, mount: float, l1: float, l2: float, tip: npt.ArrayLike,
-            elbow_sign: float) -> Array:
+def inverse(base: npt.ArrayLike, mount: float, l1: float, l2: float, tip: npt.ArrayLike, elbow_sign: float) -> Array:
     """Joint angles (q1, q2) putting the tip at ``tip``; ``elbow_sign`` picks the elbow side.
 
     Raises ValueError if the point is out of reach.
@@ -64,8 +72,9 @@ def inverse(base: npt.ArrayLike, mount: float, l1: float, l2: float, tip: npt.Ar
     r2 = float(d @ d)
     c2 = (r2 - l1 * l1 - l2 * l2) / (2 * l1 * l2)
     if not -1.0 <= c2 <= 1.0:
-        raise ValueError(f'tip {tuple(np.asarray(tip).tolist())} is out of reach of a finger at '
-                         f'{tuple(np.asarray(base).tolist())}')
+        raise ValueError(
+            f'tip {tuple(np.asarray(tip).tolist())} is out of reach of a finger at {tuple(np.asarray(base).tolist())}'
+        )
     q2 = elbow_sign * np.arccos(c2)
     q1 = np.arctan2(d[1], d[0]) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2)) - mount
     q1 = (q1 + np.pi) % (2 * np.pi) - np.pi

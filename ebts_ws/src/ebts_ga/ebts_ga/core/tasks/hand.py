@@ -16,6 +16,7 @@ four quadrants, towards the corners. Only the fingertips touch the object
 what a fingertip agent needs without it (grading forces, turning a chosen
 direction into joint velocities within the limits) is here.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,8 +35,11 @@ DIRECTIONS = ('E', 'NE', 'N', 'NW', 'W', 'SW', 'S', 'SE')
 
 HAND = TableSpec(
     'hand',
-    BitLayout.of(BitField('touch_left', 2, FORCE_GRADES), BitField('touch_center', 2, FORCE_GRADES),
-                 BitField('touch_right', 2, FORCE_GRADES)),
+    BitLayout.of(
+        BitField('touch_left', 2, FORCE_GRADES),
+        BitField('touch_center', 2, FORCE_GRADES),
+        BitField('touch_right', 2, FORCE_GRADES),
+    ),
     BitLayout.of(BitField('move', 1, ('stop', 'move')), BitField('direction', 3, DIRECTIONS)),
 )
 
@@ -44,10 +48,10 @@ Finger = tuple[tuple[float, float], float, tuple[float, float], float]
 # finger: base (x, y), mounting direction (deg), start fingertip (x, y), elbow side (+1/-1)
 # (the four fingers are the first one turned by 0, 180, 90 and 270 degrees about the goal)
 DEFAULT_FINGERS: tuple[Finger, ...] = (
-    ((-200.0, 0.0), 0.0, (-150.0, 150.0), -1.0),     # hand 1, left finger
-    ((200.0, 0.0), 180.0, (150.0, -150.0), -1.0),    # hand 1, right finger
-    ((0.0, -200.0), 90.0, (-150.0, -150.0), -1.0),   # hand 2, lower finger
-    ((0.0, 200.0), 270.0, (150.0, 150.0), -1.0),     # hand 2, upper finger
+    ((-200.0, 0.0), 0.0, (-150.0, 150.0), -1.0),  # hand 1, left finger
+    ((200.0, 0.0), 180.0, (150.0, -150.0), -1.0),  # hand 1, right finger
+    ((0.0, -200.0), 90.0, (-150.0, -150.0), -1.0),  # hand 2, lower finger
+    ((0.0, 200.0), 270.0, (150.0, 150.0), -1.0),  # hand 2, upper finger
 )
 
 # unit vectors of the 8 directions A2..A4 = 0..7, as complex numbers
@@ -59,32 +63,32 @@ class HandParams(TaskParams):
     """Parameters of the multi-fingered hand task."""
 
     # fingers
-    link_lengths: tuple[float, float] = (160.0, 120.0)       # ours (DESIGN.md)
+    link_lengths: tuple[float, float] = (160.0, 120.0)  # ours (DESIGN.md)
     base_joint_limits_deg: tuple[float, float] = (-150.0, 150.0)  # ours, about the mounting direction
-    elbow_limits_deg: tuple[float, float] = (10.0, 160.0)    # ours, magnitude; the side comes from the finger
-    fingers: tuple[Finger, ...] = DEFAULT_FINGERS             # ours: see DEFAULT_FINGERS
-    fingertip_radius: float = 15.0                            # ours
-    fingertip_speed: float = 5.0                              # ours: px/frame when A1 = move
-    dls_damping: float = 10.0                                 # ours: damping of the Jacobian inverse [px]
-    joint_max_force: float = 500.0                            # ours: motor force limit [N m]
-    link_mass: float = 0.2                                    # ours [kg]
+    elbow_limits_deg: tuple[float, float] = (10.0, 160.0)  # ours, magnitude; the side comes from the finger
+    fingers: tuple[Finger, ...] = DEFAULT_FINGERS  # ours: see DEFAULT_FINGERS
+    fingertip_radius: float = 15.0  # ours
+    fingertip_speed: float = 5.0  # ours: px/frame when A1 = move
+    dls_damping: float = 10.0  # ours: damping of the Jacobian inverse [px]
+    joint_max_force: float = 500.0  # ours: motor force limit [N m]
+    link_mass: float = 0.2  # ours [kg]
     # tactile elements S1..S6 (3 elements x 2 bits)
     element_angles_deg: tuple[float, float, float] = (45.0, 0.0, -45.0)  # ours: left, centre, right
-    element_half_width_deg: float = 22.5                      # ours: each element's sector
+    element_half_width_deg: float = 22.5  # ours: each element's sector
     force_thresholds: tuple[float, float, float] = (0.02, 0.5, 2.0)  # ours [N]: light, medium, strong
     # object: a disk
-    object_radius: float = 30.0                               # ours
-    object_mass: float = 0.3                                  # ours [kg]
-    object_damping: float = 0.99                              # ours: speed share lost per second
-    contact_friction: float = 0.8                             # ours: fingertip-object friction (grasping)
-    start_ring_radius: float = 120.0                          # ours: 8 start positions on this circle
-    start_angle_offset_deg: float = 22.5                      # ours: between the fingers' axes
-    start_count: int = 8                                      # paper: 8 initial positions
-    goal_radius: float = 40.0                                 # ours: the central goal circle
+    object_radius: float = 30.0  # ours
+    object_mass: float = 0.3  # ours [kg]
+    object_damping: float = 0.99  # ours: speed share lost per second
+    contact_friction: float = 0.8  # ours: fingertip-object friction (grasping)
+    start_ring_radius: float = 120.0  # ours: 8 start positions on this circle
+    start_angle_offset_deg: float = 22.5  # ours: between the fingers' axes
+    start_count: int = 8  # paper: 8 initial positions
+    goal_radius: float = 40.0  # ours: the central goal circle
     # time and fitness
     scoring: ScoringParams = field(default_factory=lambda: ScoringParams(k2=1600.0))  # paper's K2 unreadable
-    frame_seconds: float = 0.1                                # ours
-    metres_per_px: float = 1 / 128                            # ours: a power of 2, so px -> m -> px is exact
+    frame_seconds: float = 0.1  # ours
+    metres_per_px: float = 1 / 128  # ours: a power of 2, so px -> m -> px is exact
 
     def __post_init__(self) -> None:
         if self.start_count < 1:
@@ -99,8 +103,15 @@ class HandParams(TaskParams):
             raise ValueError('link lengths must be 2 positive values')
         if not self.fingers:
             raise ValueError('fingers needs at least one finger')
-        for name in ('fingertip_radius', 'object_radius', 'goal_radius', 'link_mass', 'object_mass',
-                     'frame_seconds', 'metres_per_px'):
+        for name in (
+            'fingertip_radius',
+            'object_radius',
+            'goal_radius',
+            'link_mass',
+            'object_mass',
+            'frame_seconds',
+            'metres_per_px',
+        ):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} must be > 0')
 
@@ -128,8 +139,10 @@ class HandParams(TaskParams):
         """(base, mount rad, start tip, elbow sign) of the first ``agents`` fingers (2 = one hand)."""
         if agents not in self.agent_counts():
             raise ValueError(f'agents must be 1..{len(self.fingers)} (2 = one hand, 4 = two hands), got {agents}')
-        return [((float(b[0]), float(b[1])), math.radians(m), (float(t[0]), float(t[1])), float(e))
-                for b, m, t, e in self.fingers[:agents]]
+        return [
+            ((float(b[0]), float(b[1])), math.radians(m), (float(t[0]), float(t[1])), float(e))
+            for b, m, t, e in self.fingers[:agents]
+        ]
 
     def joint_limits(self, agents: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """(low, high) joint angles [rad] of each finger, (agents, 2) each: base joint, then elbow."""

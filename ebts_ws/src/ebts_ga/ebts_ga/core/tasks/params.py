@@ -7,6 +7,7 @@ value against the type of its default (numbers are numbers, integers are
 integers, lists have the right shape) and names unknown keys, so a bad
 override is one clear ValueError before any world is built.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -66,8 +67,10 @@ class TaskParams:
         known = {f.name: f for f in fields(cls)}  # type: ignore[arg-type]
         unknown = sorted(set(data) - set(known))
         if unknown:
-            raise ValueError(f'unknown {cls.__name__} parameters: '
-                             f'{", ".join(prefix + k for k in unknown)} (known: {", ".join(sorted(known))})')
+            raise ValueError(
+                f'unknown {cls.__name__} parameters: '
+                f'{", ".join(prefix + k for k in unknown)} (known: {", ".join(sorted(known))})'
+            )
         values = {k: _coerce(prefix + k, v, _default(known[k])) for k, v in data.items()}
         try:
             return cls(**values)

@@ -13,6 +13,7 @@ Per episode:
 
 Fitness = sum over episodes of E1 + E2.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -25,9 +26,9 @@ from .params import TaskParams
 class ScoringParams(TaskParams):
     """Constants of the fitness (defaults: DESIGN.md's reading of the paper)."""
 
-    k1: float = 1000.0          # paper: "K1 is assumed to be 1,000" (digits lost: 1, -> 1,000)
-    d_min: float = 10.0         # ours: caps E1 at 100 points per goal, as the paper states
-    k2: float = 2000.0          # ours: the text's "K = 2 6 and 16" is unreadable
+    k1: float = 1000.0  # paper: "K1 is assumed to be 1,000" (digits lost: 1, -> 1,000)
+    d_min: float = 10.0  # ours: caps E1 at 100 points per goal, as the paper states
+    k2: float = 2000.0  # ours: the text's "K = 2 6 and 16" is unreadable
     execution_frames: int = 180  # paper: 180 frames of task execution per goal
     evaluation_frames: int = 90  # paper: 90 frames of task evaluation per goal
 
@@ -50,9 +51,9 @@ class EpisodeOutcome:
     episode: int
     e1: float
     e2: float
-    delivery_frame: int | None   # frame of the counted goal entry, None if not delivered
-    final_distance: float        # object-to-goal distance at the end of evaluation [px]
-    execution_distance: float    # ... and at the end of execution [px]
+    delivery_frame: int | None  # frame of the counted goal entry, None if not delivered
+    final_distance: float  # object-to-goal distance at the end of evaluation [px]
+    execution_distance: float  # ... and at the end of execution [px]
 
     @property
     def fitness(self) -> float:
@@ -68,8 +69,9 @@ class Evaluation:
     episodes: tuple[EpisodeOutcome, ...]
 
 
-def score_episode(episode: int, execution_distance: float, final_distance: float,
-                  delivery_frame: int | None, params: ScoringParams) -> EpisodeOutcome:
+def score_episode(
+    episode: int, execution_distance: float, final_distance: float, delivery_frame: int | None, params: ScoringParams
+) -> EpisodeOutcome:
     """Score one episode from its two distances and the frame the object last entered the goal."""
     d = max(execution_distance, final_distance)
     e1 = params.k1 / max(d, params.d_min)
