@@ -5,7 +5,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ebts_ga.core import genome_from_string, genome_to_string, row_counts, row_indices, row_usage, validate_genome
+from ebts_ga.core import (
+    genome_from_string,
+    genome_to_string,
+    row_bits,
+    row_counts,
+    row_indices,
+    row_usage,
+    validate_genome,
+)
 from ebts_ga.core.genome import genomes_from_strings, genomes_to_strings
 
 
@@ -35,3 +43,10 @@ def test_row_counts_count_each_row_of_each_arena(n, arenas, agents, seed):
         naive = [sum(int(''.join(map(str, b)), 2) == r for b in bits[a]) for r in range(1 << n)]
         assert counts[a].tolist() == naive
     assert row_usage(bits, n).tolist() == counts.sum(axis=0).tolist()
+
+
+@given(st.integers(1, 12), st.data())
+def test_row_bits_invert_the_row_index(n, data):
+    row = data.draw(st.integers(0, (1 << n) - 1))
+    bits = row_bits(row, n)
+    assert len(bits) == n and int(row_indices(np.array(bits))) == row

@@ -18,7 +18,7 @@ from .rules import readable_rules
 from .search_space import SearchSpace
 from .sga import GAConfig, GenerationRecord, SimpleGA, evolve
 from .spec import BitField, BitLayout, TableSpec
-from .table import BehaviorTable, row_counts, row_indices, row_usage
+from .table import BehaviorTable, row_bits, row_counts, row_indices, row_usage
 from .table_io import TableFileError, TableRecord, load_table, save_table
 from .tasks import COLLECTIVE, HAND, TASKS, Task, TaskParams, get_task
 
@@ -27,6 +27,7 @@ __all__ = [
     'BitLayout',
     'TableSpec',
     'BehaviorTable',
+    'row_bits',
     'row_counts',
     'row_indices',
     'row_usage',

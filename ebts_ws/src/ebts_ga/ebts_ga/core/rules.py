@@ -15,11 +15,7 @@ import numpy as np
 from sympy import symbols
 from sympy.logic import SOPform
 
-from .table import BehaviorTable
-
-
-def _bits_of(row: int, n: int) -> list[int]:
-    return [(row >> k) & 1 for k in range(n - 1, -1, -1)]
+from .table import BehaviorTable, row_bits
 
 
 def readable_rules(table: BehaviorTable, row_usage: np.ndarray | None = None) -> dict[str, dict[str, str]]:
@@ -34,14 +30,14 @@ def readable_rules(table: BehaviorTable, row_usage: np.ndarray | None = None) ->
     if spec.n == 1:
         sensor_symbols = [sensor_symbols]
     used = np.ones(spec.rows, dtype=bool) if row_usage is None else np.asarray(row_usage) > 0
-    dontcares = [_bits_of(int(r), spec.n) for r in np.flatnonzero(~used)]
+    dontcares = [row_bits(int(r), spec.n) for r in np.flatnonzero(~used)]
     values = spec.actuators.field_values(table.rows)
     rules: dict[str, dict[str, str]] = {}
     for f in spec.actuators.fields:
         by_value = {}
         wanted = [1] if f.bits == 1 else range(2**f.bits)
         for v in wanted:
-            minterms = [_bits_of(int(r), spec.n) for r in np.flatnonzero(used & (values[f.name] == v))]
+            minterms = [row_bits(int(r), spec.n) for r in np.flatnonzero(used & (values[f.name] == v))]
             if not minterms:
                 continue
             by_value[f.label(v)] = str(SOPform(sensor_symbols, minterms, dontcares))

@@ -23,6 +23,11 @@ def row_indices(sensor_bits: npt.ArrayLike) -> npt.NDArray[np.int64]:
     return rows
 
 
+def row_bits(row: int, n: int) -> list[int]:
+    """The n sensor bits that select ``row`` (the inverse of :func:`row_indices`), S1 first."""
+    return [(row >> k) & 1 for k in range(n - 1, -1, -1)]
+
+
 def row_counts(rows: npt.ArrayLike, n_rows: int) -> npt.NDArray[np.int64]:
     """How often each row index occurs in each entry of the first axis: (A, ...) -> (A, n_rows)."""
     rows = np.asarray(rows, dtype=np.int64)
@@ -62,10 +67,9 @@ class BehaviorTable:
 
         Handy for hand-written tables (e.g. a Braitenberg vehicle).
         """
-        all_bits = (np.arange(spec.rows)[:, None] >> np.arange(spec.n - 1, -1, -1)) & 1
         rows = np.zeros((spec.rows, spec.m), dtype=np.uint8)
         for r in range(spec.rows):
-            sensed = {k: int(v) for k, v in spec.sensors.field_values(all_bits[r]).items()}
+            sensed = {k: int(v) for k, v in spec.sensors.field_values(np.array(row_bits(r, spec.n))).items()}
             rows[r] = spec.actuators.encode(**rule(sensed))
         return cls.from_rows(spec, rows)
 

@@ -31,7 +31,7 @@ import numpy as np
 from .atomic_write import write_atomic
 from .genome import genome_from_string
 from .spec import BitField, BitLayout, TableSpec
-from .table import BehaviorTable
+from .table import BehaviorTable, row_bits
 
 FORMAT = 'ebts-table'
 FORMAT_VERSION = 1
@@ -178,16 +178,12 @@ def load_table(path: str | os.PathLike[str], expect: TableSpec | None = None) ->
     return table_from_dict(doc, source, expect)
 
 
-def _row_bits(spec: TableSpec, row: int) -> list[int]:
-    return [(row >> k) & 1 for k in range(spec.n - 1, -1, -1)]
-
-
 def truth_table_rows(record: TableRecord) -> list[dict[str, Any]]:
     """One dict per row: row index, sensor bits, actuator bits, field values, usage."""
     spec = record.spec
     out = []
     for r in range(spec.rows):
-        sensors = _row_bits(spec, r)
+        sensors = row_bits(r, spec.n)
         actuators = [int(b) for b in record.table.rows[r]]
         values = spec.actuators.field_values(np.asarray(actuators))
         entry = {

@@ -76,7 +76,7 @@ class CollectiveParams(TaskParams):
             raise ValueError('ir_angles_deg needs 3 values and photo_axes_deg 2 (the table has 3 IR and 2 photo bits)')
         if not 0.0 <= self.object_damping < 1.0:
             raise ValueError('object_damping must be in [0, 1)')
-        for name in (
+        self.require_positive(
             'field_half_size',
             'robot_radius',
             'ir_range',
@@ -87,9 +87,7 @@ class CollectiveParams(TaskParams):
             'object_mass',
             'frame_seconds',
             'metres_per_px',
-        ):
-            if not getattr(self, name) > 0:
-                raise ValueError(f'{name} must be > 0')
+        )
         inner = self.field_half_size - self.robot_radius
         if not 0 < self.start_offset <= inner:
             raise ValueError(f'start_offset must be in (0, {inner}]')

@@ -103,7 +103,7 @@ class HandParams(TaskParams):
             raise ValueError('link lengths must be 2 positive values')
         if not self.fingers:
             raise ValueError('fingers needs at least one finger')
-        for name in (
+        self.require_positive(
             'fingertip_radius',
             'object_radius',
             'goal_radius',
@@ -111,9 +111,7 @@ class HandParams(TaskParams):
             'object_mass',
             'frame_seconds',
             'metres_per_px',
-        ):
-            if not getattr(self, name) > 0:
-                raise ValueError(f'{name} must be > 0')
+        )
 
     @property
     def episodes(self) -> int:

@@ -77,6 +77,12 @@ class TaskParams:
         except (TypeError, ValueError) as exc:
             raise ValueError(f'{cls.__name__}: {exc}') from None
 
+    def require_positive(self, *names: str) -> None:
+        """ValueError naming the first of these fields that is not > 0."""
+        for name in names:
+            if not getattr(self, name) > 0:
+                raise ValueError(f'{name} must be > 0')
+
     def agent_counts(self) -> range:
         """How many agents this task can have with these parameters."""
         raise NotImplementedError
