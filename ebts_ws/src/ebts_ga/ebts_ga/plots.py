@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from .core import GenerationRecord  # noqa: E402
 
 
-def plot_fitness(history: Sequence[GenerationRecord], path: str | os.PathLike, title: str) -> Path:
+def plot_fitness(history: Sequence[GenerationRecord], path: str | os.PathLike[str], title: str) -> Path:
     """Best and mean fitness against generation, written as PNG to ``path``."""
     gens = [r.generation for r in history]
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)

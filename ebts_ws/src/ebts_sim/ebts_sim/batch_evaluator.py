@@ -19,12 +19,15 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ebts_ga.core import TableSpec, row_counts, row_indices, validate_genome
 from ebts_ga.core.tasks import EpisodeOutcome, Evaluation, ScoringParams, score_episode, total
+
+if TYPE_CHECKING:  # ebts_sim.render imports this module
+    from .render import DrawFrame, View
 
 
 @dataclass
@@ -73,7 +76,7 @@ class BatchEvaluator(ABC):
         """Object-to-goal distance of every active arena, (A,) [px]."""
 
     @abstractmethod
-    def picture(self):
+    def picture(self) -> tuple[DrawFrame, View]:
         """(draw function, View) to render this task's traces with ebts_sim.render."""
 
     @abstractmethod
@@ -103,7 +106,9 @@ class BatchEvaluator(ABC):
         for e in episodes:
             if not 0 <= int(e) < self.episodes_per_evaluation:
                 raise ValueError(f'episode {e} is outside 0..{self.episodes_per_evaluation - 1}')
-        tables = np.stack([g.reshape(self.spec.rows, self.spec.m) for g in checked]) if checked else None
+        tables = np.array([g.reshape(self.spec.rows, self.spec.m) for g in checked], dtype=np.uint8).reshape(
+            -1, self.spec.rows, self.spec.m
+        )
         jobs = [(g, int(e)) for g in range(len(checked)) for e in episodes]
         outcomes: list[list[EpisodeOutcome]] = [[] for _ in checked]
         usage = np.zeros((len(checked), self.spec.rows), dtype=np.int64)
@@ -113,7 +118,14 @@ class BatchEvaluator(ABC):
             self._run_chunk(chunk, tables, outcomes, usage, traces if record else None)
         return BatchResult([total(o) for o in outcomes], usage, traces)
 
-    def _run_chunk(self, chunk, tables, outcomes, usage, traces) -> None:
+    def _run_chunk(
+        self,
+        chunk: list[tuple[int, int]],
+        tables: np.ndarray,
+        outcomes: list[list[EpisodeOutcome]],
+        usage: np.ndarray,
+        traces: list[EpisodeTrace] | None,
+    ) -> None:
         arena_genome = np.array([g for g, _ in chunk])
         arena_tables = tables[arena_genome]  # (A, rows, m)
         self._active = len(chunk)

@@ -55,7 +55,7 @@ class LayeredWorld:
             pb.disconnect(self.client)
         self.client = None
 
-    def __del__(self):
+    def __del__(self) -> None:
         try:
             self.close()
         except Exception:  # interpreter shutdown: pybullet may be gone already

@@ -76,7 +76,7 @@ def render_strip(
     trace: EpisodeTrace,
     draw_frame: DrawFrame,
     view: View,
-    path: str | os.PathLike,
+    path: str | os.PathLike[str],
     frames: Sequence[int] = DEFAULT_STRIP_FRAMES,
     title: str = '',
 ) -> Path:
@@ -95,7 +95,12 @@ def render_strip(
 
 
 def render_gif(
-    trace: EpisodeTrace, draw_frame: DrawFrame, view: View, path: str | os.PathLike, every: int = 3, frame_ms: int = 60
+    trace: EpisodeTrace,
+    draw_frame: DrawFrame,
+    view: View,
+    path: str | os.PathLike[str],
+    every: int = 3,
+    frame_ms: int = 60,
 ) -> Path:
     """The whole episode as an animated GIF (every ``every``-th frame)."""
     indices = list(range(0, len(trace.frames), every))

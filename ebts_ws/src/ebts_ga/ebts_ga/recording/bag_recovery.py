@@ -42,7 +42,7 @@ def message_class(type_name: str) -> type:
     return getattr(importlib.import_module(f'{package}.{kind}'), name)
 
 
-def read_messages(path: str | os.PathLike) -> Iterator[RecordedMessage]:
+def read_messages(path: str | os.PathLike[str]) -> Iterator[RecordedMessage]:
     """Every readable message of an MCAP file, in file order (tolerates a cut-off tail)."""
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
@@ -61,6 +61,6 @@ def read_messages(path: str | os.PathLike) -> Iterator[RecordedMessage]:
             return  # the rest of the file is missing or damaged
 
 
-def surviving_messages(path: str | os.PathLike, keep: Callable[[RecordedMessage], bool]) -> list[RecordedMessage]:
+def surviving_messages(path: str | os.PathLike[str], keep: Callable[[RecordedMessage], bool]) -> list[RecordedMessage]:
     """The readable messages of a (possibly cut-off) file that ``keep`` accepts."""
     return [m for m in read_messages(path) if keep(m)]

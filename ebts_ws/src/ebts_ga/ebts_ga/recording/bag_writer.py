@@ -111,7 +111,7 @@ class BagWriter:
 
     def __init__(
         self,
-        directory: str | os.PathLike,
+        directory: str | os.PathLike[str],
         name: str,
         *,
         previous_files: list[FileInfo] | None = None,
@@ -232,5 +232,5 @@ class BagWriter:
     def __enter__(self) -> 'BagWriter':
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()

@@ -18,7 +18,7 @@ class ParameterError(ValueError):
     """A parameter has a value of the wrong type."""
 
 
-def _checked(name: str, value, default):
+def _checked(name: str, value: Any, default: object) -> Any:
     if isinstance(default, bool):
         if isinstance(value, bool):
             return value

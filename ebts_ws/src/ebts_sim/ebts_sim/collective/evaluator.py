@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from itertools import chain
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pybullet as pb
@@ -31,6 +31,9 @@ from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_sp
 from ..batch_evaluator import BatchEvaluator
 from ..layered_world import ZERO3
 from .world import ArenaWorld
+
+if TYPE_CHECKING:  # drawing is imported only when a picture is asked for
+    from ..render import DrawFrame, View
 
 RAY_BATCH_LIMIT = 16384  # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
 
@@ -165,7 +168,7 @@ class CollectiveEvaluator(BatchEvaluator):
             for i in range(len(self._obj))
         ]
 
-    def picture(self):
+    def picture(self) -> tuple[DrawFrame, View]:
         """(draw function, view) for ebts_sim.render."""
         from .render import collective_drawer, view_for
 

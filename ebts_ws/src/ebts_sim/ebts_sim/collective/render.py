@@ -9,7 +9,7 @@ from PIL import ImageDraw
 from ebts_ga.core.tasks.collective import CollectiveParams
 
 from ..batch_evaluator import EpisodeTrace
-from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
+from ..render import AGENT_COLOURS, GOAL_STYLE, DrawFrame, View, draw_trails_and_object
 
 
 def view_for(params: CollectiveParams, pixels: int = 360) -> View:
@@ -17,7 +17,7 @@ def view_for(params: CollectiveParams, pixels: int = 360) -> View:
     return View(params.field_half_size + params.wall_thickness, pixels)
 
 
-def collective_drawer(params: CollectiveParams):
+def collective_drawer(params: CollectiveParams) -> DrawFrame:
     """A draw function for ``render_strip``/``render_gif`` of this task."""
 
     def draw(d: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View) -> None:

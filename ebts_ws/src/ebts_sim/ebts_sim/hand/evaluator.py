@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pybullet as pb
@@ -35,6 +35,9 @@ from ebts_ga.core.tasks.hand import HAND, HandParams, fingertip_velocity, tactil
 
 from ..batch_evaluator import BatchEvaluator
 from .world import HandWorld
+
+if TYPE_CHECKING:  # drawing is imported only when a picture is asked for
+    from ..render import DrawFrame, View
 
 
 class HandEvaluator(BatchEvaluator):
@@ -173,7 +176,7 @@ class HandEvaluator(BatchEvaluator):
         """Fingertip positions of the active arenas, (A, k, 2) [px]."""
         return self._tips()[1]
 
-    def picture(self):
+    def picture(self) -> tuple[DrawFrame, View]:
         """(draw function, view) for ebts_sim.render."""
         from .render import hand_drawer, view_for
 

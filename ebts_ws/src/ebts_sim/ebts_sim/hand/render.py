@@ -9,7 +9,7 @@ from PIL import ImageDraw
 from ebts_ga.core.tasks.hand import HandParams
 
 from ..batch_evaluator import EpisodeTrace
-from ..render import AGENT_COLOURS, GOAL_STYLE, View, draw_trails_and_object
+from ..render import AGENT_COLOURS, GOAL_STYLE, DrawFrame, View, draw_trails_and_object
 
 GRADE_COLOURS = ('#ffffff', '#ffe066', '#ff9f1c', '#e63946')  # none, light, medium, strong
 
@@ -19,7 +19,7 @@ def view_for(params: HandParams, pixels: int = 360) -> View:
     return View(300.0, pixels)
 
 
-def hand_drawer(params: HandParams):
+def hand_drawer(params: HandParams) -> DrawFrame:
     """A draw function for ``render_strip``/``render_gif`` of this task."""
 
     def draw(d: ImageDraw.ImageDraw, trace: EpisodeTrace, frame: int, view: View) -> None:

@@ -23,7 +23,7 @@ from ebts_ga.core.tasks.hand import HandParams
 from ..layered_world import IDENTITY, LayeredWorld
 
 
-def hands_urdf(params: HandParams, layout: list[tuple]) -> str:
+def hands_urdf(params: HandParams, layout: list[tuple[tuple[float, float], float, tuple[float, float], float]]) -> str:
     """URDF text of all fingers of an arena as one multibody (metres, radians).
 
     A massless fixed "palm" at the arena's origin carries, for each finger,
@@ -41,7 +41,7 @@ def hands_urdf(params: HandParams, layout: list[tuple]) -> str:
     r = params.fingertip_radius * s
     f = params.joint_max_force
 
-    def inertial(length):
+    def inertial(length: float) -> str:
         i = m * length * length / 12 + 1e-6
         return (
             f'<inertial><origin xyz="{length / 2} 0 0"/><mass value="{m}"/>'

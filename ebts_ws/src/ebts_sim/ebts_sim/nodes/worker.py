@@ -77,7 +77,7 @@ class Worker(Node):
         self.hostname = host
         self.tasks = available_tasks()
         self.runs: dict[str, RunSetup] = {}
-        self._evaluators: dict[tuple, BatchEvaluator] = {}
+        self._evaluators: dict[tuple[str, int, str], BatchEvaluator] = {}
         self.jobs: deque[EvaluationRequest] = deque()
         self.busy = False
         self.pump = lambda: None  # set by the main loop: spins the node once without waiting
@@ -119,7 +119,7 @@ class Worker(Node):
         else:
             self.get_logger().info(f'run {msg.run_id}: {msg.task} with {msg.agents} agents')
 
-    def _forget_old_evaluators(self, keep: tuple) -> None:
+    def _forget_old_evaluators(self, keep: tuple[str, int, str]) -> None:
         while len(self._evaluators) > MAX_EVALUATORS:
             oldest = next(k for k in self._evaluators if k != keep)
             self._evaluators.pop(oldest).close()
@@ -230,7 +230,7 @@ def _run(stop: threading.Event) -> int:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
 
-    def pump():
+    def pump() -> None:
         for _ in range(8):  # each spin handles at most one ready callback
             executor.spin_once(timeout_sec=0.0)
 
@@ -245,7 +245,7 @@ def _run(stop: threading.Event) -> int:
         node.destroy_node()
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run ebts_sim worker``."""
     return node_main('worker', USAGE, args, _run, (ValueError,))
 
