@@ -67,6 +67,7 @@ def test_topic_registry_imports_only_qos_types():
     'module,forbidden',
     [
         ('ebts_ga.nodes.coordinator', ('pybullet', 'ebts_sim')),
+        ('ebts_ga.nodes.agent', ('pybullet', 'ebts_sim', 'mcap', 'ebts_ga.recording')),  # it runs on a robot
         # (rclpy itself loads yaml, so only the recorder's own dependencies can be absent)
         ('ebts_ga.ros.interfaces', ('mcap', 'ebts_ga.recording', 'pybullet', 'ebts_sim')),
         ('ebts_ga.core', ('rclpy', 'pybullet', 'ebts_msgs', 'ebts_sim', 'mcap')),

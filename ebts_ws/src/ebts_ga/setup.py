@@ -1,4 +1,4 @@
-"""ament_python build of ebts_ga: the EBTS core, the coordinator node and the table tool."""
+"""ament_python build of ebts_ga: the EBTS core, the coordinator and agent nodes and the table tool."""
 
 from glob import glob
 
@@ -21,10 +21,11 @@ setup(
     zip_safe=True,
     maintainer='EBTS developers',
     maintainer_email='ebts@example.com',
-    description='EBTS core, the GA coordinator node and the table tool.',
+    description='EBTS core, the GA coordinator and agent nodes, and the table tool.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'agent = ebts_ga.nodes.agent:main',
             'coordinator = ebts_ga.nodes.coordinator:main',
             'table = ebts_ga.tools.table_cli:main',
         ],

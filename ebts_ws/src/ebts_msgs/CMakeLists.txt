@@ -7,7 +7,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
-  "msg/ActuatorBits.msg"
+  "msg/AgentStep.msg"
   "msg/BehaviorTable.msg"
   "msg/EpisodeResult.msg"
   "msg/EvaluationRequest.msg"
@@ -17,7 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Individual.msg"
   "msg/Genome.msg"
   "msg/RunInfo.msg"
-  "msg/SensorBits.msg"
+  "msg/Tactile.msg"
   "msg/WorkerEvent.msg"
   "msg/WorkerStatus.msg"
   DEPENDENCIES builtin_interfaces std_msgs

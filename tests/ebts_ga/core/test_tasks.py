@@ -1,6 +1,7 @@
 """Each task is defined once in the core: spec, paper defaults, checked parameters, agent counts, kinematics."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -113,3 +114,24 @@ def test_tactile_grades_and_bits_follow_the_thresholds():
     bits = tactile_bits(np.array([[0, 1, 2], [3, 0, 3]]))
     assert bits.tolist() == [[0, 0, 0, 1, 1, 0], [1, 1, 0, 0, 1, 1]]
     assert bits.dtype == np.uint8
+
+
+def test_rep117_ranges_and_light_become_bits():
+    from ebts_ga.core.tasks.collective import ir_bit, light_bit
+
+    assert [ir_bit(v, 0.6) for v in (0.0, 0.59, 0.6, 0.61, math.inf, -math.inf)] == [1, 1, 1, 0, 0, 1]
+    assert ir_bit(math.nan, 0.6) is None
+    assert [light_bit(v, 0.0) for v in (0.0, 1e-9, 5.0)] == [0, 1, 1]
+    assert light_bit(math.nan, 0.0) is None and light_bit(-1.0, 0.0) is None
+
+
+def test_drive_commands_follow_the_evaluator_kinematics():
+    from ebts_ga.core.tasks.collective import drive_command
+
+    p = CollectiveParams()
+    assert drive_command(np.array([0, 0, 0, 0]), p) == (0.0, 0.0)
+    forward, turn = drive_command(np.array([1, 1, 1, 1]), p)  # both wheels fast: 6 px/frame straight on
+    assert forward == pytest.approx(6 * p.metres_per_px / p.frame_seconds) and turn == 0.0
+    forward, turn = drive_command(np.array([0, 0, 1, 1]), p)  # right wheel only: turn left
+    assert forward == pytest.approx(3 * p.metres_per_px / p.frame_seconds)
+    assert turn == pytest.approx(6 / (2 * p.robot_radius) / p.frame_seconds)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
 JOBS = QoSProfile(
     depth=200,
@@ -34,6 +34,18 @@ STATUS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+# A deployed agent's inputs and outputs. In lockstep every reading and command
+# counts, so they are reliable; a real robot's drivers publish sensor data best
+# effort, which SENSOR_DATA (the agent's sensor_qos:=sensor_data) matches.
+SENSORS = QoSProfile(
+    depth=10,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+SENSOR_DATA = qos_profile_sensor_data
+COMMANDS = SENSORS
 
 
 @dataclass(frozen=True)

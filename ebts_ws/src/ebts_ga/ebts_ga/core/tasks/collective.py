@@ -125,3 +125,35 @@ def wheel_speeds(
     left = speeds[actuator_bits[..., 0] * 2 + actuator_bits[..., 1]]
     right = speeds[actuator_bits[..., 2] * 2 + actuator_bits[..., 3]]
     return left, right
+
+
+def ir_bit(range_m: float, max_range_m: float) -> int | None:
+    """The IR bit of a ``sensor_msgs/Range`` reading [m beyond the rim], or None if it is invalid.
+
+    REP 117: -inf means detected (1), +inf nothing in range (0), NaN invalid
+    (None); a finite range is 1 within ``max_range_m`` and 0 beyond it.
+    """
+    if math.isnan(range_m):
+        return None
+    if range_m == -math.inf:
+        return 1
+    return 1 if range_m <= max_range_m else 0
+
+
+def light_bit(lux: float, threshold: float) -> int | None:
+    """The photo bit of a ``sensor_msgs/Illuminance`` reading [lx]: 1 above ``threshold``; None if invalid."""
+    if math.isnan(lux) or lux < 0:
+        return None
+    return 1 if lux > threshold else 0
+
+
+def drive_command(actuator_bits: npt.NDArray[np.integer], params: CollectiveParams) -> tuple[float, float]:
+    """(forward speed [m/s], turn rate [rad/s]) of the differential drive the wheel levels choose.
+
+    The evaluator's kinematics: forward = mean of the wheels, turn = their
+    difference over the axle (the robot's diameter), per frame of ``frame_seconds``.
+    """
+    left, right = wheel_speeds(np.asarray(actuator_bits), np.asarray(params.wheel_speeds, dtype=np.float64))
+    forward = float((left + right) * 0.5) * params.metres_per_px / params.frame_seconds
+    turn = float((right - left) / (2.0 * params.robot_radius)) / params.frame_seconds
+    return forward, turn

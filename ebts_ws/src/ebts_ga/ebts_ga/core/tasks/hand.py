@@ -26,7 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..spec import BitField, BitLayout, TableSpec
-from .finger_kinematics import inverse
+from .finger_kinematics import inverse, limited_joint_step
 from .params import TaskParams
 from .scoring import ScoringParams
 
@@ -181,3 +181,29 @@ def fingertip_velocity(actuator_bits: npt.NDArray[np.integer], speed: float) -> 
     direction = actuator_bits[..., 1] * 4 + actuator_bits[..., 2] * 2 + actuator_bits[..., 3]
     v = DIRECTION_UNITS[direction] * (speed * move)
     return np.stack([v.real, v.imag], axis=-1)
+
+
+def finger_joint_velocities(
+    q: npt.NDArray[np.float64], actuator_bits: npt.NDArray[np.integer], params: HandParams, finger: int
+) -> npt.NDArray[np.float64]:
+    """Joint velocities [rad/s] (2,) of finger ``finger`` (0-based) at joint angles ``q`` for its table's bits.
+
+    The fingertip velocity the bits choose, through damped least squares,
+    cut so that no joint passes its limit within a frame: the simulator's step.
+    """
+    layout = params.finger_layout(finger + 1)[finger]
+    low, high = params.joint_limits(finger + 1)
+    l1, l2 = params.link_lengths
+    velocity = fingertip_velocity(np.asarray(actuator_bits)[None], params.fingertip_speed)
+    step = limited_joint_step(
+        np.array([layout[1]]),
+        l1,
+        l2,
+        np.asarray(q, dtype=np.float64)[None],
+        velocity,
+        params.dls_damping,
+        low[finger][None],
+        high[finger][None],
+    )
+    velocities: npt.NDArray[np.float64] = step[0] / params.frame_seconds
+    return velocities

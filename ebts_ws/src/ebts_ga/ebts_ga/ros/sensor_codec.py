@@ -1,0 +1,153 @@
+"""Standard sensor messages -> a table's sensor bits, and actuator bits -> standard commands.
+
+One codec per kind of agent; each names the topics it reads (relative, in
+the agent's namespace) and turns one complete set of readings into the
+table's bits, or says why the set is unusable. The conventions (README,
+"Deployment"):
+
+Collective robot (``sensor_msgs/Range``, radiation_type INFRARED, on
+``ir/front``, ``ir/left``, ``ir/right``): ``range`` is the free distance
+beyond the robot's rim [m]; REP 117: -inf = detected, +inf = nothing within
+``max_range``, NaN = invalid. The bit is 1 for a hit within ``ir_max_range``.
+``sensor_msgs/Illuminance`` on ``light/left``, ``light/right``: the bit is 1
+when ``illuminance`` [lx] exceeds ``light_threshold``. Out: ``cmd_vel``
+(``geometry_msgs/TwistStamped``): linear.x [m/s] and angular.z [rad/s] of the
+wheel levels the table chose.
+
+Fingertip (``sensor_msgs/JointState`` on ``joint_states`` with the finger's
+two joints, ``ebts_msgs/Tactile`` on ``tactile`` with its three elements'
+normal forces [N]): the bits are the elements' force grades. Out:
+``joint_velocity_controller/commands`` (``std_msgs/Float64MultiArray``):
+the two joint velocities [rad/s].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import Illuminance, JointState, Range
+from std_msgs.msg import Float64MultiArray
+
+from ebts_msgs.msg import Tactile
+
+from ..core.tasks.collective import CollectiveParams, drive_command, ir_bit, light_bit
+from ..core.tasks.hand import HandParams, finger_joint_velocities, tactile_bits, tactile_grades
+
+
+class UnusableReadingError(ValueError):
+    """A reading that cannot give a bit (NaN range, a missing joint, ...); the message says why."""
+
+
+@dataclass(frozen=True)
+class Decoded:
+    """The sensor bits of one complete set of readings, and what the command needs of them."""
+
+    bits: list[int]
+    context: Any = None
+
+
+class CollectiveCodec:
+    """A mobile robot of the collective task."""
+
+    IR_TOPICS = ('ir/front', 'ir/left', 'ir/right')
+    LIGHT_TOPICS = ('light/left', 'light/right')
+    COMMAND_TOPIC = 'cmd_vel'
+    COMMAND_TYPE = TwistStamped
+
+    def __init__(self, params: CollectiveParams, ir_max_range: float, light_threshold: float):
+        self.params = params
+        limit = ir_max_range if ir_max_range >= 0 else params.ir_range * params.metres_per_px
+        # Range.range is a float32 on the wire: compare at that precision, so a reading of exactly the limit counts
+        self.ir_max_range = float(np.float32(limit))
+        self.light_threshold = light_threshold
+        self.inputs: dict[str, type] = {
+            **dict.fromkeys(self.IR_TOPICS, Range),
+            **dict.fromkeys(self.LIGHT_TOPICS, Illuminance),
+        }
+
+    def decode(self, readings: dict[str, Any]) -> Decoded:
+        """Bits S1..S5 of a complete set of readings (UnusableReadingError if one is invalid)."""
+        bits = []
+        for topic in self.IR_TOPICS:
+            msg = readings[topic]
+            if msg.radiation_type != Range.INFRARED:
+                raise UnusableReadingError(f'{topic}: radiation_type {msg.radiation_type} is not INFRARED')
+            bit = ir_bit(float(msg.range), self.ir_max_range)
+            if bit is None:
+                raise UnusableReadingError(f'{topic}: range is NaN (invalid reading)')
+            bits.append(bit)
+        for topic in self.LIGHT_TOPICS:
+            bit = light_bit(float(readings[topic].illuminance), self.light_threshold)
+            if bit is None:
+                raise UnusableReadingError(f'{topic}: illuminance {readings[topic].illuminance} is not a valid reading')
+            bits.append(bit)
+        return Decoded(bits)
+
+    def command(self, actuator_bits: np.ndarray, decoded: Decoded | None, stamp: Time, frame_id: str) -> TwistStamped:
+        """The drive command of the wheel levels (all zero bits = stop)."""
+        msg = TwistStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = frame_id
+        msg.twist.linear.x, msg.twist.angular.z = drive_command(actuator_bits, self.params)
+        return msg
+
+    def stop(self, stamp: Time, frame_id: str) -> TwistStamped:
+        """A command that stops the robot."""
+        return self.command(np.zeros(4, dtype=np.uint8), None, stamp, frame_id)
+
+
+class FingertipCodec:
+    """One fingertip of the hand task (finger ``finger``, 0-based, of the task's layout)."""
+
+    JOINTS_TOPIC = 'joint_states'
+    TACTILE_TOPIC = 'tactile'
+    COMMAND_TOPIC = 'joint_velocity_controller/commands'
+    COMMAND_TYPE = Float64MultiArray
+
+    def __init__(self, params: HandParams, finger: int, joint_names: list[str]):
+        params.check_agents(finger + 1)  # the finger exists and can start where it should
+        self.params = params
+        self.finger = finger
+        self.joint_names = joint_names or [f'finger{finger}_base', f'finger{finger}_elbow']
+        if len(self.joint_names) != 2:
+            raise ValueError(f'joint_names needs the finger\'s 2 joints, got {self.joint_names}')
+        self.inputs: dict[str, type] = {self.JOINTS_TOPIC: JointState, self.TACTILE_TOPIC: Tactile}
+
+    def decode(self, readings: dict[str, Any]) -> Decoded:
+        """Bits S1..S6 (three force grades) and the joint angles the command needs."""
+        joints = readings[self.JOINTS_TOPIC]
+        positions = dict(zip(joints.name, joints.position, strict=False))
+        missing = [n for n in self.joint_names if n not in positions]
+        if missing:
+            raise UnusableReadingError(f'{self.JOINTS_TOPIC}: no position for {", ".join(missing)}')
+        q = np.array([positions[n] for n in self.joint_names], dtype=np.float64)
+        if not np.all(np.isfinite(q)):
+            raise UnusableReadingError(f'{self.JOINTS_TOPIC}: joint positions {q.tolist()} are not finite')
+        forces = np.asarray(readings[self.TACTILE_TOPIC].normal_forces, dtype=np.float64)
+        if forces.shape != (3,) or not np.all(np.isfinite(forces)) or np.any(forces < 0):
+            raise UnusableReadingError(
+                f'{self.TACTILE_TOPIC}: needs 3 finite normal forces >= 0, got {forces.tolist()}'
+            )
+        grades = tactile_grades(forces, self.params.force_thresholds)
+        return Decoded([int(b) for b in tactile_bits(grades)], q)
+
+    def command(
+        self, actuator_bits: np.ndarray, decoded: Decoded | None, stamp: Time, frame_id: str
+    ) -> Float64MultiArray:
+        """Joint velocities [rad/s] for the bits (zero without joint angles to work from)."""
+        msg = Float64MultiArray()
+        if decoded is None:
+            msg.data = [0.0, 0.0]
+        else:
+            msg.data = [
+                float(v) for v in finger_joint_velocities(decoded.context, actuator_bits, self.params, self.finger)
+            ]
+        return msg
+
+    def stop(self, stamp: Time, frame_id: str) -> Float64MultiArray:
+        """Zero joint velocities."""
+        return self.command(np.zeros(4, dtype=np.uint8), None, stamp, frame_id)
