@@ -48,6 +48,42 @@ class BatchResult:
     traces: list[EpisodeTrace]  # empty unless record=True
 
 
+class GoalBook:
+    """The goal bookkeeping of running episodes, frame by frame: what their scores need.
+
+    The evaluator and a live world keep it the same way: the frame at which
+    each arena's object last entered the goal area, whether it is inside,
+    and the distances at the end of the execution and evaluation frames.
+    """
+
+    def __init__(self, distance: np.ndarray, scoring: ScoringParams, goal_radius: float):
+        self.scoring = scoring
+        self.goal_radius = goal_radius
+        self.distance = distance
+        self.execution_distance = distance
+        self.inside = np.zeros(len(distance), dtype=bool)
+        self.entered = np.zeros(len(distance), dtype=np.int64)
+
+    def after_frame(self, frame: int, distance: np.ndarray) -> None:
+        """Record the object-to-goal distances (A,) [px] after frame ``frame`` (1-based)."""
+        self.distance = distance
+        now_inside = distance <= self.goal_radius
+        self.entered = np.where(now_inside & ~self.inside, frame, self.entered)
+        self.inside = now_inside
+        if frame == self.scoring.execution_frames:
+            self.execution_distance = distance
+
+    def outcomes(self, episodes: Sequence[int]) -> list[EpisodeOutcome]:
+        """The score of each arena's episode (call after its last frame)."""
+        out = []
+        for a, e in enumerate(episodes):
+            delivery = int(self.entered[a]) if self.inside[a] else None
+            out.append(
+                score_episode(e, float(self.execution_distance[a]), float(self.distance[a]), delivery, self.scoring)
+            )
+        return out
+
+
 class BatchEvaluator(ABC):
     """Evaluates genomes on a task whose episodes run as arenas of one physics world."""
 
@@ -68,8 +104,20 @@ class BatchEvaluator(ABC):
         """Sensor bits of every agent of every active arena, (A, agents, n) uint8."""
 
     @abstractmethod
+    def commands(self, actuators: np.ndarray) -> np.ndarray:
+        """What actuator bits (A, agents, m) make the actuators do: (A, agents, c) task units.
+
+        Collective: (left, right) wheel speeds [px/frame]; hand: the two joint
+        rates [rad/s]. A live world applies the same commands from its agents.
+        """
+
+    @abstractmethod
+    def apply(self, commands: np.ndarray) -> None:
+        """Apply commands (A, agents, c) and advance the world one frame."""
+
     def _act(self, actuators: np.ndarray) -> None:
         """Apply actuator bits (A, agents, m) and advance the world one frame."""
+        self.apply(self.commands(actuators))
 
     @abstractmethod
     def _goal_distance(self) -> np.ndarray:
@@ -132,31 +180,21 @@ class BatchEvaluator(ABC):
         self._begin([e for _, e in chunk])
         arena_ix = np.arange(len(chunk))[:, None]
         visits = np.zeros((len(chunk), self.spec.rows), dtype=np.int64)
-        inside = np.zeros(len(chunk), dtype=bool)
-        entered = np.zeros(len(chunk), dtype=np.int64)
-        sc = self.scoring
         if traces is not None:
             run_traces = [EpisodeTrace(int(g), e) for g, e in chunk]
             for t, snap in zip(run_traces, self._snapshot(), strict=True):
                 t.frames.append(snap)
-        distance = self._goal_distance()
-        execution_distance = distance
-        for frame in range(1, sc.frames + 1):
+        book = GoalBook(self._goal_distance(), self.scoring, self.goal_radius)
+        for frame in range(1, self.scoring.frames + 1):
             rows = row_indices(self._sense())  # (A, agents)
             visits += row_counts(rows, self.spec.rows)
             self._act(arena_tables[arena_ix, rows])
-            distance = self._goal_distance()
-            now_inside = distance <= self.goal_radius
-            entered = np.where(now_inside & ~inside, frame, entered)
-            inside = now_inside
-            if frame == sc.execution_frames:
-                execution_distance = distance
+            book.after_frame(frame, self._goal_distance())
             if traces is not None:
                 for t, snap in zip(run_traces, self._snapshot(), strict=True):
                     t.frames.append(snap)
-        for a, (g, e) in enumerate(chunk):
-            delivery = int(entered[a]) if inside[a] else None
-            outcomes[g].append(score_episode(e, float(execution_distance[a]), float(distance[a]), delivery, sc))
+        for (g, _), outcome in zip(chunk, book.outcomes([e for _, e in chunk]), strict=True):
+            outcomes[g].append(outcome)
         np.add.at(usage, arena_genome, visits)
         if traces is not None:
             traces.extend(run_traces)

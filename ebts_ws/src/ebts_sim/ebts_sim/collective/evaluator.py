@@ -125,9 +125,15 @@ class CollectiveEvaluator(BatchEvaluator):
         bits = np.concatenate([ir_hit, seen.any(axis=-1)], axis=-1)  # (A, k, 5)
         return bits.astype(np.uint8)
 
-    def _act(self, actuators: np.ndarray) -> None:
-        p = self.params
+    def commands(self, actuators: np.ndarray) -> np.ndarray:
+        """(left, right) wheel speeds [px/frame] of each robot, (A, k, 2)."""
         left, right = wheel_speeds(actuators, self._speeds)
+        return np.stack([left, right], axis=-1)
+
+    def apply(self, commands: np.ndarray) -> None:
+        """Drive the robots at these wheel speeds for one frame, step, read the poses back."""
+        p = self.params
+        left, right = commands[..., 0], commands[..., 1]
         turn = (right - left) / (2.0 * p.robot_radius)
         velocity = ((left + right) * (0.5 * self._velocity_scale) * np.exp(1j * (self._heading + 0.5 * turn))).ravel()
         c = self.world.client

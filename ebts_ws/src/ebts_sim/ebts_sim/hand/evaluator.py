@@ -114,14 +114,21 @@ class HandEvaluator(BatchEvaluator):
         self.last_forces = forces.reshape(a, k, 3)
         return tactile_bits(self.grade(self.last_forces))
 
-    def _act(self, actuators: np.ndarray) -> None:
+    def commands(self, actuators: np.ndarray) -> np.ndarray:
+        """Joint rates [rad/s] of each finger, (A, k, 2): the chosen fingertip velocity through DLS, within limits."""
         p = self.params
-        a, k = len(self._object_ids), self.agents
         velocity = fingertip_velocity(actuators, p.fingertip_speed)  # px/frame
         qdot = limited_joint_step(
             self._mounts, self._l1, self._l2, self._q, velocity, p.dls_damping, self.q_low, self.q_high
         )  # rad/frame, never past a limit
-        rates = (qdot / p.frame_seconds).reshape(a, 2 * k).tolist()
+        rates: np.ndarray = qdot / p.frame_seconds
+        return rates
+
+    def apply(self, commands: np.ndarray) -> None:
+        """Drive the joints at these rates for one frame, step, keep them within their limits."""
+        p = self.params
+        a, k = len(self._object_ids), self.agents
+        rates = commands.reshape(a, 2 * k).tolist()
         c = self.world.client
         motors = pb.setJointMotorControlArray
         joints, mode, force = self.world.joints, pb.VELOCITY_CONTROL, [p.joint_max_force] * (2 * k)
