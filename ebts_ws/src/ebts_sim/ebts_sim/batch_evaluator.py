@@ -135,6 +135,10 @@ class BatchEvaluator(ABC):
         """Per-arena state for traces (tasks override to add what they draw)."""
         return [{} for _ in range(self._active)]
 
+    @abstractmethod
+    def raw_readings(self) -> dict[str, np.ndarray]:
+        """What the sensors measured at the last ``_sense``, by name, each (A, agents, ...) in task units."""
+
     # -- the loop ---------------------------------------------------------------------
     _active = 0
 

@@ -156,6 +156,14 @@ class CollectiveEvaluator(BatchEvaluator):
         ).reshape(-1, 3)
         self._obj = (xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m
 
+    def raw_readings(self) -> dict[str, np.ndarray]:
+        """The IR and photo measurements.
+
+        ``ir_range``: free distance beyond the rim [px] (``ir_range`` = nothing);
+        ``photo_distance``: nearest light source in each photo sensor's cone [px] (inf = none).
+        """
+        return {'ir_range': self.last_ir_range, 'photo_distance': self.last_photo_distance}
+
     def _goal_distance(self) -> np.ndarray:
         return np.abs(self._obj - self._goal)
 

@@ -153,6 +153,10 @@ class HandEvaluator(BatchEvaluator):
         xyz = np.array([pose(body, c)[0] for body in self._object_ids])
         self._obj = xyz[:, :2] / p.metres_per_px
 
+    def raw_readings(self) -> dict[str, np.ndarray]:
+        """``forces``: summed normal force on each tactile element [N]; ``q``: joint angles [rad]."""
+        return {'forces': self.last_forces, 'q': self._q}
+
     def _goal_distance(self) -> np.ndarray:
         return np.hypot(self._obj[:, 0], self._obj[:, 1])
 
