@@ -25,6 +25,18 @@ PROVIDERS = {
     'ebts_msgs': 'ebts_msgs',
     'ebts_ga': 'ebts_ga',
     'builtin_interfaces': 'builtin_interfaces',
+    **{
+        m: m
+        for m in (
+            'std_msgs',
+            'sensor_msgs',
+            'geometry_msgs',
+            'nav_msgs',
+            'rosgraph_msgs',
+            'std_srvs',
+            'visualization_msgs',
+        )
+    },
     'rcl_interfaces': 'rcl_interfaces',
     'ament_index_python': 'ament_index_python',
 }

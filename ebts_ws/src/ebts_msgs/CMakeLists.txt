@@ -20,6 +20,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Tactile.msg"
   "msg/WorkerEvent.msg"
   "msg/WorkerStatus.msg"
+  "msg/WorldEpisode.msg"
+  "srv/Step.srv"
   DEPENDENCIES builtin_interfaces std_msgs
 )
 

@@ -3,7 +3,7 @@
 <package format="3">
   <name>ebts_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the Evolutionary Behavior Table System: genomes, evaluation requests and results, worker status, generation statistics, run info, behavior tables, tactile readings and the trace of a deployed table (agent steps).</description>
+  <description>Interfaces of the Evolutionary Behavior Table System: genomes, evaluation requests and results, worker status, generation statistics, run info, behavior tables, tactile readings, the trace of a deployed table (agent steps), live-world episodes and the Step service.</description>
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 

@@ -3,13 +3,20 @@
 <package format="3">
   <name>ebts_sim</name>
   <version>0.1.0</version>
-  <description>PyBullet physics of the EBTS tasks (collective transport, multi-fingered hand): batched evaluators, the simulator worker node, and the evolve and render tools.</description>
+  <description>PyBullet physics of the EBTS tasks (collective transport, multi-fingered hand): batched evaluators, the simulator worker node, the live world node for deployed agents, and the evolve and render tools.</description>
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ebts_msgs</exec_depend>
   <exec_depend>ebts_ga</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from builtin_interfaces.msg import Time
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
 
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ebts_msgs.msg import (
@@ -28,6 +30,7 @@ from ebts_msgs.msg import (
     RunInfo,
     WorkerEvent,
     WorkerStatus,
+    WorldEpisode,
 )
 
 from ..core import GenerationRecord, TableSpec
@@ -198,4 +201,51 @@ def worker_status_msg(
     msg.state = state
     msg.queued = queued
     msg.evaluated = evaluated
+    return msg
+
+
+# -- live world -----------------------------------------------------------------------------
+def time_msg(seconds: float) -> Time:
+    """A sim-time stamp: whole seconds and nanoseconds (rounded to the nearest)."""
+    total = round(seconds * 1e9)
+    return Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)
+
+
+def clock_msg(stamp: Time) -> Clock:
+    """The /clock message of a sim-time stamp."""
+    msg = Clock()
+    msg.clock = stamp
+    return msg
+
+
+def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a rotation by ``yaw`` about z."""
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+def odometry_msg(stamp: Time, child_frame: str, x_m: float, y_m: float, yaw: float) -> Odometry:
+    """A ground-truth pose in the world frame."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = 'world'
+    msg.child_frame_id = child_frame
+    msg.pose.pose.position.x, msg.pose.pose.position.y = float(x_m), float(y_m)
+    q = msg.pose.pose.orientation
+    q.x, q.y, q.z, q.w = yaw_quaternion(float(yaw))
+    return msg
+
+
+def world_episode_msg(
+    stamp: Time, task: str, agents: int, outcome: EpisodeOutcome, frames: int, stale: int, inexact: int
+) -> WorldEpisode:
+    """An episode a live world has finished."""
+    msg = WorldEpisode()
+    msg.header.stamp = stamp
+    msg.header.frame_id = 'world'
+    msg.task = task
+    msg.agents = agents
+    msg.result = episode_msgs([outcome])[0]
+    msg.frames = frames
+    msg.stale_frames = stale
+    msg.inexact_commands = inexact
     return msg

@@ -1,9 +1,11 @@
-"""Standard sensor messages -> a table's sensor bits, and actuator bits -> standard commands.
+"""Standard sensor messages <-> a table's sensor bits, and actuator bits <-> standard commands.
 
 One codec per kind of agent; each names the topics it reads (relative, in
 the agent's namespace) and turns one complete set of readings into the
-table's bits, or says why the set is unusable. The conventions (README,
-"Deployment"):
+table's bits, or says why the set is unusable. The live world uses the same
+codec the other way round (``encode`` readings, ``decode_command``), so what
+an agent computes from the world's messages is exactly what the evaluator
+computes. The conventions (README, "Deployment"):
 
 Collective robot (``sensor_msgs/Range``, radiation_type INFRARED, on
 ``ir/front``, ``ir/left``, ``ir/right``): ``range`` is the free distance
@@ -23,6 +25,8 @@ the two joint velocities [rad/s].
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,6 +72,7 @@ class CollectiveCodec:
             **dict.fromkeys(self.IR_TOPICS, Range),
             **dict.fromkeys(self.LIGHT_TOPICS, Illuminance),
         }
+        self._levels: list[tuple[tuple[float, float], tuple[int, ...]]] | None = None
 
     def decode(self, readings: dict[str, Any]) -> Decoded:
         """Bits S1..S5 of a complete set of readings (UnusableReadingError if one is invalid)."""
@@ -86,6 +91,49 @@ class CollectiveCodec:
                 raise UnusableReadingError(f'{topic}: illuminance {readings[topic].illuminance} is not a valid reading')
             bits.append(bit)
         return Decoded(bits)
+
+    def encode(self, bits: np.ndarray, raw: dict[str, np.ndarray], stamp: Time, frame_id: str) -> dict[str, Any]:
+        """The messages of one robot's sensors (world side): its bits (5,) and measurements."""
+        p = self.params
+        out: dict[str, Any] = {}
+        for j, topic in enumerate(self.IR_TOPICS):
+            msg = Range()
+            msg.header.stamp, msg.header.frame_id = stamp, frame_id
+            msg.radiation_type = Range.INFRARED
+            msg.min_range, msg.max_range = 0.0, self.ir_max_range
+            msg.range = float(raw['ir_range'][j]) * p.metres_per_px if bits[j] else math.inf
+            out[topic] = msg
+        for j, topic in enumerate(self.LIGHT_TOPICS):
+            msg = Illuminance()
+            msg.header.stamp, msg.header.frame_id = stamp, frame_id
+            distance = max(float(raw['photo_distance'][j]), 1e-3)
+            # brighter when nearer; anything in the cone is > 0 lx, nothing is 0 lx
+            msg.illuminance = (p.photo_range / distance) ** 2 if bits[3 + j] else 0.0
+            out[topic] = msg
+        return out
+
+    def decode_command(self, msg: TwistStamped) -> tuple[np.ndarray, bool]:
+        """(left, right) wheel speeds [px/frame] a drive command asks for, and whether it was exact.
+
+        A command that is not one of the 16 wheel-level pairs is snapped to the nearest.
+        """
+        want = np.array([msg.twist.linear.x, msg.twist.angular.z], dtype=np.float64)
+        if not np.all(np.isfinite(want)):
+            raise UnusableReadingError(f'{self.COMMAND_TOPIC}: not finite: {want.tolist()}')
+        if self._levels is None:
+            self._levels = [(drive_command(np.array(b), self.params), b) for b in _all_bits(4)]
+        for twist, bits in self._levels:
+            if twist == (want[0], want[1]):
+                return self._wheels(bits), True
+        scale = np.array(
+            [max(abs(t[0]) for t, _ in self._levels) or 1.0, max(abs(t[1]) for t, _ in self._levels) or 1.0]
+        )
+        nearest = min(self._levels, key=lambda tb: float(np.abs((np.array(tb[0]) - want) / scale).sum()))
+        return self._wheels(nearest[1]), False
+
+    def _wheels(self, bits: tuple[int, ...]) -> np.ndarray:
+        speeds = np.asarray(self.params.wheel_speeds, dtype=np.float64)
+        return np.array([speeds[bits[0] * 2 + bits[1]], speeds[bits[2] * 2 + bits[3]]])
 
     def command(self, actuator_bits: np.ndarray, decoded: Decoded | None, stamp: Time, frame_id: str) -> TwistStamped:
         """The drive command of the wheel levels (all zero bits = stop)."""
@@ -135,6 +183,25 @@ class FingertipCodec:
         grades = tactile_grades(forces, self.params.force_thresholds)
         return Decoded([int(b) for b in tactile_bits(grades)], q)
 
+    def encode(self, bits: np.ndarray, raw: dict[str, np.ndarray], stamp: Time, frame_id: str) -> dict[str, Any]:
+        """The messages of one fingertip's sensors (world side): its joint angles and element forces."""
+        joints = JointState()
+        joints.header.stamp, joints.header.frame_id = stamp, frame_id
+        joints.name = list(self.joint_names)
+        joints.position = [float(x) for x in raw['q']]
+        tactile = Tactile()
+        tactile.header.stamp, tactile.header.frame_id = stamp, frame_id
+        tactile.names = ['left', 'center', 'right']
+        tactile.normal_forces = [float(f) for f in raw['forces']]
+        return {self.JOINTS_TOPIC: joints, self.TACTILE_TOPIC: tactile}
+
+    def decode_command(self, msg: Float64MultiArray) -> tuple[np.ndarray, bool]:
+        """The two joint rates [rad/s] a command asks for (always exact)."""
+        rates = np.asarray(msg.data, dtype=np.float64)
+        if rates.shape != (2,) or not np.all(np.isfinite(rates)):
+            raise UnusableReadingError(f'{self.COMMAND_TOPIC}: needs 2 finite joint rates, got {rates.tolist()}')
+        return rates, True
+
     def command(
         self, actuator_bits: np.ndarray, decoded: Decoded | None, stamp: Time, frame_id: str
     ) -> Float64MultiArray:
@@ -151,3 +218,7 @@ class FingertipCodec:
     def stop(self, stamp: Time, frame_id: str) -> Float64MultiArray:
         """Zero joint velocities."""
         return self.command(np.zeros(4, dtype=np.uint8), None, stamp, frame_id)
+
+
+def _all_bits(width: int) -> list[tuple[int, ...]]:
+    return list(itertools.product((0, 1), repeat=width))

@@ -164,6 +164,10 @@ class HandWorld(LayeredWorld):
         )
         self.place_object(arena, (object_xy[0] * s, object_xy[1] * s))
 
+    def urdf_text(self) -> str:
+        """The fingers' URDF (metres), as loaded: what /robot_description carries."""
+        return self._urdf.read_text()
+
     def close(self) -> None:
         """Disconnect the client and remove the generated URDF."""
         super().close()

@@ -1,0 +1,373 @@
+"""``ros2 run ebts_sim world``: a live arena of either task, for deployed agent nodes.
+
+It simulates one arena with the evaluator's own physics (ebts_sim.live_arena)
+and, for each robot (``/robot<i>``) or fingertip (``/finger<i>``), publishes
+the sensor topics an agent reads, encoded by the agents' own codec
+(ebts_ga.ros.sensor_codec), and takes the agent's command. It also publishes
+``/clock`` (sim time: frame k is at k x frame_seconds), ground-truth
+``odom`` per agent and ``/world/object`` (nav_msgs/Odometry in frame
+``world``), ``/world/markers`` (visualization_msgs/MarkerArray) and, at the
+end of each episode, ``/world/episode`` (ebts_msgs/WorldEpisode).
+
+Lockstep (default): frame k's sensors carry stamp t_k; the world waits for
+every agent's command of frame k (a TwistStamped stamped t_k; a fingertip's
+Float64MultiArray has no stamp, so the first one after frame k's sensors);
+after ``command_timeout`` it reuses the agent's previous command and counts a
+stale frame. Realtime: it steps at ``rate`` Hz with the latest commands and
+publishes sensors best effort (SensorDataQoS).
+
+Services: ``~/pause``, ``~/resume``, ``~/reset`` (std_srvs/Trigger) and
+``~/step`` (ebts_msgs/Step: n frames while paused).
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from ebts_ga.core import get_task
+from ebts_ga.core.tasks import CollectiveParams, HandParams
+from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros.convert import clock_msg, odometry_msg, time_msg, world_episode_msg
+from ebts_ga.ros.node_main import node_main
+from ebts_ga.ros.parameters import declare_and_read, usage_text
+from ebts_ga.ros.sensor_codec import CollectiveCodec, FingertipCodec, UnusableReadingError
+from ebts_ga.run_config import SettingsError, parse_task_params
+from ebts_msgs.msg import WorldEpisode
+from ebts_msgs.srv import Step
+
+from ..live_arena import LiveArena, SensedFrame
+from ..world_markers import world_markers
+
+PARAMETERS: dict[str, tuple[object, str]] = {
+    'task': ('collective', 'task: collective or hand'),
+    'agents': (2, 'robots (collective) or fingertips (hand: 2 = one hand, 4 = two hands)'),
+    'episode': (0, 'episode: the goal (collective) or the initial object position (hand), 0..7'),
+    'episodes': ('', "comma-separated episodes run one after another ('' = episode)"),
+    'task_params': ('', "JSON object overriding the task's parameters"),
+    'mode': ('lockstep', 'lockstep (wait for every command) or realtime (step at rate)'),
+    'rate': (10.0, 'frames per second in realtime mode'),
+    'frames': (-1, 'frames to simulate (-1 = each episode once; 0 = until stopped)'),
+    'command_timeout': (2.0, 'lockstep: seconds to wait for a command before reusing the previous one'),
+    'agent_wait': (30.0, 'lockstep: seconds to wait for every agent to connect before the first frame'),
+    'markers': (True, 'publish /world/markers'),
+}
+
+
+class WorldError(ValueError):
+    """The world cannot run with these parameters; the message says why."""
+
+
+@dataclass
+class AgentLink:
+    """One agent as the world sees it: its codec, publishers and the commands it sent."""
+
+    name: str  # namespace, e.g. /robot1
+    frame_id: str
+    codec: CollectiveCodec | FingertipCodec
+    sensor_pubs: dict[str, Any]
+    odom_pub: Any
+    command: np.ndarray  # the command in force (task units)
+    received: list[Any] = field(default_factory=list)  # commands not yet used
+
+
+class World(Node):
+    """A live arena: sensors out, commands in, frame by frame."""
+
+    def __init__(self, stop: threading.Event):
+        super().__init__('ebts_world')
+        self._stop = stop
+        v = declare_and_read(self, PARAMETERS)
+        self.values = v
+        self.task = get_task(str(v['task']))
+        self.mode = str(v['mode'])
+        if self.mode not in ('lockstep', 'realtime'):
+            raise WorldError(f"mode must be lockstep or realtime, got {self.mode!r}")
+        for name in ('rate', 'command_timeout', 'agent_wait'):
+            if not float(v[name]) > 0:
+                raise WorldError(f'{name} must be > 0, got {v[name]}')
+        agents = int(v['agents'])
+        try:
+            params = self.task.checked_params(agents, parse_task_params(str(v['task_params'])))
+        except ValueError as exc:
+            raise WorldError(str(exc)) from None
+        self.params = params
+        self.arena = LiveArena(self.task.name, agents, params.to_dict())
+        text = str(v['episodes']).strip()
+        try:
+            self.episodes = [int(e) for e in text.split(',')] if text else [int(v['episode'])]
+        except ValueError:
+            raise WorldError(f'episodes must be comma-separated integers, got {text!r}') from None
+        for e in self.episodes:
+            if not 0 <= e < self.arena.episodes:
+                raise WorldError(f'episode must be 0..{self.arena.episodes - 1}, got {e}')
+        frames = int(v['frames'])
+        self.frame_budget = self.arena.frames * len(self.episodes) if frames < 0 else frames  # 0 = forever
+        self.frame_seconds = float(params.frame_seconds)  # type: ignore[attr-defined]
+        sensor_qos = ifc.SENSORS if self.mode == 'lockstep' else ifc.SENSOR_DATA
+        self.links = [self._link(i, params, sensor_qos) for i in range(agents)]
+        self.pub_clock = self.create_publisher(Clock, '/clock', ifc.SENSORS)
+        self.pub_object = self.create_publisher(Odometry, '/world/object', ifc.SENSORS)
+        self.pub_episode = self.create_publisher(WorldEpisode, '/world/episode', ifc.LATCHED)
+        self.pub_markers = self.create_publisher(MarkerArray, '/world/markers', ifc.SENSORS)
+        if isinstance(params, HandParams):
+            description = self.create_publisher(String, '/robot_description', ifc.LATCHED)
+            description.publish(String(data=self.arena.evaluator.world.urdf_text()))  # type: ignore[attr-defined]
+        self.create_service(Trigger, '~/pause', self._pause)
+        self.create_service(Trigger, '~/resume', self._resume)
+        self.create_service(Trigger, '~/reset', self._reset)
+        self.create_service(Step, '~/step', self._step_frames)
+        self.paused = False
+        self.steps_allowed = 0
+        self.frames_done = 0  # over all episodes: sim time is frames_done x frame_seconds
+        self.stale = 0
+        self.inexact = 0
+        self.episode_stale = 0
+        self.episode_inexact = 0
+        self.episode_index = 0
+        self.results: list[WorldEpisode] = []
+        self._start_episode()
+
+    def _link(self, i: int, params: Any, sensor_qos: Any) -> AgentLink:
+        if isinstance(params, CollectiveParams):
+            name, frame_id = f'/robot{i + 1}', f'robot{i + 1}/base_link'
+            codec: CollectiveCodec | FingertipCodec = CollectiveCodec(params, -1.0, 0.0)
+        else:
+            name, frame_id = f'/finger{i + 1}', f'finger{i + 1}/fingertip'
+            codec = FingertipCodec(params, i, [])
+        pubs = {t: self.create_publisher(k, f'{name}/{t}', sensor_qos) for t, k in codec.inputs.items()}
+        link = AgentLink(
+            name, frame_id, codec, pubs, self.create_publisher(Odometry, f'{name}/odom', ifc.SENSORS), np.zeros(2)
+        )
+        self.create_subscription(
+            codec.COMMAND_TYPE, f'{name}/{codec.COMMAND_TOPIC}', link.received.append, ifc.COMMANDS
+        )
+        return link
+
+    # -- services --------------------------------------------------------------------------
+    def _pause(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.paused, response.success, response.message = True, True, f'paused at frame {self.frames_done}'
+        return response
+
+    def _resume(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.paused, response.success, response.message = False, True, f'resumed at frame {self.frames_done}'
+        return response
+
+    def _reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self._start_episode()
+        response.success, response.message = True, f'episode {self.arena.episode} restarted'
+        return response
+
+    def _step_frames(self, request: Step.Request, response: Step.Response) -> Step.Response:
+        response.frame = self.frames_done
+        if request.frames < 1 or not self.paused:
+            response.success = False
+            response.message = 'pause the world first' if not self.paused else 'frames must be >= 1'
+            return response
+        self.steps_allowed += int(request.frames)
+        response.success, response.message = True, f'{request.frames} frames to go'
+        return response
+
+    # -- frames ------------------------------------------------------------------------------
+    def _start_episode(self) -> None:
+        self.arena.reset(self.episodes[self.episode_index % len(self.episodes)])
+        self.episode_stale = self.episode_inexact = 0
+        for link in self.links:
+            link.command = np.zeros(2)
+            link.received.clear()
+
+    @property
+    def finished(self) -> bool:
+        """Whether the frame budget is spent."""
+        return self.frame_budget > 0 and self.frames_done >= self.frame_budget
+
+    def may_step(self) -> bool:
+        """Not paused, or paused with frames requested through ~/step."""
+        return not self.paused or self.steps_allowed > 0
+
+    def publish_frame(self) -> tuple[SensedFrame, Any]:
+        """Sense, and publish the clock, every agent's sensors, the poses and the markers of the next frame."""
+        stamp = time_msg((self.frames_done + 1) * self.frame_seconds)
+        sensed = self.arena.sense()
+        self.pub_clock.publish(clock_msg(stamp))
+        for i, link in enumerate(self.links):
+            raw = {k: v[i] for k, v in sensed.raw.items()}
+            link.received.clear()  # what came before this frame's sensors is not this frame's answer
+            for topic, msg in link.codec.encode(sensed.bits[i], raw, stamp, link.frame_id).items():
+                link.sensor_pubs[topic].publish(msg)
+        self._publish_poses(sensed, stamp)
+        return sensed, stamp
+
+    def _publish_poses(self, sensed: SensedFrame, stamp: Any) -> None:
+        state, s = sensed.state, float(self.params.metres_per_px)  # type: ignore[attr-defined]
+        for i, link in enumerate(self.links):
+            if 'robots' in state:
+                x, y = state['robots'][i]
+                link.odom_pub.publish(odometry_msg(stamp, link.frame_id, x * s, y * s, float(state['heading'][i])))
+            else:
+                x, y = state['tips'][i]
+                link.odom_pub.publish(odometry_msg(stamp, link.frame_id, x * s, y * s, float(state['distal'][i])))
+        ox, oy = state['object']
+        self.pub_object.publish(odometry_msg(stamp, 'object', ox * s, oy * s, 0.0))
+        if bool(self.values['markers']):
+            self.pub_markers.publish(world_markers(self.task.name, self.params, state, sensed.bits, stamp))
+
+    def answer(self, link: AgentLink, stamp: Any) -> Any | None:
+        """The command of ``link`` for the frame stamped ``stamp``, if it has come."""
+        for msg in link.received:
+            header = getattr(msg, 'header', None)
+            if header is None or (header.stamp.sec, header.stamp.nanosec) == (stamp.sec, stamp.nanosec):
+                return msg
+        return None
+
+    def answered(self, stamp: Any) -> bool:
+        """Whether every agent's command for the frame stamped ``stamp`` has come."""
+        return all(self.answer(link, stamp) is not None for link in self.links)
+
+    def apply_commands(self, answers: list[Any | None]) -> None:
+        """Decode each agent's command (or keep its previous one) and simulate the frame."""
+        stale = False
+        for link, msg in zip(self.links, answers, strict=True):
+            if msg is None:
+                stale = True
+                continue
+            try:
+                command, exact = link.codec.decode_command(msg)
+            except UnusableReadingError as exc:
+                self.get_logger().warning(f'{link.name}: {exc}; its previous command stays', throttle_duration_sec=5.0)
+                stale = True
+                continue
+            link.command = command
+            if not exact:
+                self.inexact += 1
+                self.episode_inexact += 1
+        if stale:
+            self.stale += 1
+            self.episode_stale += 1
+        self.arena.step(np.stack([link.command for link in self.links]))
+        self.frames_done += 1
+        if self.paused and self.steps_allowed > 0:
+            self.steps_allowed -= 1
+        if self.arena.done:
+            self._end_episode()
+
+    def _end_episode(self) -> None:
+        outcome = self.arena.outcome()
+        msg = world_episode_msg(
+            time_msg(self.frames_done * self.frame_seconds),
+            self.task.name,
+            len(self.links),
+            outcome,
+            self.arena.frames,
+            self.episode_stale,
+            self.episode_inexact,
+        )
+        self.pub_episode.publish(msg)
+        self.results.append(msg)
+        self.get_logger().info(
+            f'episode {outcome.episode}: E1 {outcome.e1:.3f}, E2 {outcome.e2:.3f}, '
+            f'fitness {outcome.fitness:.6f}, {self.episode_stale} stale frames'
+        )
+        self.episode_index += 1
+        if not self.finished:
+            self._start_episode()
+
+    # -- waiting for agents --------------------------------------------------------------
+    def agents_connected(self) -> bool:
+        """Every agent reads its sensors and publishes its command."""
+        for link in self.links:
+            if any(p.get_subscription_count() == 0 for p in link.sensor_pubs.values()):
+                return False
+            if self.count_publishers(f'{link.name}/{link.codec.COMMAND_TOPIC}') == 0:
+                return False
+        return True
+
+
+def _spin_until(executor: SingleThreadedExecutor, done: Any, timeout: float, stop: threading.Event) -> bool:
+    deadline = time.monotonic() + timeout
+    while not done():
+        if stop.is_set() or time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.005)
+    return True
+
+
+def run_lockstep(world: World, executor: SingleThreadedExecutor, stop: threading.Event) -> None:
+    """Frame by frame, each waiting for every agent's answer."""
+    if not _spin_until(executor, world.agents_connected, float(world.values['agent_wait']), stop):
+        if stop.is_set():
+            return
+        world.get_logger().warning('not every agent is connected; starting anyway')
+    timeout = float(world.values['command_timeout'])
+    while not stop.is_set() and not world.finished:
+        if not world.may_step():
+            executor.spin_once(timeout_sec=0.05)
+            continue
+        _, stamp = world.publish_frame()
+        _spin_until(executor, functools.partial(world.answered, stamp), timeout, stop)
+        world.apply_commands([world.answer(link, stamp) for link in world.links])
+
+
+def run_realtime(world: World, executor: SingleThreadedExecutor, stop: threading.Event) -> None:
+    """At ``rate`` frames per second, with whatever commands have come."""
+    period = 1.0 / float(world.values['rate'])
+    world.publish_frame()
+    next_frame = time.monotonic() + period
+    while not stop.is_set() and not world.finished:
+        executor.spin_once(timeout_sec=max(0.0, min(0.01, next_frame - time.monotonic())))
+        if time.monotonic() < next_frame:
+            continue
+        next_frame += period
+        if not world.may_step():
+            continue
+        world.apply_commands([link.received[-1] if link.received else None for link in world.links])
+        if not world.finished:
+            world.publish_frame()
+
+
+def _run(stop: threading.Event) -> int:
+    node = World(stop)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        (run_lockstep if node.mode == 'lockstep' else run_realtime)(node, executor, stop)
+        fitness = sum(r.result.e1 + r.result.e2 for r in node.results)
+        node.get_logger().info(
+            f'{node.frames_done} frames, {len(node.results)} episodes, fitness {fitness:.6f}, '
+            f'{node.stale} stale frames, {node.inexact} inexact commands'
+        )
+        for _ in range(20):  # let the last messages leave
+            executor.spin_once(timeout_sec=0.01)
+        return 0
+    finally:
+        executor.remove_node(node)
+        node.arena.close()
+        node.destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run ebts_sim world``."""
+    usage = usage_text(
+        'ebts_sim world',
+        'A live arena of an EBTS task: publishes each agent\'s sensors and '
+        'applies its commands, in lockstep or in real time.',
+        PARAMETERS,
+    )
+    return node_main('world', usage, args, _run, (WorldError, SettingsError, ValueError))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
