@@ -20,6 +20,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'deploy = ebts_sim.deploy_cli:main',
             'evolve = ebts_sim.evolve_cli:main',
             'render = ebts_sim.render_cli:main',
             'worker = ebts_sim.nodes.worker:main',

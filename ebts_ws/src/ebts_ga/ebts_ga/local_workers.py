@@ -10,6 +10,8 @@ from pathlib import Path
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
+from .child_processes import start_child
+
 
 class LocalWorkerError(RuntimeError):
     """Local workers cannot be started here; the message says why."""
@@ -44,14 +46,8 @@ class LocalWorkers:
         log_dir.mkdir(parents=True, exist_ok=True)
         for i in range(count):
             worker_id = f'{run_id}-local{i}'
-            log = open(log_dir / f'worker{i}.log', 'ab')
-            proc = subprocess.Popen(
-                [exe, '--ros-args', '-p', f'worker_id:={worker_id}', '-r', f'__node:=ebts_worker_local{i}'],
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL,
-            )
-            log.close()
+            argv = [exe, '--ros-args', '-p', f'worker_id:={worker_id}', '-r', f'__node:=ebts_worker_local{i}']
+            proc = start_child(argv, log_dir / f'worker{i}.log')  # dies with the coordinator, even on kill -9
             self.procs.append((worker_id, proc))
 
     def exited(self) -> list[tuple[str, int]]:

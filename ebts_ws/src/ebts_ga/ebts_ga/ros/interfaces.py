@@ -39,7 +39,7 @@ STATUS = QoSProfile(
 # counts, so they are reliable; a real robot's drivers publish sensor data best
 # effort, which SENSOR_DATA (the agent's sensor_qos:=sensor_data) matches.
 SENSORS = QoSProfile(
-    depth=10,
+    depth=100,  # a recorder that falls a few frames behind a fast lockstep world still gets every message
     history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,

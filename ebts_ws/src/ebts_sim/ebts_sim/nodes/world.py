@@ -64,6 +64,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'command_timeout': (2.0, 'lockstep: seconds to wait for a command before reusing the previous one'),
     'agent_wait': (30.0, 'lockstep: seconds to wait for every agent to connect before the first frame'),
     'markers': (True, 'publish /world/markers'),
+    'recorders': (0, 'lockstep: recorders (besides the agents) that must hear every topic before the first frame'),
 }
 
 
@@ -287,13 +288,17 @@ class World(Node):
 
     # -- waiting for agents --------------------------------------------------------------
     def agents_connected(self) -> bool:
-        """Every agent reads its sensors and publishes its command."""
+        """Every agent reads its sensors and publishes its command (and every recorder hears them all)."""
+        extra = int(self.values['recorders'])
         for link in self.links:
-            if any(p.get_subscription_count() == 0 for p in link.sensor_pubs.values()):
+            if any(p.get_subscription_count() < 1 + extra for p in link.sensor_pubs.values()):
                 return False
-            if self.count_publishers(f'{link.name}/{link.codec.COMMAND_TOPIC}') == 0:
+            command = f'{link.name}/{link.codec.COMMAND_TOPIC}'
+            if self.count_publishers(command) == 0 or self.count_subscribers(command) < 1 + extra:
                 return False
-        return True
+            if self.count_subscribers(f'{link.name}/trace') < extra or link.odom_pub.get_subscription_count() < extra:
+                return False
+        return self.pub_clock.get_subscription_count() >= extra
 
 
 def _spin_until(executor: SingleThreadedExecutor, done: Any, timeout: float, stop: threading.Event) -> bool:

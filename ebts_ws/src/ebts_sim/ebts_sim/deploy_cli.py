@@ -1,0 +1,99 @@
+"""``ros2 run ebts_sim deploy TABLE_OR_RUN_DIR``: run a table on a live world with one agent process per robot.
+
+    deploy runs/<run id> [--episode E ...] [--mode lockstep|realtime] [--agents N] [--output-dir DIR]
+
+Starts ``ebts_sim world`` and one ``ebts_ga agent`` per robot or fingertip
+(each in its namespace, each dying with this process), records every topic
+to a bag in the output directory (default ``<run dir>/deployment``, or
+``deployment`` beside a table file), shows progress, and prints for each
+episode the fitness obtained beside the fitness the evaluator computes. In
+lockstep it exits 0 when they are identical frame by frame (sensor bits,
+poses, E1 and E2); otherwise it names the first frame, agent and bit that
+differ and exits 1. Bad input: one line, exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import rclpy
+from tqdm import tqdm
+
+from ebts_ga.cli import fail, positive_int
+from ebts_ga.core import TableFileError
+from ebts_ga.ros.node_main import init_without_signal_handlers
+
+from .deployment import DeploymentError, deploy, fitness_line, resolve_target
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Argument parser of the deploy tool."""
+    parser = argparse.ArgumentParser(
+        prog='deploy',
+        description='Deploy a behavior table to agent nodes on a live '
+        'world, record it, and check it against the evaluator.',
+    )
+    parser.add_argument('target', help='a table JSON file or a run directory')
+    parser.add_argument('--episode', type=int, action='append', help='episode to run (repeatable; default all)')
+    parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    parser.add_argument('--rate', type=float, default=10.0, help='frames per second in realtime mode')
+    parser.add_argument('--agents', type=positive_int, help='robots or fingertips (default: the run\'s, or 2)')
+    parser.add_argument('--output-dir', help='where the bag and the logs go')
+    parser.add_argument('--no-progress', action='store_true')
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ros2 run ebts_sim deploy``."""
+    args = build_parser().parse_args(argv)
+    try:
+        target = resolve_target(args.target, args.agents)
+    except (DeploymentError, TableFileError, ValueError) as exc:
+        return fail('deploy', exc, 2)
+    episodes_total = target.params.episodes  # type: ignore[attr-defined]
+    episodes = args.episode or list(range(episodes_total))
+    bad = [e for e in episodes if not 0 <= e < episodes_total]
+    if bad:
+        return fail('deploy', f'episode must be 0..{episodes_total - 1}, got {bad[0]}', 2)
+    if not args.rate > 0:
+        return fail('deploy', f'--rate must be > 0, got {args.rate}', 2)
+    source = Path(args.target)
+    out = Path(args.output_dir) if args.output_dir else (source if source.is_dir() else source.parent) / 'deployment'
+    if (out / 'metadata.yaml').exists():
+        return fail('deploy', f'{out} holds a deployment already (choose --output-dir)', 2)
+    stop = init_without_signal_handlers([])
+    frames = target.params.scoring.frames * len(episodes)  # type: ignore[attr-defined]
+    bar = tqdm(
+        total=frames,
+        unit='frame',
+        file=sys.stderr,
+        disable=args.no_progress,
+        dynamic_ncols=True,
+        desc=f'deploy {target.task} x{target.agents} ({args.mode})',
+    )
+    try:
+        result = deploy(target, episodes, args.mode, out, args.rate, progress=bar.update, stop=stop)
+    except DeploymentError as exc:
+        return fail('deploy', exc, 1)
+    finally:
+        bar.close()
+        rclpy.try_shutdown()
+    for i, ref in enumerate(result.reference):
+        print(fitness_line(result.episodes[i] if i < len(result.episodes) else None, ref))
+    deployed = sum(e.result.e1 + e.result.e2 for e in result.episodes)
+    evaluated = sum(r.e1 + r.e2 for r in result.reference)
+    print(f'fitness: deployed {deployed:.6f}, evaluator {evaluated:.6f}; bag: {result.bag_dir.resolve()}')
+    if result.difference is None:
+        print('the deployment reproduces the evaluator exactly (sensor bits, poses, E1, E2 at every frame)')
+        return 0
+    if args.mode == 'realtime':
+        print(f'realtime is not lockstep, so it may differ: {result.difference}')
+        return 0
+    return fail('deploy', f'the deployment differs from the evaluator: {result.difference}', 1)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,366 @@
+"""Deploying a behavior table: one world and one agent process per robot or fingertip, recorded and checked.
+
+``deploy`` starts ``ebts_sim world`` and ``ebts_ga agent`` processes (each
+dies with this one, whatever kills it), records every topic of the
+deployment to a rosbag2 bag (metadata.yaml + MCAP, like a run's record), and
+checks it against the evaluator: per frame, every agent's sensor bits (from
+its trace) and every pose, and per episode E1 and E2, must equal what the
+in-process evaluator computes for the same table (ebts_sim.live_arena). In
+lockstep they are identical; the first difference is named.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from ebts_ga.child_processes import start_child
+from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
+from ebts_ga.core.tasks import CollectiveParams, TaskParams
+from ebts_ga.recording.bag_writer import BagWriter, QosInfo
+from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros.convert import yaw_quaternion
+from ebts_ga.ros.sensor_codec import CollectiveCodec, FingertipCodec
+from ebts_ga.run_config import RunConfig
+from ebts_msgs.msg import AgentStep, WorldEpisode
+
+from .live_arena import LiveArena, SensedFrame
+
+
+class DeploymentError(RuntimeError):
+    """A deployment cannot start or did not complete; the message says why."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """What to deploy: a table, its task and agents, and the task's parameters."""
+
+    record: TableRecord
+    agents: int
+    params: TaskParams
+    source: Path
+
+    @property
+    def task(self) -> str:
+        """The task's name."""
+        return self.record.spec.task
+
+
+def resolve_target(path: str | Path, agents: int | None = None) -> Target:
+    """A table file, or a run directory (its best table, agents and task parameters)."""
+    path = Path(path)
+    if path.is_dir():
+        try:
+            config = RunConfig.from_dict(json.loads((path / 'run.json').read_text()))
+        except (OSError, ValueError) as exc:
+            raise DeploymentError(f'{path} is not a run directory: {exc}') from None
+        record = load_table(path / 'best_table.json', expect=config.spec)
+        return Target(record, agents or config.agents, config.params(), path)
+    record = load_table(path)
+    task = get_task(record.spec.task)
+    count = agents or int(record.provenance.get('agents', 2))
+    return Target(record, count, task.checked_params(count), path)
+
+
+def executable(package: str, name: str) -> str:
+    """An installed executable, found as ``ros2 run`` finds it."""
+    try:
+        return str(Path(get_package_prefix(package)) / 'lib' / package / name)
+    except PackageNotFoundError:
+        raise DeploymentError(f"package '{package}' is not installed") from None
+
+
+def _type_name(msg_type: type) -> str:
+    return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
+
+
+@dataclass
+class Recorded:
+    """What the recorder kept for the check, by global frame (1-based)."""
+
+    traces: dict[tuple[str, int], AgentStep] = field(default_factory=dict)
+    poses: dict[tuple[str, int], Odometry] = field(default_factory=dict)
+    episodes: list[WorldEpisode] = field(default_factory=list)
+    frames: int = 0
+
+
+class Recorder(Node):
+    """Records every topic of a deployment to a bag and keeps what the check needs."""
+
+    def __init__(
+        self, bag: BagWriter, names: list[str], codecs: list[CollectiveCodec | FingertipCodec], frame_seconds: float
+    ):
+        super().__init__('ebts_deploy_recorder')
+        self.bag = bag
+        self.frame_seconds = frame_seconds
+        self.kept = Recorded()
+        topics: list[tuple[str, type, Any]] = [
+            ('/clock', Clock, ifc.SENSORS),
+            ('/world/object', Odometry, ifc.SENSORS),
+            ('/world/markers', MarkerArray, ifc.SENSORS),
+            ('/world/episode', WorldEpisode, ifc.LATCHED),
+            ('/robot_description', String, ifc.LATCHED),
+        ]
+        for name, codec in zip(names, codecs, strict=True):
+            topics += [(f'{name}/{t}', k, ifc.SENSORS) for t, k in codec.inputs.items()]
+            topics += [
+                (f'{name}/{codec.COMMAND_TOPIC}', codec.COMMAND_TYPE, ifc.COMMANDS),
+                (f'{name}/trace', AgentStep, ifc.COMMANDS),
+                (f'{name}/odom', Odometry, ifc.SENSORS),
+            ]
+        for topic, msg_type, qos in topics:
+            bag.add_topic(topic, _type_name(msg_type), QosInfo.from_profile(qos))
+            self.create_subscription(msg_type, topic, self._keeper(topic, msg_type), qos, raw=True)
+
+    def _frame(self, msg: Any) -> int:
+        return round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / self.frame_seconds)
+
+    def _keeper(self, topic: str, msg_type: type) -> Callable[[bytes], None]:
+        agent = topic.rsplit('/', 1)[0]
+
+        def keep(data: bytes) -> None:
+            self.bag.write_serialized(topic, data)
+            if msg_type is Clock and topic == '/clock':
+                self.kept.frames += 1
+            elif msg_type is AgentStep:
+                step = deserialize_message(data, AgentStep)
+                if not step.stopped:
+                    self.kept.traces[(agent, self._frame(step))] = step
+            elif msg_type is Odometry:
+                odom = deserialize_message(data, Odometry)
+                self.kept.poses[(agent if topic.endswith('/odom') else 'object', self._frame(odom))] = odom
+            elif msg_type is WorldEpisode:
+                self.kept.episodes.append(deserialize_message(data, WorldEpisode))
+
+        return keep
+
+
+@dataclass
+class Reference:
+    """What the evaluator computes for one episode, frame by frame."""
+
+    episode: int
+    frames: list[SensedFrame]
+    e1: float
+    e2: float
+
+
+def reference_run(target: Target, episodes: list[int]) -> list[Reference]:
+    """The in-process evaluation of the table, episode by episode, with every frame's sensing and poses."""
+    arena = LiveArena(target.task, target.agents, target.params.to_dict())
+    table: BehaviorTable = target.record.table
+    out = []
+    try:
+        for e in episodes:
+            arena.reset(e)
+            frames = []
+            while not arena.done:
+                sensed = arena.sense()
+                frames.append(sensed)
+                arena.step(arena.table_commands(table.lookup(sensed.bits)))
+            outcome = arena.outcome()
+            out.append(Reference(e, frames, outcome.e1, outcome.e2))
+    finally:
+        arena.close()
+    return out
+
+
+def first_difference(target: Target, names: list[str], reference: list[Reference], kept: Recorded) -> str | None:
+    """The first frame, agent and bit (or pose, or score) where the deployment differs from the evaluator."""
+    spec = target.record.spec
+    s = float(target.params.metres_per_px)  # type: ignore[attr-defined]
+    per_episode = len(reference[0].frames) if reference else 0
+    for i, ref in enumerate(reference):
+        for f, sensed in enumerate(ref.frames, start=1):
+            g = i * per_episode + f
+            where = f'episode {ref.episode} frame {f}'
+            for j, name in enumerate(names):
+                step = kept.traces.get((name, g))
+                if step is None:
+                    return f'{where}: no trace of {name}'
+                bits = list(step.sensor_bits)
+                want = [int(b) for b in sensed.bits[j]]
+                if bits != want:
+                    k = next(k for k in range(len(want)) if bits[k] != want[k])
+                    return (
+                        f'{where}: {name} sensor bit {spec.sensors.names[k]} is {bits[k]}, '
+                        f'the evaluator\'s is {want[k]}'
+                    )
+                odom = kept.poses.get((name, g))
+                if isinstance(target.params, CollectiveParams):
+                    (x, y), yaw = sensed.state['robots'][j], float(sensed.state['heading'][j])
+                else:
+                    (x, y), yaw = sensed.state['tips'][j], float(sensed.state['distal'][j])
+                if odom is None:
+                    return f'{where}: no pose of {name}'
+                p, q = odom.pose.pose.position, odom.pose.pose.orientation
+                if (p.x, p.y) != (x * s, y * s) or (q.x, q.y, q.z, q.w) != yaw_quaternion(yaw):
+                    return f'{where}: {name} is at ({p.x!r}, {p.y!r}), the evaluator has ({x * s!r}, {y * s!r})'
+            obj = kept.poses.get(('object', g))
+            ox, oy = sensed.state['object']
+            if obj is None or (obj.pose.pose.position.x, obj.pose.pose.position.y) != (ox * s, oy * s):
+                return f'{where}: the object\'s pose differs from the evaluator\'s'
+        if i >= len(kept.episodes):
+            return f'episode {ref.episode}: the world reported no result'
+        got = kept.episodes[i]
+        if (got.result.e1, got.result.e2) != (ref.e1, ref.e2):
+            return (
+                f'episode {ref.episode}: E1 {got.result.e1!r} E2 {got.result.e2!r}, the evaluator\'s '
+                f'E1 {ref.e1!r} E2 {ref.e2!r}'
+            )
+        if got.stale_frames:
+            return f'episode {ref.episode}: {got.stale_frames} stale frames'
+    return None
+
+
+@dataclass
+class DeploymentResult:
+    """What a deployment did."""
+
+    bag_dir: Path
+    episodes: list[WorldEpisode]
+    reference: list[Reference]
+    difference: str | None
+    frames: int
+
+
+def deploy(
+    target: Target,
+    episodes: list[int],
+    mode: str,
+    output_dir: Path,
+    rate: float = 10.0,
+    progress: Callable[[int], None] | None = None,
+    timeout: float = 600.0,
+    stop: threading.Event | None = None,
+) -> DeploymentResult:
+    """Run the deployment to its end (the world's last frame) and check it."""
+    task = target.task
+    output_dir.mkdir(parents=True, exist_ok=True)
+    kind = 'robot' if task == 'collective' else 'finger'
+    names = [f'/{kind}{i + 1}' for i in range(target.agents)]
+    params = target.params
+    codecs: list[CollectiveCodec | FingertipCodec] = [
+        CollectiveCodec(params, -1.0, 0.0) if isinstance(params, CollectiveParams) else FingertipCodec(params, i, [])  # type: ignore[arg-type]
+        for i in range(target.agents)
+    ]
+    table_path = save_table(output_dir / 'table.json', target.record)
+    bag = BagWriter(output_dir, 'deployment', custom_data={'ebts_deployment': task})
+    recorder = Recorder(bag, names, codecs, float(params.frame_seconds))  # type: ignore[attr-defined]
+    executor = SingleThreadedExecutor()
+    executor.add_node(recorder)
+    task_params = json.dumps(params.to_dict())
+    common = ['-p', f'task_params:={json.dumps(task_params)}', '-p', 'use_sim_time:=true']
+    procs: list[tuple[str, subprocess.Popen[bytes]]] = []
+    try:
+        for i, name in enumerate(names):
+            argv = [
+                executable('ebts_ga', 'agent'),
+                '--ros-args',
+                '-r',
+                f'__ns:={name}',
+                '-p',
+                f'table:={table_path}',
+                *common,
+            ]
+            if task == 'hand':
+                argv += ['-p', f'finger:={i + 1}']
+            if mode == 'realtime':
+                argv += ['-p', 'sensor_qos:=sensor_data']
+            procs.append((name, start_child(argv, output_dir / f'agent_{name.strip("/")}.log')))
+        world_argv = [
+            executable('ebts_sim', 'world'),
+            '--ros-args',
+            '-p',
+            f'task:={task}',
+            '-p',
+            f'agents:={target.agents}',
+            '-p',
+            f"episodes:='{','.join(map(str, episodes))}'",  # quoted: YAML would read '3' as an integer
+            '-p',
+            f'mode:={mode}',
+            '-p',
+            f'rate:={rate}',
+            '-p',
+            'recorders:=1',
+            *common,
+        ]
+        world = start_child(world_argv, output_dir / 'world.log')
+        procs.append(('world', world))
+        deadline = time.monotonic() + timeout
+        seen = 0
+        while world.poll() is None:
+            if stop is not None and stop.is_set():
+                raise DeploymentError('interrupted')
+            executor.spin_once(timeout_sec=0.05)
+            if progress is not None and recorder.kept.frames != seen:
+                progress(recorder.kept.frames - seen)
+                seen = recorder.kept.frames
+            for name, proc in procs[:-1]:
+                if proc.poll() is not None:
+                    raise DeploymentError(
+                        f'agent {name} exited with status {proc.returncode} '
+                        f'(see {output_dir}/agent_{name.strip("/")}.log)'
+                    )
+            if time.monotonic() > deadline:
+                raise DeploymentError(f'the deployment did not finish in {timeout:.0f} s')
+        if world.returncode != 0:
+            raise DeploymentError(f'the world exited with status {world.returncode} (see {output_dir}/world.log)')
+        end = time.monotonic() + 2.0  # the last messages
+        while time.monotonic() < end and len(recorder.kept.episodes) < len(episodes):
+            executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)
+    finally:
+        for _, proc in procs:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for _, proc in procs:
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        executor.remove_node(recorder)
+        recorder.destroy_node()
+        bag.close()
+    reference = reference_run(target, episodes)
+    difference = first_difference(target, names, reference, recorder.kept)
+    return DeploymentResult(output_dir, recorder.kept.episodes, reference, difference, recorder.kept.frames)
+
+
+def fitness_line(episode: WorldEpisode | None, reference: Reference) -> str:
+    """One line per episode: the deployed fitness beside the evaluator's."""
+    ref = reference.e1 + reference.e2
+    if episode is None:
+        return f'episode {reference.episode}: no result from the world; evaluator {ref:.6f}'
+    got = episode.result.e1 + episode.result.e2
+    same = 'identical' if (episode.result.e1, episode.result.e2) == (reference.e1, reference.e2) else 'DIFFERENT'
+    return (
+        f'episode {reference.episode}: deployed {got:.6f}, evaluator {ref:.6f} ({same}; '
+        f'{episode.stale_frames} stale frames)'
+    )
+
+
+def fitness_arrays(result: DeploymentResult) -> tuple[np.ndarray, np.ndarray]:
+    """(deployed, evaluator) fitness per episode."""
+    got = np.array([e.result.e1 + e.result.e2 for e in result.episodes])
+    ref = np.array([r.e1 + r.e2 for r in result.reference])
+    return got, ref
