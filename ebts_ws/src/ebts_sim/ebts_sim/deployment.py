@@ -29,6 +29,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from ebts_ga.child_processes import start_child
@@ -125,9 +126,22 @@ class Recorder(Node):
                 (f'{name}/trace', AgentStep, ifc.COMMANDS),
                 (f'{name}/odom', Odometry, ifc.SENSORS),
             ]
+        self.subscriptions_expecting_publishers: list[Any] = []
         for topic, msg_type, qos in topics:
             bag.add_topic(topic, _type_name(msg_type), QosInfo.from_profile(qos))
-            self.create_subscription(msg_type, topic, self._keeper(topic, msg_type), qos, raw=True)
+            sub = self.create_subscription(msg_type, topic, self._keeper(topic, msg_type), qos, raw=True)
+            if topic != '/robot_description':
+                self.subscriptions_expecting_publishers.append(sub)
+        self.resume = self.create_client(Trigger, '/ebts_world/resume')
+        self.started = False
+
+    def start_when_heard(self) -> None:
+        """Resume the (paused) world once every topic's publisher is matched: nothing goes unrecorded."""
+        if self.started or not all(s.get_publisher_count() > 0 for s in self.subscriptions_expecting_publishers):
+            return
+        if self.resume.service_is_ready():
+            self.resume.call_async(Trigger.Request())
+            self.started = True
 
     def _frame(self, msg: Any) -> int:
         return round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / self.frame_seconds)
@@ -300,6 +314,8 @@ def deploy(
             f'rate:={rate}',
             '-p',
             'recorders:=1',
+            '-p',
+            'start_paused:=true',  # the recorder resumes it once it hears every topic
             *common,
         ]
         world = start_child(world_argv, output_dir / 'world.log')
@@ -310,6 +326,7 @@ def deploy(
             if stop is not None and stop.is_set():
                 raise DeploymentError('interrupted')
             executor.spin_once(timeout_sec=0.05)
+            recorder.start_when_heard()
             if progress is not None and recorder.kept.frames != seen:
                 progress(recorder.kept.frames - seen)
                 seen = recorder.kept.frames

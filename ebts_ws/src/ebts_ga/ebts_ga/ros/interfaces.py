@@ -45,7 +45,14 @@ SENSORS = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 SENSOR_DATA = qos_profile_sensor_data
-COMMANDS = SENSORS
+# Commands and traces are also kept for late joiners (transient local): a recorder
+# whose match with an agent completes just after the agent's first step still gets it.
+COMMANDS = QoSProfile(
+    depth=100,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 
 @dataclass(frozen=True)

@@ -64,6 +64,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'command_timeout': (2.0, 'lockstep: seconds to wait for a command before reusing the previous one'),
     'agent_wait': (30.0, 'lockstep: seconds to wait for every agent to connect before the first frame'),
     'markers': (True, 'publish /world/markers'),
+    'start_paused': (False, 'start paused (~/resume or ~/step to go on)'),
     'recorders': (0, 'lockstep: recorders (besides the agents) that must hear every topic before the first frame'),
 }
 
@@ -131,7 +132,7 @@ class World(Node):
         self.create_service(Trigger, '~/resume', self._resume)
         self.create_service(Trigger, '~/reset', self._reset)
         self.create_service(Step, '~/step', self._step_frames)
-        self.paused = False
+        self.paused = bool(v['start_paused'])
         self.steps_allowed = 0
         self.frames_done = 0  # over all episodes: sim time is frames_done x frame_seconds
         self.stale = 0

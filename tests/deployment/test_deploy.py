@@ -1,0 +1,177 @@
+"""deploy: world and agent processes over DDS reproduce the evaluator exactly, frame by frame."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from ebts_ga.core import BehaviorTable, TableRecord, save_table
+from ebts_ga.run_config import resolve_run_config
+from ebts_sim.deployment import Recorded, first_difference, reference_run, resolve_target
+from ebts_sim.local_evolution import evolve_locally
+from support.processes import wait_for
+
+
+@pytest.fixture(scope='module')
+def evolved_tables(tmp_path_factory):
+    """A table of each task evolved for a few generations: robots and fingers that move things."""
+    out = {}
+    for task, generations in (('collective', 12), ('hand', 8)):
+        config = resolve_run_config(task=task, agents=2, generations=generations, seed=3)
+        ga, usage = evolve_locally(config)
+        genome, fitness = ga.best()
+        path = tmp_path_factory.mktemp(task) / 'best_table.json'
+        out[task] = save_table(path, TableRecord(BehaviorTable(config.spec, genome), fitness, {'agents': 2}, usage))
+    return out
+
+
+def deploy(env, target, out, *args, timeout=300):
+    return subprocess.run(
+        ['ros2', 'run', 'ebts_sim', 'deploy', str(target), '--output-dir', str(out), '--no-progress', *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+@pytest.mark.parametrize(
+    'task,agents,episodes',
+    [('collective', 2, ['1', '4']), ('collective', 4, ['6']), ('hand', 2, ['0', '5']), ('hand', 4, ['3'])],
+)
+def test_lockstep_deployment_reproduces_the_evaluator(ros_env, tmp_path, evolved_tables, task, agents, episodes):
+    out = tmp_path / 'deployment'
+    args = ['--agents', str(agents)]
+    for e in episodes:
+        args += ['--episode', e]
+    result = deploy(ros_env, evolved_tables[task], out, *args)
+    assert result.returncode == 0, result.stdout + result.stderr[-3000:]
+    assert 'reproduces the evaluator exactly' in result.stdout
+    lines = [line for line in result.stdout.splitlines() if line.startswith('episode ')]
+    assert len(lines) == len(episodes) and all('(identical; 0 stale frames)' in line for line in lines)
+    # the bag, read by rosbags: every frame of every agent recorded
+    kind = 'robot' if task == 'collective' else 'finger'
+    with AnyReader([out]) as reader:
+        counts = Counter(c.topic for c, _, _ in reader.messages())
+        results = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == '/world/episode']
+    frames = 270 * len(episodes)
+    assert counts['/clock'] == frames
+    for i in range(1, agents + 1):
+        assert counts[f'/{kind}{i}/trace'] == frames and counts[f'/{kind}{i}/odom'] == frames
+    assert [r.stale_frames for r in results] == [0] * len(episodes)
+    reference = reference_run(resolve_target(evolved_tables[task], agents), [int(e) for e in episodes])
+    assert [(r.result.e1, r.result.e2) for r in results] == [(ref.e1, ref.e2) for ref in reference]
+
+
+def test_the_check_names_the_first_frame_agent_and_bit_that_differ(evolved_tables):
+    target = resolve_target(evolved_tables['collective'], 2)
+    reference = reference_run(target, [2])
+    from nav_msgs.msg import Odometry
+
+    from ebts_ga.ros.convert import yaw_quaternion
+    from ebts_msgs.msg import AgentStep, WorldEpisode
+
+    kept = Recorded()
+    s = target.params.metres_per_px
+    for f, sensed in enumerate(reference[0].frames, start=1):
+        for j, name in enumerate(['/robot1', '/robot2']):
+            kept.traces[(name, f)] = AgentStep(sensor_bits=[int(b) for b in sensed.bits[j]])
+            odom = Odometry()
+            (x, y), yaw = sensed.state['robots'][j], float(sensed.state['heading'][j])
+            odom.pose.pose.position.x, odom.pose.pose.position.y = x * s, y * s
+            q = odom.pose.pose.orientation
+            q.x, q.y, q.z, q.w = yaw_quaternion(yaw)
+            kept.poses[(name, f)] = odom
+        obj = Odometry()
+        obj.pose.pose.position.x, obj.pose.pose.position.y = (v * s for v in sensed.state['object'])
+        kept.poses[('object', f)] = obj
+    episode = WorldEpisode()
+    episode.result.e1, episode.result.e2 = reference[0].e1, reference[0].e2
+    kept.episodes.append(episode)
+    names = ['/robot1', '/robot2']
+    assert first_difference(target, names, reference, kept) is None
+    flipped = list(kept.traces[('/robot2', 40)].sensor_bits)
+    flipped[3] ^= 1
+    kept.traces[('/robot2', 40)].sensor_bits = flipped
+    assert first_difference(target, names, reference, kept) == (
+        f"episode 2 frame 40: /robot2 sensor bit photo_left is {flipped[3]}, the evaluator's is {1 - flipped[3]}"
+    )
+
+
+def test_bad_input_gives_one_line(ros_env, tmp_path, evolved_tables):
+    for args, message in [
+        ([str(tmp_path / 'missing.json')], 'cannot read'),
+        ([str(evolved_tables['hand']), '--episode', '9'], 'episode must be 0..7'),
+        ([str(evolved_tables['collective']), '--agents', '9'], 'agents must be 1..8'),
+    ]:
+        result = subprocess.run(
+            ['ros2', 'run', 'ebts_sim', 'deploy', *args, '--output-dir', str(tmp_path / 'o')],
+            env=ros_env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert result.returncode == 2 and 'Traceback' not in result.stderr
+        errors = [line for line in result.stderr.splitlines() if line.startswith('deploy: error:')]
+        assert len(errors) == 1 and message in errors[0], result.stderr
+
+
+def children_of(pid: int) -> list[int]:
+    found = []
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                status = (entry / 'status').read_text()
+            except OSError:
+                continue
+            ppid = next(int(line.split()[1]) for line in status.splitlines() if line.startswith('PPid:'))
+            if ppid == pid:
+                found.append(int(entry.name))
+    return found
+
+
+def test_kill_9_of_deploy_leaves_no_process(ros_env, tmp_path, evolved_tables):
+    out = tmp_path / 'killed'
+    exe = (
+        Path(
+            subprocess.run(
+                ['ros2', 'pkg', 'prefix', 'ebts_sim'], env=ros_env, capture_output=True, text=True
+            ).stdout.strip()
+        )
+        / 'lib'
+        / 'ebts_sim'
+        / 'deploy'
+    )
+    proc = subprocess.Popen(
+        [str(exe), str(evolved_tables['collective']), '--output-dir', str(out), '--no-progress'],
+        env=ros_env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        children = wait_for(
+            lambda: len(children_of(proc.pid)) >= 3 and children_of(proc.pid),
+            60,
+            what='the world and both agents to start',
+        )
+        time.sleep(1.0)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+
+        def gone():
+            return all(
+                not Path(f'/proc/{c}').exists() or 'State:\tZ' in Path(f'/proc/{c}/status').read_text()
+                for c in children
+            )
+
+        wait_for(gone, 5, what='the children to die with deploy')
+    finally:
+        if proc.poll() is None:
+            proc.kill()
