@@ -26,7 +26,7 @@ from ebts_ga.cli import fail, positive_int
 from ebts_ga.core import TableFileError
 from ebts_ga.ros.node_main import init_without_signal_handlers
 
-from .deployment import DeploymentError, deploy, fitness_line, resolve_target
+from .deployment import DeploymentError, best_episode, deploy, episode_gifs, fitness_line, resolve_target
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,11 +37,14 @@ def build_parser() -> argparse.ArgumentParser:
         'world, record it, and check it against the evaluator.',
     )
     parser.add_argument('target', help='a table JSON file or a run directory')
-    parser.add_argument('--episode', type=int, action='append', help='episode to run (repeatable; default all)')
+    parser.add_argument(
+        '--episode', action='append', help="episode to run (repeatable; default all; 'best' = the table's best episode)"
+    )
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--rate', type=float, default=10.0, help='frames per second in realtime mode')
     parser.add_argument('--agents', type=positive_int, help='robots or fingertips (default: the run\'s, or 2)')
     parser.add_argument('--output-dir', help='where the bag and the logs go')
+    parser.add_argument('--gif', action='store_true', help='also draw each episode as <output-dir>/episode<E>.gif')
     parser.add_argument('--no-progress', action='store_true')
     return parser
 
@@ -54,7 +57,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (DeploymentError, TableFileError, ValueError) as exc:
         return fail('deploy', exc, 2)
     episodes_total = target.params.episodes  # type: ignore[attr-defined]
-    episodes = args.episode or list(range(episodes_total))
+    try:
+        episodes = [best_episode(target) if e == 'best' else int(e) for e in args.episode or range(episodes_total)]
+    except ValueError:
+        return fail('deploy', f"--episode takes an integer or 'best', got {args.episode}", 2)
     bad = [e for e in episodes if not 0 <= e < episodes_total]
     if bad:
         return fail('deploy', f'episode must be 0..{episodes_total - 1}, got {bad[0]}', 2)
@@ -86,6 +92,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     deployed = sum(e.result.e1 + e.result.e2 for e in result.episodes)
     evaluated = sum(r.e1 + r.e2 for r in result.reference)
     print(f'fitness: deployed {deployed:.6f}, evaluator {evaluated:.6f}; bag: {result.bag_dir.resolve()}')
+    if args.gif and result.difference is None:
+        for path in episode_gifs(target, result):
+            print(f'picture: {path.resolve()}')
     if result.difference is None:
         print('the deployment reproduces the evaluator exactly (sensor bits, poses, E1, E2 at every frame)')
         return 0

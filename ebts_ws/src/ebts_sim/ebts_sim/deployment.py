@@ -381,3 +381,31 @@ def fitness_arrays(result: DeploymentResult) -> tuple[np.ndarray, np.ndarray]:
     got = np.array([e.result.e1 + e.result.e2 for e in result.episodes])
     ref = np.array([r.e1 + r.e2 for r in result.reference])
     return got, ref
+
+
+def best_episode(target: Target) -> int:
+    """The episode in which the evaluator scores the table highest."""
+    from .evaluators import make_evaluator
+
+    evaluator = make_evaluator(target.task, target.agents, target.params.to_dict())
+    try:
+        episodes = evaluator.evaluate([target.record.table.genome]).evaluations[0].episodes
+    finally:
+        evaluator.close()
+    return max(episodes, key=lambda e: e.fitness).episode
+
+
+def episode_gifs(target: Target, result: DeploymentResult) -> list[Path]:
+    """An animated GIF of each deployed episode (drawn from the poses the check found identical)."""
+    from .batch_evaluator import EpisodeTrace
+    from .evaluators import make_evaluator
+    from .render import render_gif
+
+    evaluator = make_evaluator(target.task, target.agents, target.params.to_dict())
+    draw, view = evaluator.picture()
+    evaluator.close()
+    paths = []
+    for ref in result.reference:
+        trace = EpisodeTrace(0, ref.episode, [f.state for f in ref.frames])
+        paths.append(render_gif(trace, draw, view, result.bag_dir / f'episode{ref.episode}.gif'))
+    return paths
