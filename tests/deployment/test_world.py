@@ -1,0 +1,175 @@
+"""The live world node: parameters, pause/step/resume, realtime mode."""
+
+from __future__ import annotations
+
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
+from ebts_ga.ros import interfaces as ifc
+from ebts_msgs.msg import WorldEpisode
+from ebts_msgs.srv import Step
+from support.processes import wait_for
+
+
+@pytest.mark.parametrize(
+    'params,message',
+    [
+        (['-p', 'mode:=sometimes'], 'mode must be lockstep or realtime'),
+        (['-p', 'agents:=9'], 'agents must be 1..8, got 9'),
+        (['-p', "episodes:='1,x'"], 'episodes must be comma-separated integers'),
+        (['-p', 'episode:=8'], 'episode must be 0..7'),
+        (['-p', 'task:=hand', '-p', 'agents:=5'], 'agents must be 1..4'),
+        (['-p', "task_params:='{\"warp\": 1}'"], 'unknown CollectiveParams parameters: warp'),
+    ],
+)
+def test_bad_world_parameters_give_one_line(ros_env, params, message):
+    result = subprocess.run(
+        ['ros2', 'run', 'ebts_sim', 'world', '--ros-args', *params],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2 and 'Traceback' not in result.stderr
+    errors = [line for line in result.stderr.splitlines() if line.startswith('world: error:')]
+    assert len(errors) == 1 and message in errors[0], result.stderr
+
+
+class WorldClient:
+    """Hears /clock and /world/episode, and calls the world's services."""
+
+    def __init__(self, domain_id: int):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node('ebts_test_world_client', context=self.context)
+        self.clocks: list[Clock] = []
+        self.episodes: list[WorldEpisode] = []
+        self.heard_at: list[float] = []
+        self.node.create_subscription(Clock, '/clock', self._clock, ifc.SENSORS)
+        self.node.create_subscription(WorldEpisode, '/world/episode', self.episodes.append, ifc.LATCHED)
+        self.clients = {name: self.node.create_client(Trigger, f'/ebts_world/{name}') for name in ('pause', 'resume')}
+        self.step = self.node.create_client(Step, '/ebts_world/step')
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._running = True
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while self._running and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def _clock(self, msg: Clock) -> None:
+        self.clocks.append(msg)
+        self.heard_at.append(time.monotonic())
+
+    def call(self, client, request):
+        wait_for(client.service_is_ready, 30, what='the world service')
+        future = client.call_async(request)
+        wait_for(future.done, 10, what='the service answer')
+        return future.result()
+
+    def close(self) -> None:
+        self._running = False
+        self.thread.join(timeout=5)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def test_a_paused_world_steps_on_request_and_resumes(procs, ros_env, tmp_path):
+    table = save_table(tmp_path / 't.json', TableRecord(BehaviorTable(COLLECTIVE, np.ones(128, np.uint8)), None, {}))
+    procs.start(
+        ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', '__ns:=/robot1', '-p', f'table:={table}'], 'agent'
+    )
+    client = WorldClient(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        world = procs.start(
+            [
+                'ros2',
+                'run',
+                'ebts_sim',
+                'world',
+                '--ros-args',
+                '-p',
+                'agents:=1',
+                '-p',
+                'start_paused:=true',
+                '-p',
+                'markers:=false',
+            ],
+            'world',
+        )
+        refused = client.call(client.step, Step.Request(frames=0))
+        assert not refused.success and 'frames must be >= 1' in refused.message
+        assert client.call(client.step, Step.Request(frames=5)).success
+        wait_for(lambda: len(client.clocks) >= 5, 30, what='5 frames')
+        time.sleep(1.0)
+        assert len(client.clocks) == 5 and client.episodes == []  # then it waits again
+        assert [c.clock.nanosec for c in client.clocks] == [100_000_000 * k for k in range(1, 6)]
+        assert client.call(client.clients['resume'], Trigger.Request()).success
+        wait_for(lambda: world.poll() is not None, 60, what='the world to finish its episode')
+        assert world.returncode == 0 and len(client.clocks) == 270
+        wait_for(lambda: client.episodes, 10, what='the episode result')
+        assert client.episodes[0].stale_frames == 0 and client.episodes[0].frames == 270
+    finally:
+        client.close()
+
+
+def test_a_realtime_world_runs_at_its_rate_with_the_latest_commands(procs, ros_env, tmp_path):
+    table = save_table(tmp_path / 't.json', TableRecord(BehaviorTable(COLLECTIVE, np.ones(128, np.uint8)), None, {}))
+    procs.start(
+        [
+            'ros2',
+            'run',
+            'ebts_ga',
+            'agent',
+            '--ros-args',
+            '-r',
+            '__ns:=/robot1',
+            '-p',
+            f'table:={table}',
+            '-p',
+            'sensor_qos:=sensor_data',
+        ],
+        'agent',
+    )
+    client = WorldClient(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        world = procs.start(
+            [
+                'ros2',
+                'run',
+                'ebts_sim',
+                'world',
+                '--ros-args',
+                '-p',
+                'agents:=1',
+                '-p',
+                'mode:=realtime',
+                '-p',
+                'rate:=40.0',
+                '-p',
+                'frames:=100',
+            ],
+            'world',
+        )
+        wait_for(lambda: world.poll() is not None, 60, what='100 realtime frames')
+        assert world.returncode == 0 and '100 frames, 0 episodes' in procs.output(world)
+        heard = [c.clock.sec + c.clock.nanosec * 1e-9 for c in client.clocks]
+        assert len(heard) >= 50  # it waits for nobody: the first ones may be missed
+        assert heard == sorted(heard) and heard[-1] == pytest.approx(10.0)  # sim time: frame 100 at 10 s
+        first, last = client.heard_at[0], client.heard_at[-1]
+        assert (len(heard) - 1) / (last - first) < 60.0  # paced by the rate, not as fast as it can
+    finally:
+        client.close()
