@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import threading
 import time
@@ -160,16 +161,17 @@ def test_a_realtime_world_runs_at_its_rate_with_the_latest_commands(procs, ros_e
                 '-p',
                 'rate:=40.0',
                 '-p',
-                'frames:=100',
+                'frames:=0',
             ],
             'world',
-        )
-        wait_for(lambda: world.poll() is not None, 60, what='100 realtime frames')
-        assert world.returncode == 0 and '100 frames, 0 episodes' in procs.output(world)
+        )  # until stopped
+        wait_for(lambda: len(client.clocks) >= 60, 60, what='60 realtime frames')
+        world.send_signal(signal.SIGINT)
+        world.wait(20)
+        assert world.returncode == 0 and 'frames, 0 episodes' in procs.output(world)
         heard = [c.clock.sec + c.clock.nanosec * 1e-9 for c in client.clocks]
-        assert len(heard) >= 50  # it waits for nobody: the first ones may be missed
-        assert heard == sorted(heard) and heard[-1] == pytest.approx(10.0)  # sim time: frame 100 at 10 s
-        first, last = client.heard_at[0], client.heard_at[-1]
-        assert (len(heard) - 1) / (last - first) < 60.0  # paced by the rate, not as fast as it can
+        assert heard == sorted(heard) and heard[1] - heard[0] == pytest.approx(0.1)  # sim time: 0.1 s a frame
+        first, last = client.heard_at[0], client.heard_at[59]
+        assert 59 / (last - first) < 60.0  # paced by the rate (40 Hz), not as fast as it can
     finally:
         client.close()
