@@ -20,6 +20,7 @@ from ebts_ga.ros import interfaces as ifc
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
 from support.processes import wait_for
+from support.sockets import bound_sockets
 
 
 @pytest.mark.parametrize(
@@ -118,6 +119,8 @@ def test_a_paused_world_steps_on_request_and_resumes(procs, ros_env, tmp_path):
         time.sleep(1.0)
         assert len(client.clocks) == 5 and client.episodes == []  # then it waits again
         assert [c.clock.nanosec for c in client.clocks] == [100_000_000 * k for k in range(1, 6)]
+        sockets = bound_sockets(world.pid)
+        assert sockets and all(sock.is_loopback for sock in sockets), sockets  # loopback only
         assert client.call(client.clients['resume'], Trigger.Request()).success
         wait_for(lambda: world.poll() is not None, 60, what='the world to finish its episode')
         assert world.returncode == 0 and len(client.clocks) == 270

@@ -82,16 +82,31 @@ def world_markers(task: str, params: Any, state: dict[str, Any], bits: np.ndarra
                 lit = _colour(RED if bits[i][j] else GREY)
                 rays.colors += [lit, lit]
         out.markers.append(rays)
+        cones = _marker(stamp, 'photo', 0, Marker.LINE_LIST, YELLOW)
+        cones.scale.x = 0.006
+        reach = params.photo_range
+        for i, ((x, y), heading) in enumerate(zip(state['robots'], state['heading'], strict=True)):
+            for j, axis in enumerate(params.photo_axes_deg):
+                lit = _colour(YELLOW if bits[i][3 + j] else GREY, 0.8)
+                for edge in (-params.photo_half_width_deg, params.photo_half_width_deg):
+                    a = float(heading) + math.radians(axis + edge)
+                    cones.points += [
+                        _point(x * s, y * s),
+                        _point((x + reach * math.cos(a)) * s, (y + reach * math.sin(a)) * s),
+                    ]
+                    cones.colors += [lit, lit]
+        out.markers.append(cones)
     elif isinstance(params, HandParams):
         for i, (base, elbow, tip) in enumerate(zip(state['bases'], state['elbows'], state['tips'], strict=True)):
             finger = _marker(stamp, 'fingers', i, Marker.LINE_STRIP, BLUE)
             finger.scale.x = 0.08
             finger.points = [_point(*(np.asarray(p) * s)) for p in (base, elbow, tip)]
             out.markers.append(finger)
-            grade = int(np.max(state['grades'][i]))
-            out.markers.append(
-                _disk(
-                    stamp, 'tips', i, np.asarray(tip) * s, params.fingertip_radius * s, GRADE_COLOURS[grade], 1.0, 0.1
-                )
-            )
+            r = params.fingertip_radius
+            out.markers.append(_disk(stamp, 'tips', i, np.asarray(tip) * s, r * s, BLUE, 1.0, 0.1))
+            for j, angle in enumerate(params.element_angles_deg):  # the three tactile elements, lit by grade
+                a = float(state['distal'][i]) + math.radians(angle)
+                xy = ((tip[0] + r * math.cos(a)) * s, (tip[1] + r * math.sin(a)) * s)
+                colour = GRADE_COLOURS[int(state['grades'][i][j])]
+                out.markers.append(_disk(stamp, 'tactile', 3 * i + j, xy, 0.3 * r * s, colour, 1.0, 0.12))
     return out

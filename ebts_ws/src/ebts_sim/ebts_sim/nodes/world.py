@@ -135,7 +135,7 @@ class World(Node):
         self.paused = bool(v['start_paused'])
         self.steps_allowed = 0
         self.frames_done = 0  # over all episodes: sim time is frames_done x frame_seconds
-        self.first_frame_at: float | None = None   # wall time of the first frame (for the frame rate)
+        self.first_frame_at: float | None = None  # wall time of the first frame (for the frame rate)
         self.stale = 0
         self.inexact = 0
         self.episode_stale = 0
@@ -355,8 +355,9 @@ def _run(stop: threading.Event) -> int:
         (run_lockstep if node.mode == 'lockstep' else run_realtime)(node, executor, stop)
         fitness = sum(r.result.e1 + r.result.e2 for r in node.results)
         seconds = time.monotonic() - (node.first_frame_at or time.monotonic())
-        node.get_logger().info(f'{node.frames_done} frames in {seconds:.3f} s '
-                               f'({node.frames_done / max(seconds, 1e-9):.1f} frames/s)')
+        node.get_logger().info(
+            f'{node.frames_done} frames in {seconds:.3f} s ({node.frames_done / max(seconds, 1e-9):.1f} frames/s)'
+        )
         node.get_logger().info(
             f'{node.frames_done} frames, {len(node.results)} episodes, fitness {fitness:.6f}, '
             f'{node.stale} stale frames, {node.inexact} inexact commands'
