@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import signal
 import subprocess
-import threading
 import time
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
@@ -19,6 +15,7 @@ from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
 from ebts_ga.ros import interfaces as ifc
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
+from support.probe_node import ProbeNode
 from support.processes import wait_for
 from support.sockets import bound_sockets
 
@@ -47,46 +44,30 @@ def test_bad_world_parameters_give_one_line(ros_env, params, message):
     assert len(errors) == 1 and message in errors[0], result.stderr
 
 
-class WorldClient:
+class WorldClient(ProbeNode):
     """Hears /clock and /world/episode, and calls the world's services."""
 
     def __init__(self, domain_id: int):
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node('ebts_test_world_client', context=self.context)
-        self.clocks: list[Clock] = []
-        self.episodes: list[WorldEpisode] = []
-        self.heard_at: list[float] = []
-        self.node.create_subscription(Clock, '/clock', self._clock, ifc.SENSORS)
-        self.node.create_subscription(WorldEpisode, '/world/episode', self.episodes.append, ifc.LATCHED)
+        super().__init__(domain_id, 'ebts_test_world_client')
+        self.node.create_subscription(Clock, '/clock', self.keeper('clock'), ifc.SENSORS)
+        self.node.create_subscription(WorldEpisode, '/world/episode', self.keeper('episode'), ifc.LATCHED)
         self.clients = {name: self.node.create_client(Trigger, f'/ebts_world/{name}') for name in ('pause', 'resume')}
         self.step = self.node.create_client(Step, '/ebts_world/step')
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._running = True
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
+        self.start()
 
-    def _spin(self) -> None:
-        while self._running and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.02)
+    @property
+    def clocks(self) -> list[Clock]:
+        return self.messages('clock')
 
-    def _clock(self, msg: Clock) -> None:
-        self.clocks.append(msg)
-        self.heard_at.append(time.monotonic())
+    @property
+    def episodes(self) -> list[WorldEpisode]:
+        return self.messages('episode')
 
     def call(self, client, request):
         wait_for(client.service_is_ready, 30, what='the world service')
         future = client.call_async(request)
         wait_for(future.done, 10, what='the service answer')
         return future.result()
-
-    def close(self) -> None:
-        self._running = False
-        self.thread.join(timeout=5)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 def test_a_paused_world_steps_on_request_and_resumes(procs, ros_env, tmp_path):
@@ -174,7 +155,7 @@ def test_a_realtime_world_runs_at_its_rate_with_the_latest_commands(procs, ros_e
         assert world.returncode == 0 and 'frames, 0 episodes' in procs.output(world)
         heard = [c.clock.sec + c.clock.nanosec * 1e-9 for c in client.clocks]
         assert heard == sorted(heard) and heard[1] - heard[0] == pytest.approx(0.1)  # sim time: 0.1 s a frame
-        first, last = client.heard_at[0], client.heard_at[59]
+        first, last = client.arrivals('clock')[0], client.arrivals('clock')[59]
         assert 59 / (last - first) < 60.0  # paced by the rate (40 Hz), not as fast as it can
     finally:
         client.close()
