@@ -70,29 +70,24 @@ class WorldClient(ProbeNode):
         return future.result()
 
 
-def test_a_paused_world_steps_on_request_and_resumes(procs, ros_env, tmp_path):
+def start_agent(procs, tmp_path, **params):
+    """One robot agent (/robot1) with a table that drives both wheels fast."""
     table = save_table(tmp_path / 't.json', TableRecord(BehaviorTable(COLLECTIVE, np.ones(128, np.uint8)), None, {}))
-    procs.start(
-        ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', '__ns:=/robot1', '-p', f'table:={table}'], 'agent'
-    )
+    args = ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', '__ns:=/robot1', '-p', f'table:={table}']
+    return procs.start(args + [a for k, v in params.items() for a in ('-p', f'{k}:={v}')], 'agent')
+
+
+def start_world(procs, **params):
+    """A one-robot collective world."""
+    args = ['ros2', 'run', 'ebts_sim', 'world', '--ros-args', '-p', 'agents:=1']
+    return procs.start(args + [a for k, v in params.items() for a in ('-p', f'{k}:={v}')], 'world')
+
+
+def test_a_paused_world_steps_on_request_and_resumes(procs, ros_env, tmp_path):
+    start_agent(procs, tmp_path)
     client = WorldClient(int(ros_env['ROS_DOMAIN_ID']))
     try:
-        world = procs.start(
-            [
-                'ros2',
-                'run',
-                'ebts_sim',
-                'world',
-                '--ros-args',
-                '-p',
-                'agents:=1',
-                '-p',
-                'start_paused:=true',
-                '-p',
-                'markers:=false',
-            ],
-            'world',
-        )
+        world = start_world(procs, start_paused='true', markers='false')
         refused = client.call(client.step, Step.Request(frames=0))
         assert not refused.success and 'frames must be >= 1' in refused.message
         assert client.call(client.step, Step.Request(frames=5)).success
@@ -112,43 +107,10 @@ def test_a_paused_world_steps_on_request_and_resumes(procs, ros_env, tmp_path):
 
 
 def test_a_realtime_world_runs_at_its_rate_with_the_latest_commands(procs, ros_env, tmp_path):
-    table = save_table(tmp_path / 't.json', TableRecord(BehaviorTable(COLLECTIVE, np.ones(128, np.uint8)), None, {}))
-    procs.start(
-        [
-            'ros2',
-            'run',
-            'ebts_ga',
-            'agent',
-            '--ros-args',
-            '-r',
-            '__ns:=/robot1',
-            '-p',
-            f'table:={table}',
-            '-p',
-            'sensor_qos:=sensor_data',
-        ],
-        'agent',
-    )
+    start_agent(procs, tmp_path, sensor_qos='sensor_data')
     client = WorldClient(int(ros_env['ROS_DOMAIN_ID']))
     try:
-        world = procs.start(
-            [
-                'ros2',
-                'run',
-                'ebts_sim',
-                'world',
-                '--ros-args',
-                '-p',
-                'agents:=1',
-                '-p',
-                'mode:=realtime',
-                '-p',
-                'rate:=40.0',
-                '-p',
-                'frames:=0',
-            ],
-            'world',
-        )  # until stopped
+        world = start_world(procs, mode='realtime', rate='40.0', frames='0')  # until stopped
         wait_for(lambda: len(client.clocks) >= 60, 60, what='60 realtime frames')
         world.send_signal(signal.SIGINT)
         world.wait(20)
