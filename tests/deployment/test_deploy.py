@@ -16,7 +16,7 @@ from ebts_ga.core import BehaviorTable, TableRecord, save_table
 from ebts_ga.run_config import resolve_run_config
 from ebts_sim.deployment import Recorded, first_difference, reference_run, resolve_target
 from ebts_sim.local_evolution import evolve_locally
-from support.processes import wait_for
+from support.processes import children_of, gone, wait_for
 
 
 @pytest.fixture(scope='module')
@@ -123,20 +123,6 @@ def test_bad_input_gives_one_line(ros_env, tmp_path, evolved_tables):
         assert len(errors) == 1 and message in errors[0], result.stderr
 
 
-def children_of(pid: int) -> list[int]:
-    found = []
-    for entry in Path('/proc').iterdir():
-        if entry.name.isdigit():
-            try:
-                status = (entry / 'status').read_text()
-            except OSError:
-                continue
-            ppid = next(int(line.split()[1]) for line in status.splitlines() if line.startswith('PPid:'))
-            if ppid == pid:
-                found.append(int(entry.name))
-    return found
-
-
 def test_kill_9_of_deploy_leaves_no_process(ros_env, tmp_path, evolved_tables):
     out = tmp_path / 'killed'
     exe = (
@@ -164,14 +150,7 @@ def test_kill_9_of_deploy_leaves_no_process(ros_env, tmp_path, evolved_tables):
         time.sleep(1.0)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(10)
-
-        def gone():
-            return all(
-                not Path(f'/proc/{c}').exists() or 'State:\tZ' in Path(f'/proc/{c}/status').read_text()
-                for c in children
-            )
-
-        wait_for(gone, 5, what='the children to die with deploy')
+        wait_for(lambda: gone(children), 5, what='the children to die with deploy')
     finally:
         if proc.poll() is None:
             proc.kill()

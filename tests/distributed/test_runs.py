@@ -14,7 +14,7 @@ from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
 
 from ebts_ga.core import COLLECTIVE, load_table
-from support.processes import wait_for
+from support.processes import children_of, gone, wait_for
 from support.runs import (
     checkpoint_generation,
     history,
@@ -253,3 +253,21 @@ def test_every_node_exits_cleanly_on_signals(procs, tmp_path, signum):
         assert 'Traceback' not in procs.output(proc)
     local_log = (run_dir / 'workers' / 'worker0.log').read_text()
     assert 'Traceback' not in local_log
+
+
+def test_kill9_of_a_coordinator_takes_its_local_workers_along_and_resume_starts_new_ones(procs, tmp_path, reference):
+    first, run_dir = start_coordinator(
+        procs, 'first', generations=6, workers=2, seed=4, output_dir=tmp_path, run_id='orphans'
+    )
+    wait_for(lambda: checkpoint_generation(run_dir) >= 1, 120, what='generation 1')
+    workers = children_of(first.pid)
+    assert len(workers) == 2
+    os.kill(first.pid, signal.SIGKILL)
+    first.wait(10)
+    wait_for(lambda: gone(workers), 5, what='the local workers to die with their coordinator')
+    second, _ = start_coordinator(procs, 'second', workers=2, resume=run_dir)
+    wait_done(procs, second, timeout=180)
+    assert history(run_dir) == reference(4)
+    events = read_bag(run_dir)['/ebts/worker_events']
+    spawned = [e.worker_id for e in events if e.event == 5]  # SPAWNED, two per coordinator session
+    assert len(spawned) == 4 and len(set(spawned)) == 4  # a resumed run's workers have new ids

@@ -65,3 +65,31 @@ def wait_for(predicate, timeout: float, interval: float = 0.1, what: str = 'cond
             return value
         time.sleep(interval)
     raise TimeoutError(f'timed out after {timeout:.0f} s waiting for {what}')
+
+
+def children_of(pid: int) -> list[int]:
+    """PIDs of the live processes whose parent is ``pid`` (read from /proc)."""
+    found = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            status = (entry / 'status').read_text()
+        except OSError:
+            continue
+        fields = dict(line.split(':\t', 1) for line in status.splitlines() if ':\t' in line)
+        if int(fields.get('PPid', '0')) == pid and not fields.get('State', '').startswith('Z'):
+            found.append(int(entry.name))
+    return found
+
+
+def gone(pids: list[int]) -> bool:
+    """Whether every one of these processes has ended (a zombie awaiting its reaper counts as ended)."""
+    for pid in pids:
+        try:
+            state = Path(f'/proc/{pid}/status').read_text()
+        except OSError:
+            continue
+        if 'State:\tZ' not in state:
+            return False
+    return True

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import secrets
 import signal
 import subprocess
 import time
@@ -36,7 +37,7 @@ def worker_executable() -> str:
 
 
 class LocalWorkers:
-    """Starts ``count`` workers and stops exactly those, by PID."""
+    """Starts ``count`` workers, which die with the coordinator however it ends, and stops exactly those, by PID."""
 
     def __init__(self, count: int, run_id: str, log_dir: Path, executable: str = ''):
         self.procs: list[tuple[str, subprocess.Popen[bytes]]] = []
@@ -44,8 +45,9 @@ class LocalWorkers:
             return
         exe = executable or worker_executable()
         log_dir.mkdir(parents=True, exist_ok=True)
+        session = secrets.token_hex(3)  # ids unique per coordinator session: a resumed run's workers are new ones
         for i in range(count):
-            worker_id = f'{run_id}-local{i}'
+            worker_id = f'{run_id}-{session}-local{i}'
             argv = [exe, '--ros-args', '-p', f'worker_id:={worker_id}', '-r', f'__node:=ebts_worker_local{i}']
             proc = start_child(argv, log_dir / f'worker{i}.log')  # dies with the coordinator, even on kill -9
             self.procs.append((worker_id, proc))
