@@ -74,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         for path in run(args):
             print(path)
-    except (TableFileError, ValueError) as exc:
+    except (TableFileError, ValueError, OSError) as exc:  # OSError: e.g. an output directory it cannot make
         return fail('render', exc, 1)
     return 0
 

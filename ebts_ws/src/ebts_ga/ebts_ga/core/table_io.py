@@ -168,6 +168,8 @@ def load_table(path: str | os.PathLike[str], expect: TableSpec | None = None) ->
         raise _fail(source, f'cannot read: {exc.strerror if isinstance(exc, OSError) else exc}') from None
     try:
         doc = json.loads(text)
+    except RecursionError:
+        raise _fail(source, 'not a table file: JSON nested too deeply') from None
     except json.JSONDecodeError as exc:
         what = (
             'empty file'

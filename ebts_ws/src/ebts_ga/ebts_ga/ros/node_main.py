@@ -13,6 +13,7 @@ import threading
 from collections.abc import Callable
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.signals import SignalHandlerOptions
 
 from ..cli import fail
@@ -54,7 +55,10 @@ def node_main(
     if wants_help(argv):
         print(usage)
         return 0
-    stop = init_without_signal_handlers(args=argv)
+    try:
+        stop = init_without_signal_handlers(args=argv)
+    except RCLError as exc:  # malformed --ros-args: rcl says which, with a source location we leave out
+        return fail(prog, str(exc).split(', at /')[0], 2)
     try:
         return run(stop)
     except errors as exc:
