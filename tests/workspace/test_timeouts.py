@@ -1,0 +1,67 @@
+"""A hung test fails alone: the session goes on and the processes it started are stopped."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from conftest import REPO
+
+CONFTEST = '''
+import importlib.util
+import sys
+
+sys.path.insert(0, {tests!r})
+_spec = importlib.util.spec_from_file_location('ebts_suite_conftest', {tests!r} + '/conftest.py')
+_suite = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_suite)
+ros_env, procs = _suite.ros_env, _suite.procs   # the suite's own fixtures
+'''
+
+HUNG = '''
+import time
+from pathlib import Path
+
+def test_hangs(procs, tmp_path):
+    sleeper = procs.start(['sleep', '1000'], 'sleeper')
+    Path({pidfile!r}).write_text(str(sleeper.pid))
+    time.sleep(100)
+
+def test_after_the_hung_one():
+    pass
+'''
+
+
+def test_a_timeout_fails_one_test_and_its_processes_are_stopped(tmp_path):
+    pidfile = tmp_path / 'sleeper.pid'
+    (tmp_path / 'conftest.py').write_text(CONFTEST.format(tests=str(REPO / 'tests')))
+    (tmp_path / 'test_hung.py').write_text(HUNG.format(pidfile=str(pidfile)))
+    result = subprocess.run(
+        [
+            sys.executable,
+            '-m',
+            'pytest',
+            '-c',
+            str(REPO / 'pytest.ini'),
+            '--rootdir',
+            str(tmp_path),
+            '--timeout',
+            '3',
+            '-q',
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert '1 failed, 1 passed' in result.stdout, result.stdout[-3000:] + result.stderr[-2000:]
+    pid = int(pidfile.read_text())
+    deadline = time.monotonic() + 5
+    while Path(f'/proc/{pid}').exists() and 'State:\tZ' not in Path(f'/proc/{pid}/status').read_text():
+        assert time.monotonic() < deadline, f'the hung test left process {pid} running'
+        time.sleep(0.1)
+    assert not Path(f'/proc/{pid}').exists() or os.waitpid(pid, os.WNOHANG) is not None
