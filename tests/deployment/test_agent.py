@@ -17,6 +17,7 @@ from ebts_ga.core.tasks.hand import finger_joint_velocities
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ebts_msgs.msg import Tactile
 from support.agent_probe import COLLECTIVE_INPUTS, FINGERTIP_INPUTS, AgentProbe, light_msg, range_msg
+from support.errors import one_error_line
 from support.processes import wait_for
 
 MAX_RANGE = CollectiveParams().ir_range * CollectiveParams().metres_per_px  # 0.6 m
@@ -179,9 +180,7 @@ def test_a_table_or_setting_that_does_not_fit_ends_the_agent_before_it_publishes
     try:
         result = subprocess.run(args, env=ros_env, capture_output=True, text=True, timeout=60)
         time.sleep(0.5)
-        assert result.returncode == 2 and 'Traceback' not in result.stderr
-        errors = [line for line in result.stderr.splitlines() if line.startswith('agent: error:')]
-        assert len(errors) == 1 and message in errors[0], result.stderr
+        assert result.returncode == 2 and message in one_error_line('agent', result)
         assert probe.messages('trace') == [] and probe.messages('command') == []
     finally:
         probe.close()

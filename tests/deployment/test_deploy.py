@@ -16,6 +16,7 @@ from ebts_ga.core import BehaviorTable, TableRecord, save_table
 from ebts_ga.run_config import resolve_run_config
 from ebts_sim.deployment import Recorded, first_difference, reference_run, resolve_target
 from ebts_sim.local_evolution import evolve_locally
+from support.errors import one_error_line
 from support.processes import children_of, gone, wait_for
 
 
@@ -118,9 +119,7 @@ def test_bad_input_gives_one_line(ros_env, tmp_path, evolved_tables):
             text=True,
             timeout=60,
         )
-        assert result.returncode == 2 and 'Traceback' not in result.stderr
-        errors = [line for line in result.stderr.splitlines() if line.startswith('deploy: error:')]
-        assert len(errors) == 1 and message in errors[0], result.stderr
+        assert result.returncode == 2 and message in one_error_line('deploy', result)
 
 
 def test_kill_9_of_deploy_leaves_no_process(ros_env, tmp_path, evolved_tables):

@@ -15,6 +15,7 @@ from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
 from ebts_ga.ros import interfaces as ifc
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
+from support.errors import one_error_line
 from support.probe_node import ProbeNode
 from support.processes import wait_for
 from support.sockets import bound_sockets
@@ -39,9 +40,7 @@ def test_bad_world_parameters_give_one_line(ros_env, params, message):
         text=True,
         timeout=60,
     )
-    assert result.returncode == 2 and 'Traceback' not in result.stderr
-    errors = [line for line in result.stderr.splitlines() if line.startswith('world: error:')]
-    assert len(errors) == 1 and message in errors[0], result.stderr
+    assert result.returncode == 2 and message in one_error_line('world', result)
 
 
 class WorldClient(ProbeNode):

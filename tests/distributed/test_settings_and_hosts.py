@@ -7,6 +7,7 @@ import subprocess
 
 import pytest
 
+from support.errors import one_error_line
 from support.runs import history, reference_history, ros_args, start_worker, wait_done
 
 
@@ -27,13 +28,6 @@ def coordinator(env: dict[str, str], *params: str, timeout: float = 60) -> subpr
         text=True,
         timeout=timeout,
     )
-
-
-def one_error_line(prog: str, result: subprocess.CompletedProcess[str]) -> str:
-    assert 'Traceback' not in result.stderr, result.stderr
-    errors = [line for line in result.stderr.splitlines() if line.startswith(f'{prog}: error:')]
-    assert len(errors) == 1, result.stderr
-    return errors[0]
 
 
 def test_the_simulator_package_is_really_gone(ros_env):

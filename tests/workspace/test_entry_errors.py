@@ -6,12 +6,7 @@ import subprocess
 
 import pytest
 
-
-def one_line(result: subprocess.CompletedProcess[str], prog: str) -> str:
-    assert 'Traceback' not in result.stderr, result.stderr
-    errors = [line for line in result.stderr.splitlines() if line.startswith(f'{prog}: error:')]
-    assert len(errors) == 1, result.stderr
-    return errors[0]
+from support.errors import one_error_line
 
 
 @pytest.mark.parametrize(
@@ -27,7 +22,7 @@ def test_malformed_ros_arguments(ros_env, package, executable):
         timeout=60,
     )
     assert result.returncode == 2
-    assert "Couldn't parse trailing -p flag" in one_line(result, executable)
+    assert "Couldn't parse trailing -p flag" in one_error_line(executable, result)
 
 
 def test_a_table_file_nested_too_deeply(tmp_path):
@@ -36,7 +31,7 @@ def test_a_table_file_nested_too_deeply(tmp_path):
     result = subprocess.run(
         ['ros2', 'run', 'ebts_ga', 'table', 'check', str(deep)], capture_output=True, text=True, timeout=60
     )
-    assert result.returncode == 1 and 'nested too deeply' in one_line(result, 'table')
+    assert result.returncode == 1 and 'nested too deeply' in one_error_line('table', result)
 
 
 @pytest.mark.parametrize(
@@ -50,4 +45,4 @@ def test_an_output_directory_that_cannot_be_made(args, prog):
     result = subprocess.run(
         ['ros2', 'run', *args, '--output-dir', '/proc/ebts-cannot-exist'], capture_output=True, text=True, timeout=120
     )
-    assert result.returncode == 1 and '/proc/ebts-cannot-exist' in one_line(result, prog)
+    assert result.returncode == 1 and '/proc/ebts-cannot-exist' in one_error_line(prog, result)

@@ -3,14 +3,33 @@
 from __future__ import annotations
 
 import ctypes
+import os
 import signal
 import subprocess
-from collections.abc import Callable, Sequence
+import time
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
 PR_SET_PDEATHSIG = 1
 _libc = ctypes.CDLL(None, use_errno=True)
+
+
+class ExecutableNotFoundError(RuntimeError):
+    """An EBTS executable is not installed here; the message names the package or the path."""
+
+
+def installed_executable(package: str, name: str) -> str:
+    """The path of an installed executable, found through the ament index as ``ros2 run`` finds it."""
+    try:
+        path = Path(get_package_prefix(package)) / 'lib' / package / name
+    except PackageNotFoundError:
+        raise ExecutableNotFoundError(f"the package '{package}' is not installed here") from None
+    if not os.access(path, os.X_OK):
+        raise ExecutableNotFoundError(f'no executable {name} at {path}')
+    return str(path)
 
 
 def die_with_parent() -> None:
@@ -35,3 +54,21 @@ def start_child(
     finally:
         if log is not None and not isinstance(out, int):
             out.close()
+
+
+def stop_children(procs: Iterable[subprocess.Popen[bytes]], timeout: float = 10.0) -> None:
+    """SIGINT every child still running, wait up to ``timeout`` for all, then SIGKILL the ones left."""
+    procs = list(procs)
+    for proc in procs:
+        if proc.poll() is None:
+            try:
+                os.kill(proc.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + timeout
+    for proc in procs:
+        try:
+            proc.wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()

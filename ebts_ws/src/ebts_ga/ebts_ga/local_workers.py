@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
-import os
 import secrets
-import signal
 import subprocess
-import time
 from pathlib import Path
 
-from ament_index_python.packages import PackageNotFoundError, get_package_prefix
-
-from .child_processes import start_child
+from .child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 
 
 class LocalWorkerError(RuntimeError):
@@ -25,15 +20,9 @@ def worker_executable() -> str:
     needs neither it nor PyBullet.
     """
     try:
-        path = Path(get_package_prefix('ebts_sim')) / 'lib' / 'ebts_sim' / 'worker'
-    except PackageNotFoundError:
-        raise LocalWorkerError(
-            "local workers need the package 'ebts_sim', which is not installed here "
-            '(use workers:=0 and start workers on another host)'
-        ) from None
-    if not os.access(path, os.X_OK):
-        raise LocalWorkerError(f'no executable worker at {path}')
-    return str(path)
+        return installed_executable('ebts_sim', 'worker')
+    except ExecutableNotFoundError as exc:
+        raise LocalWorkerError(f'local workers need {exc} (use workers:=0 and start workers on another host)') from None
 
 
 class LocalWorkers:
@@ -60,17 +49,5 @@ class LocalWorkers:
 
     def stop(self, timeout: float = 10.0) -> None:
         """SIGINT every worker, wait, then SIGKILL the ones still running."""
-        for _, proc in self.procs:
-            if proc.poll() is None:
-                try:
-                    os.kill(proc.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
-        deadline = time.monotonic() + timeout
-        for _, proc in self.procs:
-            try:
-                proc.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_children((proc for _, proc in self.procs), timeout)
         self.procs = []

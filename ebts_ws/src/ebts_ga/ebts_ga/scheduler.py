@@ -62,8 +62,6 @@ class Scheduler:
         max_batch: int = 64,
         first_request_id: int = 1,
     ):
-        if not (heartbeat_timeout > 0 and request_timeout > 0 and max_batch >= 1):
-            raise ValueError('heartbeat_timeout, request_timeout and max_batch must be positive')
         self.heartbeat_timeout = heartbeat_timeout
         self.request_timeout = request_timeout
         self.max_batch = max_batch

@@ -12,7 +12,6 @@ lockstep they are identical; the first difference is named.
 from __future__ import annotations
 
 import json
-import signal
 import subprocess
 import threading
 import time
@@ -21,8 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -32,13 +29,13 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from ebts_ga.child_processes import start_child
+from ebts_ga.child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
 from ebts_ga.core.tasks import CollectiveParams, TaskParams
 from ebts_ga.recording.bag_writer import BagWriter, QosInfo
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import yaw_quaternion
-from ebts_ga.ros.sensor_codec import CollectiveCodec, FingertipCodec
+from ebts_ga.ros.sensor_codec import Codec, agent_namespace, codec_for
 from ebts_ga.run_config import RunConfig
 from ebts_msgs.msg import AgentStep, WorldEpisode
 
@@ -83,9 +80,9 @@ def resolve_target(path: str | Path, agents: int | None = None) -> Target:
 def executable(package: str, name: str) -> str:
     """An installed executable, found as ``ros2 run`` finds it."""
     try:
-        return str(Path(get_package_prefix(package)) / 'lib' / package / name)
-    except PackageNotFoundError:
-        raise DeploymentError(f"package '{package}' is not installed") from None
+        return installed_executable(package, name)
+    except ExecutableNotFoundError as exc:
+        raise DeploymentError(str(exc)) from None
 
 
 def _type_name(msg_type: type) -> str:
@@ -105,9 +102,7 @@ class Recorded:
 class Recorder(Node):
     """Records every topic of a deployment to a bag and keeps what the check needs."""
 
-    def __init__(
-        self, bag: BagWriter, names: list[str], codecs: list[CollectiveCodec | FingertipCodec], frame_seconds: float
-    ):
+    def __init__(self, bag: BagWriter, names: list[str], codecs: list[Codec], frame_seconds: float):
         super().__init__('ebts_deploy_recorder')
         self.bag = bag
         self.frame_seconds = frame_seconds
@@ -268,13 +263,9 @@ def deploy(
     """Run the deployment to its end (the world's last frame) and check it."""
     task = target.task
     output_dir.mkdir(parents=True, exist_ok=True)
-    kind = 'robot' if task == 'collective' else 'finger'
-    names = [f'/{kind}{i + 1}' for i in range(target.agents)]
     params = target.params
-    codecs: list[CollectiveCodec | FingertipCodec] = [
-        CollectiveCodec(params, -1.0, 0.0) if isinstance(params, CollectiveParams) else FingertipCodec(params, i, [])  # type: ignore[arg-type]
-        for i in range(target.agents)
-    ]
+    names = [agent_namespace(params, i) for i in range(target.agents)]
+    codecs = [codec_for(params, i) for i in range(target.agents)]
     table_path = save_table(output_dir / 'table.json', target.record)
     bag = BagWriter(output_dir, 'deployment', custom_data={'ebts_deployment': task})
     recorder = Recorder(bag, names, codecs, float(params.frame_seconds))  # type: ignore[attr-defined]
@@ -346,15 +337,7 @@ def deploy(
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
     finally:
-        for _, proc in procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for _, proc in procs:
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_children(proc for _, proc in procs)
         executor.remove_node(recorder)
         recorder.destroy_node()
         bag.close()
@@ -374,13 +357,6 @@ def fitness_line(episode: WorldEpisode | None, reference: Reference) -> str:
         f'episode {reference.episode}: deployed {got:.6f}, evaluator {ref:.6f} ({same}; '
         f'{episode.stale_frames} stale frames)'
     )
-
-
-def fitness_arrays(result: DeploymentResult) -> tuple[np.ndarray, np.ndarray]:
-    """(deployed, evaluator) fitness per episode."""
-    got = np.array([e.result.e1 + e.result.e2 for e in result.episodes])
-    ref = np.array([r.e1 + r.e2 for r in result.reference])
-    return got, ref
 
 
 def best_episode(target: Target) -> int:

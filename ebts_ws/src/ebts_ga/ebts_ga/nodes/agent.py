@@ -37,12 +37,11 @@ from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 
 from ..core import BehaviorTable, TableFileError, TableSpec, get_task, load_table
 from ..core.tasks import Task
-from ..core.tasks.collective import CollectiveParams
-from ..core.tasks.hand import HandParams
 from ..ros import interfaces as ifc
+from ..ros.convert import bits_from_msg
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
-from ..ros.sensor_codec import CollectiveCodec, Decoded, FingertipCodec, UnusableReadingError
+from ..ros.sensor_codec import Codec, Decoded, UnusableReadingError, codec_for
 from ..run_config import SettingsError, parse_task_params
 
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -80,23 +79,17 @@ def _table_from_msg(msg: BehaviorTableMsg, spec: TableSpec) -> BehaviorTable:
             f'a table for task {msg.task!r} with sensors {list(msg.sensors)} does not fit '
             f'task {spec.task!r} with sensors {list(spec.sensors.names)}'
         )
-    return BehaviorTable(
-        spec,
-        np.frombuffer(bytes(msg.genome), dtype=np.uint8)
-        if isinstance(msg.genome, (bytes, bytearray))
-        else np.asarray(list(msg.genome)),
-    )
+    return BehaviorTable(spec, bits_from_msg(msg.genome))
 
 
 class Agent(LifecycleNode):
     """Applies a behavior table to one agent's sensor topics."""
 
-    def __init__(self, stop: threading.Event):
+    def __init__(self) -> None:
         super().__init__('ebts_agent')
-        self._stop = stop
         self.values = declare_and_read(self, PARAMETERS)
         self.table: BehaviorTable | None = None
-        self.codec: CollectiveCodec | FingertipCodec | None = None
+        self.codec: Codec | None = None
         self.task: Task | None = None
         self.readings: dict[str, Any] = {}  # newest reading per input (sync:=latest)
         self.received_at: dict[str, float] = {}
@@ -134,26 +127,23 @@ class Agent(LifecycleNode):
         for name in ('rate', 'sensor_timeout'):
             if not float(v[name]) > 0:
                 raise AgentError(f'{name} must be > 0, got {v[name]}')
-        record = None
-        if table_file:
-            record = load_table(table_file)
-            task_name = str(v['task']) or record.spec.task
+        if v['task']:
+            self.task = get_task(str(v['task']))
+            if table_file:  # one line naming the file and how it does not fit the task
+                self.table = load_table(table_file, expect=self.task.spec).table
+        elif table_file:
+            self.table = load_table(table_file).table
+            self.task = get_task(self.table.spec.task)
         else:
-            task_name = str(v['task'])
-            if not task_name:
-                raise AgentError('table_topic needs task (collective or hand)')
-        self.task = get_task(task_name)
-        if record is not None:
-            load_table(table_file, expect=self.task.spec)  # one line naming the file and the mismatch
-            self.table = record.table
+            raise AgentError('table_topic needs task (collective or hand)')
         params = self.task.params(parse_task_params(str(v['task_params'])))
-        if isinstance(params, CollectiveParams):
-            self.codec = CollectiveCodec(params, float(v['ir_max_range']), float(v['light_threshold']))
-        elif isinstance(params, HandParams):
-            names = [n.strip() for n in str(v['joint_names']).split(',') if n.strip()]
-            self.codec = FingertipCodec(params, int(v['finger']) - 1, names)
-        else:  # pragma: no cover - every task is one of the two
-            raise AgentError(f'no codec for task {task_name!r}')
+        self.codec = codec_for(
+            params,
+            int(v['finger']) - 1,
+            ir_max_range=float(v['ir_max_range']),
+            light_threshold=float(v['light_threshold']),
+            joint_names=[n.strip() for n in str(v['joint_names']).split(',') if n.strip()],
+        )
         self.pub_command = self.create_lifecycle_publisher(
             self.codec.COMMAND_TYPE, self.codec.COMMAND_TOPIC, ifc.COMMANDS
         )
@@ -253,15 +243,11 @@ class Agent(LifecycleNode):
             self.stopped = True
             stamp = self._now()
             self.pub_command.publish(self.codec.stop(stamp, self.frame_id))
-            self._trace(stamp, None, 0, np.zeros(self.codec_m(), dtype=np.uint8), stopped=True)
+            assert self.task is not None
+            self._trace(stamp, None, 0, np.zeros(self.task.spec.m, dtype=np.uint8), stopped=True)
             self.get_logger().warning(f'no complete sensor input for {timeout:g} s: commanded a stop')
 
     # -- outputs ---------------------------------------------------------------------------
-    def codec_m(self) -> int:
-        """Actuator bits of the table's spec."""
-        assert self.task is not None
-        return self.task.spec.m
-
     def _trace(self, stamp: Time, decoded: Decoded | None, row: int, actuators: np.ndarray, stopped: bool) -> None:
         assert self.task is not None
         spec = self.task.spec
@@ -286,7 +272,7 @@ class Agent(LifecycleNode):
 
 
 def _run(stop: threading.Event) -> int:
-    node = Agent(stop)
+    node = Agent()
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:

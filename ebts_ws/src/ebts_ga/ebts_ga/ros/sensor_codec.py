@@ -38,7 +38,8 @@ from std_msgs.msg import Float64MultiArray
 
 from ebts_msgs.msg import Tactile
 
-from ..core.tasks.collective import CollectiveParams, drive_command, ir_bit, light_bit
+from ..core.tasks import TaskParams
+from ..core.tasks.collective import CollectiveParams, drive_command, ir_bit, light_bit, wheel_speeds
 from ..core.tasks.hand import HandParams, finger_joint_velocities, tactile_bits, tactile_grades
 
 
@@ -72,7 +73,15 @@ class CollectiveCodec:
             **dict.fromkeys(self.IR_TOPICS, Range),
             **dict.fromkeys(self.LIGHT_TOPICS, Illuminance),
         }
-        self._levels: list[tuple[tuple[float, float], tuple[int, ...]]] | None = None
+        # the drive command of each of the 16 wheel-level pairs, and the wheel speeds [px/frame] it stands for
+        speeds = np.asarray(params.wheel_speeds, dtype=np.float64)
+        self._levels = []
+        for bits in itertools.product((0, 1), repeat=4):
+            left, right = wheel_speeds(np.array(bits), speeds)
+            self._levels.append((drive_command(np.array(bits), params), np.array([left, right])))
+        self._scale = np.array(
+            [max(abs(t[0]) for t, _ in self._levels) or 1.0, max(abs(t[1]) for t, _ in self._levels) or 1.0]
+        )
 
     def decode(self, readings: dict[str, Any]) -> Decoded:
         """Bits S1..S5 of a complete set of readings (UnusableReadingError if one is invalid)."""
@@ -120,20 +129,11 @@ class CollectiveCodec:
         want = np.array([msg.twist.linear.x, msg.twist.angular.z], dtype=np.float64)
         if not np.all(np.isfinite(want)):
             raise UnusableReadingError(f'{self.COMMAND_TOPIC}: not finite: {want.tolist()}')
-        if self._levels is None:
-            self._levels = [(drive_command(np.array(b), self.params), b) for b in _all_bits(4)]
-        for twist, bits in self._levels:
+        for twist, wheels in self._levels:
             if twist == (want[0], want[1]):
-                return self._wheels(bits), True
-        scale = np.array(
-            [max(abs(t[0]) for t, _ in self._levels) or 1.0, max(abs(t[1]) for t, _ in self._levels) or 1.0]
-        )
-        nearest = min(self._levels, key=lambda tb: float(np.abs((np.array(tb[0]) - want) / scale).sum()))
-        return self._wheels(nearest[1]), False
-
-    def _wheels(self, bits: tuple[int, ...]) -> np.ndarray:
-        speeds = np.asarray(self.params.wheel_speeds, dtype=np.float64)
-        return np.array([speeds[bits[0] * 2 + bits[1]], speeds[bits[2] * 2 + bits[3]]])
+                return wheels.copy(), True
+        nearest = min(self._levels, key=lambda tw: float(np.abs((np.array(tw[0]) - want) / self._scale).sum()))
+        return nearest[1].copy(), False
 
     def command(self, actuator_bits: np.ndarray, decoded: Decoded | None, stamp: Time, frame_id: str) -> TwistStamped:
         """The drive command of the wheel levels (all zero bits = stop)."""
@@ -220,5 +220,25 @@ class FingertipCodec:
         return self.command(np.zeros(4, dtype=np.uint8), None, stamp, frame_id)
 
 
-def _all_bits(width: int) -> list[tuple[int, ...]]:
-    return list(itertools.product((0, 1), repeat=width))
+Codec = CollectiveCodec | FingertipCodec
+
+
+def codec_for(
+    params: TaskParams,
+    index: int,
+    *,
+    ir_max_range: float = -1.0,
+    light_threshold: float = 0.0,
+    joint_names: list[str] | None = None,
+) -> Codec:
+    """The codec of agent ``index`` (0-based) of a task: a robot (collective) or a fingertip (hand)."""
+    if isinstance(params, CollectiveParams):
+        return CollectiveCodec(params, ir_max_range, light_threshold)
+    if isinstance(params, HandParams):
+        return FingertipCodec(params, index, joint_names or [])
+    raise ValueError(f'no codec for {type(params).__name__}')
+
+
+def agent_namespace(params: TaskParams, index: int) -> str:
+    """The namespace of agent ``index`` (0-based) in a live world: /robot<i> or /finger<i>."""
+    return f'/{"robot" if isinstance(params, CollectiveParams) else "finger"}{index + 1}'

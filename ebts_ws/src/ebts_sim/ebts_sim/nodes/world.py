@@ -44,7 +44,7 @@ from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import clock_msg, odometry_msg, time_msg, world_episode_msg
 from ebts_ga.ros.node_main import node_main
 from ebts_ga.ros.parameters import declare_and_read, usage_text
-from ebts_ga.ros.sensor_codec import CollectiveCodec, FingertipCodec, UnusableReadingError
+from ebts_ga.ros.sensor_codec import Codec, UnusableReadingError, agent_namespace, codec_for
 from ebts_ga.run_config import SettingsError, parse_task_params
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
@@ -79,7 +79,7 @@ class AgentLink:
 
     name: str  # namespace, e.g. /robot1
     frame_id: str
-    codec: CollectiveCodec | FingertipCodec
+    codec: Codec
     sensor_pubs: dict[str, Any]
     odom_pub: Any
     command: np.ndarray  # the command in force (task units)
@@ -89,9 +89,8 @@ class AgentLink:
 class World(Node):
     """A live arena: sensors out, commands in, frame by frame."""
 
-    def __init__(self, stop: threading.Event):
+    def __init__(self) -> None:
         super().__init__('ebts_world')
-        self._stop = stop
         v = declare_and_read(self, PARAMETERS)
         self.values = v
         self.task = get_task(str(v['task']))
@@ -145,12 +144,8 @@ class World(Node):
         self._start_episode()
 
     def _link(self, i: int, params: Any, sensor_qos: Any) -> AgentLink:
-        if isinstance(params, CollectiveParams):
-            name, frame_id = f'/robot{i + 1}', f'robot{i + 1}/base_link'
-            codec: CollectiveCodec | FingertipCodec = CollectiveCodec(params, -1.0, 0.0)
-        else:
-            name, frame_id = f'/finger{i + 1}', f'finger{i + 1}/fingertip'
-            codec = FingertipCodec(params, i, [])
+        name, codec = agent_namespace(params, i), codec_for(params, i)
+        frame_id = name.strip('/') + ('/base_link' if isinstance(params, CollectiveParams) else '/fingertip')
         pubs = {t: self.create_publisher(k, f'{name}/{t}', sensor_qos) for t, k in codec.inputs.items()}
         link = AgentLink(
             name, frame_id, codec, pubs, self.create_publisher(Odometry, f'{name}/odom', ifc.SENSORS), np.zeros(2)
@@ -201,8 +196,11 @@ class World(Node):
         """Not paused, or paused with frames requested through ~/step."""
         return not self.paused or self.steps_allowed > 0
 
-    def publish_frame(self) -> tuple[SensedFrame, Any]:
-        """Sense, and publish the clock, every agent's sensors, the poses and the markers of the next frame."""
+    def publish_frame(self) -> Any:
+        """Sense, and publish the clock, every agent's sensors, the poses and the markers of the next frame.
+
+        Returns the frame's stamp.
+        """
         stamp = time_msg((self.frames_done + 1) * self.frame_seconds)
         if self.first_frame_at is None:
             self.first_frame_at = time.monotonic()
@@ -214,7 +212,7 @@ class World(Node):
             for topic, msg in link.codec.encode(sensed.bits[i], raw, stamp, link.frame_id).items():
                 link.sensor_pubs[topic].publish(msg)
         self._publish_poses(sensed, stamp)
-        return sensed, stamp
+        return stamp
 
     def _publish_poses(self, sensed: SensedFrame, stamp: Any) -> None:
         state, s = sensed.state, float(self.params.metres_per_px)  # type: ignore[attr-defined]
@@ -325,7 +323,7 @@ def run_lockstep(world: World, executor: SingleThreadedExecutor, stop: threading
         if not world.may_step():
             executor.spin_once(timeout_sec=0.05)
             continue
-        _, stamp = world.publish_frame()
+        stamp = world.publish_frame()
         _spin_until(executor, functools.partial(world.answered, stamp), timeout, stop)
         world.apply_commands([world.answer(link, stamp) for link in world.links])
 
@@ -348,7 +346,7 @@ def run_realtime(world: World, executor: SingleThreadedExecutor, stop: threading
 
 
 def _run(stop: threading.Event) -> int:
-    node = World(stop)
+    node = World()
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
