@@ -11,7 +11,6 @@
   <exec_depend>ebts_msgs</exec_depend>
   <exec_depend>ebts_ga</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
