@@ -78,3 +78,35 @@ def test_malformed_genomes_get_error_statuses_and_no_crash(procs, ros_env):
     assert got.fitness == want.fitness and [e.e1 for e in got.episodes] == [e.e1 for e in want.episodes]
     assert len(got.row_usage) == 32 and sum(got.row_usage) == 2 * 270 * 8
     assert worker.poll() is None
+
+
+def test_a_request_that_fails_outside_the_simulation_is_still_answered(ros_env):
+    """Whatever goes wrong while a request is handled, the coordinator gets an answer it can re-assign at once."""
+    import threading
+
+    import rclpy
+
+    from ebts_sim.nodes.worker import Worker
+
+    domain = int(ros_env['ROS_DOMAIN_ID'])
+    probe = Probe(domain)
+    rclpy.init(domain_id=domain)
+    try:
+        worker = Worker(threading.Event())
+
+        def broken(request):
+            raise RuntimeError('out of order')
+
+        worker.evaluate = broken  # a fault outside the per-genome path
+        worker.jobs.append(request('any', 77, [np.zeros(128, dtype=int)] * 2))
+        wait_for(lambda: worker.pub_results.get_subscription_count() > 0, 10, what='the probe to be matched')
+        assert worker.work_one()
+        wait_for(lambda: probe.messages('results'), 10, what='an answer')
+        worker.destroy_node()
+    finally:
+        probe.close()
+        rclpy.try_shutdown()
+    [answer] = probe.messages('results')
+    assert answer.request_id == 77 and answer.worker_id == worker.worker_id
+    assert [(f.status, f.index) for f in answer.results] == [(Fitness.STATUS_FAILED, 0), (Fitness.STATUS_FAILED, 1)]
+    assert all("worker error: RuntimeError('out of order')" == f.error for f in answer.results)

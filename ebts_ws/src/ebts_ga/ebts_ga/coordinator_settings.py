@@ -35,6 +35,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'heartbeat_timeout': (3.0, 'seconds of silence after which a worker is lost and its work re-assigned'),
     'request_timeout': (600.0, 'seconds after which an unanswered request is re-assigned'),
     'max_batch': (64, 'most genomes in one request'),
+    'max_attempts': (3, 'failed evaluations of one genome (error or malformed answers) before the run stops'),
     'min_workers': (1, 'workers that must hold the run before work starts (local workers are always awaited)'),
     'worker_wait': (120.0, 'seconds to wait for a first worker before giving up (and for min_workers)'),
     'progress': (True, 'show a progress bar on stderr'),
@@ -51,6 +52,7 @@ class CoordinatorOptions:
     heartbeat_timeout: float
     request_timeout: float
     max_batch: int
+    max_attempts: int
     min_workers: int
     worker_wait: float
     progress: bool
@@ -62,7 +64,7 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
     for name in ('heartbeat_timeout', 'request_timeout', 'worker_wait'):
         if not float(v[name]) > 0:
             raise SettingsError(f'{name} must be > 0, got {v[name]}')
-    for name in ('max_batch', 'min_workers'):
+    for name in ('max_batch', 'max_attempts', 'min_workers'):
         if int(v[name]) < 1:
             raise SettingsError(f'{name} must be >= 1, got {v[name]}')
     workers = int(v['workers'])
@@ -75,6 +77,7 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
         heartbeat_timeout=float(v['heartbeat_timeout']),
         request_timeout=float(v['request_timeout']),
         max_batch=int(v['max_batch']),
+        max_attempts=int(v['max_attempts']),
         min_workers=int(v['min_workers']),
         worker_wait=float(v['worker_wait']),
         progress=bool(v['progress']),

@@ -9,8 +9,12 @@ asks it what to send. The scheduler
   parameters, an equal share each (at most ``max_batch`` genomes per request),
   so faster workers simply come back for more sooner;
 * re-assigns a request that is still unanswered after ``request_timeout``;
-* accepts an answer only for a request it still waits for: a late answer
-  (after re-assignment) or a duplicate is reported as such and ignored.
+* accepts an answer only for a request it still waits for, from the worker
+  it was sent to: :meth:`rejection` says why any other answer is not taken
+  (late after re-assignment, a duplicate, or from a worker it was not sent to);
+* keeps, per genome of the generation, the failed attempts (error answers,
+  malformed answers): a failed genome goes back to the pool and is offered
+  to a worker that has not failed it, if one is alive.
 
 Which worker evaluated a genome never matters: a fitness is a pure function
 of the genome, the task parameters and the episode.
@@ -19,7 +23,10 @@ of the genome, the task parameters and the episode.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
+
+RETIRED_KEPT = 4096  # request ids remembered after their end, to tell a duplicate from a stranger
 
 
 @dataclass
@@ -51,6 +58,22 @@ class Events:
     timed_out: list[Assignment] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class Rejection:
+    """Why an answer is not taken: ``malformed`` when no honest worker sends such an answer."""
+
+    malformed: bool
+    detail: str
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """A failed evaluation of a genome: by which worker, and why."""
+
+    worker_id: str
+    reason: str
+
+
 class Scheduler:
     """Load-balanced assignment of evaluations to workers, with failure handling."""
 
@@ -70,6 +93,9 @@ class Scheduler:
         self.generation = -1
         self._pending: set[int] = set()
         self._next_request = first_request_id
+        self._retired: OrderedDict[int, str] = OrderedDict()  # request id -> how it ended
+        self._failures: dict[int, list[Attempt]] = {}  # genome index -> failed attempts this generation
+        self._avoid: dict[int, set[str]] = {}  # genome index -> workers that failed it
 
     # -- what the coordinator hears --------------------------------------------------
     def heartbeat(self, worker_id: str, holds_run: bool, now: float) -> str | None:
@@ -94,7 +120,48 @@ class Scheduler:
         if assignment is None or assignment.worker_id != worker_id:
             return None
         del self.outstanding[request_id]
+        self._retire(request_id, 'answered')
         return assignment
+
+    def rejection(self, request_id: int, worker_id: str) -> Rejection:
+        """Why an answer that ``answer`` did not take is not taken."""
+        assignment = self.outstanding.get(request_id)
+        if assignment is not None:
+            return Rejection(True, f'answers request {request_id}, which was sent to {assignment.worker_id}')
+        ended = self._retired.get(request_id)
+        if ended == 'answered':
+            return Rejection(False, f'request {request_id} was answered already; duplicate ignored')
+        if ended == 'rejected':
+            return Rejection(False, f'request {request_id} was answered malformed first and re-assigned; ignored')
+        if ended == 're-assigned':
+            return Rejection(False, f'request {request_id} was re-assigned; late answer ignored')
+        return Rejection(False, f'request {request_id} is not one this coordinator awaits; ignored')
+
+    def rejected(self, request_id: int) -> None:
+        """The answer taken for a request was malformed: its genomes are back in the pool."""
+        self._retire(request_id, 'rejected')
+
+    def failed(self, index: int, worker_id: str, reason: str) -> list[Attempt]:
+        """A genome's evaluation failed on a worker; returns its failed attempts so far this generation.
+
+        The genome goes back to the pool (it is not done) and is offered to a
+        worker that has not failed it, while one is alive.
+        """
+        attempts = self._failures.setdefault(index, [])
+        attempts.append(Attempt(worker_id, reason))
+        self._avoid.setdefault(index, set()).add(worker_id)
+        return list(attempts)
+
+    def lacks_run(self, worker_id: str) -> None:
+        """The worker said it has no parameters for the run: no work for it until a heartbeat says it has."""
+        state = self.workers.get(worker_id)
+        if state is not None:
+            state.holds_run = False
+
+    def _retire(self, request_id: int, how: str) -> None:
+        self._retired[request_id] = how
+        while len(self._retired) > RETIRED_KEPT:
+            self._retired.popitem(last=False)
 
     def done(self, index: int) -> None:
         """A genome of the current generation has its fitness."""
@@ -105,7 +172,11 @@ class Scheduler:
         """Begin distributing a generation's genomes (drops any older outstanding work)."""
         self.generation = generation
         self._pending = set(indices)
-        self.outstanding = {k: a for k, a in self.outstanding.items() if a.generation == generation}
+        self._failures, self._avoid = {}, {}
+        for request_id, a in list(self.outstanding.items()):
+            if a.generation != generation:
+                del self.outstanding[request_id]
+                self._retire(request_id, 're-assigned')
 
     def check(self, now: float) -> Events:
         """Expire silent workers and overdue requests; their genomes return to the pool."""
@@ -118,6 +189,7 @@ class Scheduler:
             lost = not self.workers.get(a.worker_id, WorkerState('', 0.0, alive=False)).alive
             if lost or now - a.sent_at > self.request_timeout:
                 del self.outstanding[request_id]
+                self._retire(request_id, 're-assigned')
                 if not lost:
                     events.timed_out.append(a)
         return events
@@ -142,20 +214,33 @@ class Scheduler:
         return sorted(self._pending - busy)
 
     def assign(self, now: float) -> list[Assignment]:
-        """New requests: the unassigned genomes shared among the idle live workers."""
+        """New requests: the unassigned genomes shared among the idle live workers.
+
+        A genome that failed on a worker goes to a worker that has not failed
+        it while one is alive (it waits for a busy one); when every live
+        worker has failed it, any may try again.
+        """
         pool = self.unassigned()
+        alive = self.alive_workers()
         busy_workers = {a.worker_id for a in self.outstanding.values()}
-        idle = [w for w in self.alive_workers() if w not in busy_workers]
+        idle = [w for w in alive if w not in busy_workers]
         if not pool or not idle:
             return []
         share = min(self.max_batch, max(1, math.ceil(len(pool) / len(idle))))
+        everyone = set(alive)
         made = []
         for worker_id in idle:
-            if not pool:
-                break
-            chunk, pool = pool[:share], pool[share:]
+            chunk = [i for i in pool if self._may_take(i, worker_id, everyone)][:share]
+            if not chunk:
+                continue
+            taken = set(chunk)
+            pool = [i for i in pool if i not in taken]
             assignment = Assignment(self._next_request, worker_id, self.generation, chunk, now)
             self._next_request += 1
             self.outstanding[assignment.request_id] = assignment
             made.append(assignment)
         return made
+
+    def _may_take(self, index: int, worker_id: str, alive: set[str]) -> bool:
+        avoid = self._avoid.get(index)
+        return avoid is None or worker_id not in avoid or alive <= avoid

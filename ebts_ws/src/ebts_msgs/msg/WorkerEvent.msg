@@ -3,9 +3,10 @@ uint8 JOINED = 0         # first heartbeat holding this run's parameters
 uint8 LOST = 1           # no heartbeat within the timeout; its work was re-assigned
 uint8 RETURNED = 2       # heartbeats again after being lost
 uint8 LATE_RESULT = 3    # answered a request that had been re-assigned; ignored
-uint8 ERROR_RESULT = 4   # answered with an error status
+uint8 ERROR_RESULT = 4   # answered with an error status; the genome is retried
 uint8 SPAWNED = 5        # a local worker process started by the coordinator
 uint8 EXITED = 6         # a local worker process ended
+uint8 MALFORMED = 7      # an answer that does not fit its request (see detail); rejected, its genomes retried
 
 builtin_interfaces/Time stamp  # when the coordinator noticed
 string run_id          # the run

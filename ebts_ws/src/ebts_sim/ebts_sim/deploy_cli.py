@@ -56,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         target = resolve_target(args.target, args.agents)
     except (DeploymentError, TableFileError, ValueError) as exc:
         return fail('deploy', exc, 2)
-    episodes_total = target.params.episodes  # type: ignore[attr-defined]
+    episodes_total = target.params.episodes
     try:
         episodes = [best_episode(target) if e == 'best' else int(e) for e in args.episode or range(episodes_total)]
     except ValueError:
@@ -71,7 +71,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if (out / 'metadata.yaml').exists():
         return fail('deploy', f'{out} holds a deployment already (choose --output-dir)', 2)
     stop = init_without_signal_handlers([])
-    frames = target.params.scoring.frames * len(episodes)  # type: ignore[attr-defined]
+    frames = target.params.scoring.frames * len(episodes)
     bar = tqdm(
         total=frames,
         unit='frame',

@@ -194,7 +194,7 @@ def reference_run(target: Target, episodes: list[int]) -> list[Reference]:
 def first_difference(target: Target, names: list[str], reference: list[Reference], kept: Recorded) -> str | None:
     """The first frame, agent and bit (or pose, or score) where the deployment differs from the evaluator."""
     spec = target.record.spec
-    s = float(target.params.metres_per_px)  # type: ignore[attr-defined]
+    s = float(target.params.metres_per_px)
     per_episode = len(reference[0].frames) if reference else 0
     for i, ref in enumerate(reference):
         for f, sensed in enumerate(ref.frames, start=1):
@@ -268,7 +268,7 @@ def deploy(
     codecs = [codec_for(params, i) for i in range(target.agents)]
     table_path = save_table(output_dir / 'table.json', target.record)
     bag = BagWriter(output_dir, 'deployment', custom_data={'ebts_deployment': task})
-    recorder = Recorder(bag, names, codecs, float(params.frame_seconds))  # type: ignore[attr-defined]
+    recorder = Recorder(bag, names, codecs, float(params.frame_seconds))
     executor = SingleThreadedExecutor()
     executor.add_node(recorder)
     task_params = json.dumps(params.to_dict())

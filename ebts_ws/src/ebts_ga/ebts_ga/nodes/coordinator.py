@@ -15,7 +15,6 @@ Parameters (``--ros-args -p name:=value`` or ``--params-file``): see
 
 from __future__ import annotations
 
-import math
 import secrets
 import sys
 import threading
@@ -38,6 +37,8 @@ from ebts_msgs.msg import (
     WorkerStatus,
 )
 
+from ..answers import AnswerShape, MalformedAnswerError, check_results, status_name
+from ..cli import fail
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
 from ..evolution import CompletedGeneration, Evolution
 from ..local_workers import LocalWorkerError, LocalWorkers, worker_executable
@@ -48,10 +49,17 @@ from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..run_config import SettingsError
 from ..run_store import RunStore, RunStoreError
-from ..scheduler import Scheduler
+from ..scheduler import Assignment, Scheduler
 
 RECORDED = (ifc.RUN_INFO, ifc.INDIVIDUALS, ifc.GENERATIONS, ifc.BEST_TABLE, ifc.WORKER_EVENTS)
-WARNED_EVENTS = (WorkerEvent.LOST, WorkerEvent.LATE_RESULT, WorkerEvent.ERROR_RESULT, WorkerEvent.EXITED)
+WARNED_EVENTS = (
+    WorkerEvent.LOST,
+    WorkerEvent.LATE_RESULT,
+    WorkerEvent.ERROR_RESULT,
+    WorkerEvent.EXITED,
+    WorkerEvent.MALFORMED,
+)
+FAILED_STATUS = 4  # exit status of a run stopped because a genome could not be evaluated
 
 
 class Coordinator(Node):
@@ -67,6 +75,8 @@ class Coordinator(Node):
         self.config = self.store.config
         self.run_id = self.config.run_id
         self.evolution = Evolution(self.store)
+        self.shape = AnswerShape.of(self.config)
+        self.failure = ''  # why the run stops before its end: a genome no worker could evaluate
         self.bag: BagWriter = self.store.bag
         for topic in RECORDED:
             self.bag.add_topic(topic.name, topic.type_name, QosInfo.from_profile(topic.qos))
@@ -128,39 +138,64 @@ class Coordinator(Node):
             self._event(msg.worker_id, WorkerEvent.RETURNED, 'heartbeats again')
 
     def _on_result(self, msg: EvaluationResult) -> None:
-        if msg.run_id != self.run_id or self.evolution.batch is None:
+        if self.evolution.batch is None or self.failure:
             return
+        if msg.run_id != self.run_id:
+            mine = self.scheduler.outstanding.get(msg.request_id)
+            if mine is not None and mine.worker_id == msg.worker_id:  # our request, answered under another run
+                self.scheduler.answer(msg.request_id, msg.worker_id)
+                self._malformed(mine, msg.worker_id, f'request {msg.request_id}: answered as run {msg.run_id!r}')
+            return  # otherwise another run's traffic
         assignment = self.scheduler.answer(msg.request_id, msg.worker_id)
         if assignment is None:
-            self._event(
-                msg.worker_id,
-                WorkerEvent.LATE_RESULT,
-                f'request {msg.request_id} was answered already or re-assigned; ignored',
-            )
+            why = self.scheduler.rejection(msg.request_id, msg.worker_id)
+            self._event(msg.worker_id, WorkerEvent.MALFORMED if why.malformed else WorkerEvent.LATE_RESULT, why.detail)
             return
-        wanted = set(assignment.indices)
+        try:  # every field, before anything reaches the GA or the record
+            check_results(msg.results, assignment.generation, assignment.indices, self.shape)
+        except MalformedAnswerError as exc:
+            self._malformed(assignment, msg.worker_id, f'request {msg.request_id}: {exc}; rejected')
+            return
         for result in msg.results:
-            if assignment.generation != self.scheduler.generation:
-                break  # that generation is complete (its last answer came in this message)
-            if result.generation != assignment.generation or result.index not in wanted:
-                continue
-            wanted.discard(result.index)
-            self._accept(result, msg.worker_id)
-        # indices the answer left out go back to the pool by themselves
+            if assignment.generation != self.scheduler.generation or self.failure:
+                break  # that generation is complete (its last answer came in this message), or the run stops
+            if result.status == Fitness.STATUS_OK:
+                self._accept(result, msg.worker_id)
+            else:
+                self._retry(result, msg.worker_id)
 
     def _accept(self, result: Fitness, worker_id: str) -> None:
-        fitness = float(result.fitness)
-        if result.status != Fitness.STATUS_OK:
-            self._event(
-                worker_id, WorkerEvent.ERROR_RESULT, f'genome {result.index}: status {result.status}: {result.error}'
-            )
-            fitness = math.nan
         assert self.evolution.batch is not None
+        fitness = float(result.fitness)  # NaN, inf or negative: the task's own verdict, "unusable"
         individual = individual_msg(self.run_id, result, self.evolution.batch[result.index], fitness, worker_id)
         self.scheduler.done(result.index)
         completed = self.evolution.report(result.index, fitness, list(result.row_usage), individual)
         if completed is not None:
             self._generation_complete(completed)
+
+    def _retry(self, result: Fitness, worker_id: str) -> None:
+        """An error answer is the worker's problem, not the genome's: evaluate it again elsewhere."""
+        reason = f'{status_name(result.status)}: {result.error}'
+        self._event(worker_id, WorkerEvent.ERROR_RESULT, f'genome {result.index}: {reason}; retried')
+        if result.status == Fitness.STATUS_UNKNOWN_RUN:  # no more work for it until it holds the run
+            self.scheduler.lacks_run(worker_id)
+        self._failed(result.index, worker_id, reason)
+
+    def _malformed(self, assignment: Assignment, worker_id: str, detail: str) -> None:
+        self._event(worker_id, WorkerEvent.MALFORMED, detail)
+        self.scheduler.rejected(assignment.request_id)
+        for index in assignment.indices:
+            self._failed(index, worker_id, 'malformed answer')
+
+    def _failed(self, index: int, worker_id: str, reason: str) -> None:
+        attempts = self.scheduler.failed(index, worker_id, reason)
+        if len(attempts) >= self.options.max_attempts and not self.failure:
+            tries = '; '.join(f'{a.worker_id}: {a.reason}' for a in attempts)
+            self.failure = (
+                f'genome {index} of generation {self.scheduler.generation} failed {len(attempts)} times '
+                f'(max_attempts) [{tries}]; stopped after generation {self.evolution.ga.generation}, '
+                f'resume with -p resume:={self.store.directory}'
+            )
 
     # -- generations ----------------------------------------------------------------------
     def _generation_complete(self, done: CompletedGeneration) -> None:
@@ -239,7 +274,7 @@ class Coordinator(Node):
         executor.add_node(self)
         status = 0
         try:
-            while not self.evolution.done and not self._stop.is_set():
+            while not self.evolution.done and not self._stop.is_set() and not self.failure:
                 executor.spin_once(timeout_sec=0.1)  # callbacks wake it at once; 0.1 s bounds timeout checks
                 self._tick()
                 if not self.scheduler.alive_workers():
@@ -274,6 +309,8 @@ def _run(stop: threading.Event) -> int:
     node = Coordinator(stop)
     try:
         status = node.run()
+        if node.failure:
+            return fail('coordinator', node.failure, FAILED_STATUS)
         if status == 0:  # finished, or interrupted cleanly (resumable)
             print(node.store.directory.resolve(), flush=True)
         return status

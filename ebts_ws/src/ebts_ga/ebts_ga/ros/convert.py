@@ -178,6 +178,16 @@ def result_msg(
     return answer
 
 
+def failed_result_msg(request: EvaluationRequest, worker_id: str, error: str) -> EvaluationResult:
+    """The answer to a request that could not be handled: STATUS_FAILED with ``error`` for each genome."""
+    results = []
+    for genome in request.genomes:
+        f = unanswered_fitness_msg(request.run_id, genome)
+        f.status, f.error = Fitness.STATUS_FAILED, error
+        results.append(f)
+    return result_msg(request, worker_id, results, 0.0)
+
+
 def worker_status_msg(
     *,
     stamp: Time,

@@ -8,7 +8,9 @@ to it in batches with the task's evaluator, and answers each with one
 Fitness per genome (per-episode detail, row usage, status) and the time it
 spent. A bad request -- wrong genome length, values other than 0/1, a run or
 task it does not know -- gets an error status for the genomes concerned and
-no simulation; it never stops the worker.
+no simulation; it never stops the worker. Every request gets an answer: one
+that fails for any other reason is answered STATUS_FAILED with the reason,
+so the coordinator can give it to another worker at once.
 
 Everything runs on one thread (no lock, no GIL contention with the
 simulation): between requests the node spins; a large request is simulated
@@ -32,7 +34,14 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ebts_ga.ros import interfaces as ifc
-from ebts_ga.ros.convert import bits_from_msg, episode_msgs, result_msg, unanswered_fitness_msg, worker_status_msg
+from ebts_ga.ros.convert import (
+    bits_from_msg,
+    episode_msgs,
+    failed_result_msg,
+    result_msg,
+    unanswered_fitness_msg,
+    worker_status_msg,
+)
 from ebts_ga.ros.node_main import node_main
 from ebts_ga.ros.parameters import declare_and_read, usage_text
 from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
@@ -161,11 +170,13 @@ class Worker(Node):
         request = self.jobs.popleft()
         self.busy = True
         try:
-            self.pub_results.publish(self.evaluate(request))
-        except Exception as exc:  # never let one request take the worker down
+            answer = self.evaluate(request)
+        except Exception as exc:  # never let one request take the worker down, nor go unanswered
             self.get_logger().error(f'request {request.request_id} failed: {exc!r}')
+            answer = failed_result_msg(request, self.worker_id, f'worker error: {exc!r}')
         finally:
             self.busy = False
+        self.pub_results.publish(answer)
         return True
 
     def evaluate(self, request: EvaluationRequest) -> EvaluationResult:

@@ -117,7 +117,7 @@ class World(Node):
                 raise WorldError(f'episode must be 0..{self.arena.episodes - 1}, got {e}')
         frames = int(v['frames'])
         self.frame_budget = self.arena.frames * len(self.episodes) if frames < 0 else frames  # 0 = forever
-        self.frame_seconds = float(params.frame_seconds)  # type: ignore[attr-defined]
+        self.frame_seconds = float(params.frame_seconds)
         sensor_qos = ifc.SENSORS if self.mode == 'lockstep' else ifc.SENSOR_DATA
         self.links = [self._link(i, params, sensor_qos) for i in range(agents)]
         self.pub_clock = self.create_publisher(Clock, '/clock', ifc.SENSORS)
@@ -215,7 +215,7 @@ class World(Node):
         return stamp
 
     def _publish_poses(self, sensed: SensedFrame, stamp: Any) -> None:
-        state, s = sensed.state, float(self.params.metres_per_px)  # type: ignore[attr-defined]
+        state, s = sensed.state, float(self.params.metres_per_px)
         for i, link in enumerate(self.links):
             if 'robots' in state:
                 x, y = state['robots'][i]

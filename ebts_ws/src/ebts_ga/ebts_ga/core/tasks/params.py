@@ -13,7 +13,10 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import MISSING, asdict, fields
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
+
+if TYPE_CHECKING:
+    from .scoring import ScoringParams
 
 P = TypeVar('P', bound='TaskParams')
 
@@ -55,7 +58,22 @@ def _coerce(name: str, value: Any, default: Any) -> Any:
 
 
 class TaskParams:
-    """Mixin for a frozen parameter dataclass: ``to_dict`` and a checking ``from_dict``."""
+    """Mixin for a frozen parameter dataclass: ``to_dict`` and a checking ``from_dict``.
+
+    A task's parameters also say how its evaluations are scored (a
+    ``scoring`` field), how long a frame is and how big a pixel, and how
+    many episodes one evaluation has.
+    """
+
+    # fields of each task's dataclass
+    scoring: ScoringParams
+    frame_seconds: float
+    metres_per_px: float
+
+    @property
+    def episodes(self) -> int:
+        """Episodes per evaluation."""
+        raise NotImplementedError
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (JSON-able)."""

@@ -1,0 +1,114 @@
+"""Answers that do not fit, or that report errors, never end a run and never change its result."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+
+from ebts_msgs.msg import WorkerEvent
+from support.processes import wait_for
+from support.rogue_nodes import MALFORMATIONS, FaultyWorker, Forger
+from support.runs import (
+    checkpoint_generation,
+    history,
+    read_bag,
+    reference_history,
+    start_coordinator,
+    start_worker,
+    wait_done,
+)
+
+# a short run (population 10, collective, 2 agents) takes well under a second a generation on one worker
+SECONDS_PER_GENERATION = 5
+
+
+def heard(probe, worker_id: str) -> bool:
+    return any(w.worker_id == worker_id for w in probe.messages('workers'))
+
+
+def events_of(run_dir):
+    return read_bag(run_dir)['/ebts/worker_events']
+
+
+def test_malformed_answers_are_rejected_as_events_and_change_nothing(procs, ros_env, tmp_path):
+    generations = len(MALFORMATIONS) + 3
+    start_worker(procs, 'honest')
+    forger = Forger(int(ros_env['ROS_DOMAIN_ID']), rows=32, usage_total=2 * 270 * 8)
+    try:
+        coordinator, run_dir = start_coordinator(
+            procs, 'coordinator', generations=generations, workers=0, seed=7, output_dir=tmp_path, run_id='forged'
+        )
+        out = wait_done(procs, coordinator, timeout=60 + SECONDS_PER_GENERATION * generations)
+    finally:
+        forger.close()
+    assert set(forger.sent) == set(MALFORMATIONS) and forger.duplicated is not None
+    assert history(run_dir) == reference_history(7, generations)
+    events = events_of(run_dir)
+    for kind, answer in forger.sent.items():
+        said = MALFORMATIONS[kind][1]
+        about = re.compile(rf'request {answer.request_id}\b')
+        matching = [e for e in events if e.event == WorkerEvent.MALFORMED and about.search(e.detail)]
+        assert len(matching) == 1 and said in matching[0].detail, (kind, [e.detail for e in events])
+    duplicate = [e for e in events if f'request {forger.duplicated.request_id} ' in e.detail]
+    assert [(e.event, 'duplicate' in e.detail) for e in duplicate] == [(WorkerEvent.LATE_RESULT, True)]
+    individuals = read_bag(run_dir)['/ebts/individuals']
+    assert len(individuals) == 10 * generations and {i.worker_id for i in individuals} == {'honest'}
+    assert 'Traceback' not in out
+
+
+def test_error_answers_are_retried_on_another_worker_at_once(procs, ros_env, tmp_path):
+    start_worker(procs, 'honest')
+    faulty = FaultyWorker(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        # request_timeout of 600 s: only an at-once re-assignment finishes in time
+        coordinator, run_dir = start_coordinator(
+            procs, 'coordinator', generations=6, workers=0, seed=8, min_workers=2, output_dir=tmp_path, run_id='errors'
+        )
+        wait_done(procs, coordinator, timeout=60 + SECONDS_PER_GENERATION * 6)
+    finally:
+        faulty.close()
+    answers = faulty.messages('answers')
+    statuses = {f.status for a in answers for f in a.results}
+    assert len(statuses) == 4, statuses  # every error status was sent, and retried
+    assert history(run_dir) == reference_history(8, 6)
+    retried = [e for e in events_of(run_dir) if e.event == WorkerEvent.ERROR_RESULT]
+    assert len(retried) == sum(len(a.results) for a in answers)
+    assert all(e.worker_id == 'faulty' and 'retried' in e.detail for e in retried)
+    individuals = read_bag(run_dir)['/ebts/individuals']
+    assert {i.worker_id for i in individuals} == {'honest'}
+
+
+def test_a_genome_no_worker_can_evaluate_stops_the_run_resumably(procs, ros_env, tmp_path):
+    max_attempts = 4
+    honest = start_worker(procs, 'honest')
+    faulty = FaultyWorker(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        coordinator, run_dir = start_coordinator(
+            procs,
+            'coordinator',
+            generations=8,
+            workers=0,
+            seed=9,
+            min_workers=2,
+            max_attempts=max_attempts,
+            output_dir=tmp_path,
+            run_id='stuck',
+        )
+        wait_for(lambda: checkpoint_generation(run_dir) >= 2, 60, what='generation 2')
+        os.kill(honest.pid, signal.SIGKILL)  # only the faulty worker is left
+        wait_for(lambda: coordinator.poll() is not None, 30, what='the coordinator to give up')
+    finally:
+        faulty.close()
+    out = procs.output(coordinator)
+    assert coordinator.returncode == 4, out[-2000:]
+    line = out.strip().splitlines()[-1]
+    assert line.startswith('coordinator: error: genome ') and f'failed {max_attempts} times' in line, line
+    assert line.count('faulty: ') == max_attempts and f'resume with -p resume:={run_dir}' in line, line
+    assert 'Traceback' not in out
+    stopped_at = checkpoint_generation(run_dir)
+    assert 2 <= stopped_at < 7
+    start_worker(procs, 'rescuer')
+    resumed, _ = start_coordinator(procs, 'resumed', resume=run_dir, workers=0)
+    wait_done(procs, resumed, timeout=60 + SECONDS_PER_GENERATION * 8)
+    assert history(run_dir) == reference_history(9, 8)

@@ -1,0 +1,182 @@
+"""Nodes that misbehave on a run's domain, as a broken worker or a stranger would: real DDS peers of a run."""
+
+from __future__ import annotations
+
+import copy
+import os
+from collections.abc import Callable
+
+from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros.convert import failed_result_msg, result_msg, unanswered_fitness_msg, worker_status_msg
+from ebts_msgs.msg import EpisodeResult, EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
+
+from .probe_node import ProbeNode
+
+FORGED_SECONDS = 0.0  # eval_seconds of a made-up answer: a real worker always spends some time
+ERROR_CYCLE = (
+    Fitness.STATUS_FAILED,
+    Fitness.STATUS_BAD_GENOME,
+    Fitness.STATUS_UNKNOWN_TASK,
+    Fitness.STATUS_UNKNOWN_RUN,
+)
+
+
+class FaultyWorker(ProbeNode):
+    """Heartbeats like a worker that holds every run it heard of, and answers every request with an error status.
+
+    The statuses cycle through FAILED, BAD_GENOME, UNKNOWN_TASK and UNKNOWN_RUN.
+    """
+
+    def __init__(self, domain_id: int, worker_id: str = 'faulty'):
+        super().__init__(domain_id, 'ebts_test_faulty_worker')
+        self.worker_id = worker_id
+        self.runs: list[str] = []
+        self.answered = 0
+        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.pub_status = self.node.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
+        self.node.create_subscription(RunInfo, ifc.RUN_INFO.name, self._run_info, ifc.RUN_INFO.qos)
+        self.node.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos)
+        self.node.create_timer(0.25, self._heartbeat)
+        self.start()
+
+    def _run_info(self, msg: RunInfo) -> None:
+        if msg.run_id not in self.runs:
+            self.runs.append(msg.run_id)
+
+    def _heartbeat(self) -> None:
+        stamp = self.node.get_clock().now().to_msg()
+        self.pub_status.publish(
+            worker_status_msg(
+                stamp=stamp,
+                worker_id=self.worker_id,
+                hostname='nowhere',
+                pid=os.getpid(),
+                tasks=['collective', 'hand'],
+                runs=self.runs,
+                state=WorkerStatus.STATE_IDLE,
+                queued=0,
+                evaluated=0,
+            )
+        )
+
+    def _request(self, msg: EvaluationRequest) -> None:
+        if msg.worker_id != self.worker_id:
+            return
+        status = ERROR_CYCLE[self.answered % len(ERROR_CYCLE)]
+        self.answered += 1
+        answer = failed_result_msg(msg, self.worker_id, f'injected fault {self.answered}')
+        for f in answer.results:
+            f.status = status
+        self.keep('answers', answer)
+        self.pub_results.publish(answer)
+
+
+def plausible_result(request: EvaluationRequest, rows: int, usage_total: int, episodes: int = 8) -> EvaluationResult:
+    """A well-formed answer to ``request`` with made-up values: what a forger would have to send."""
+    results = []
+    for genome in request.genomes:
+        f = unanswered_fitness_msg(request.run_id, genome)
+        f.status = Fitness.STATUS_OK
+        f.episodes = [EpisodeResult(episode=e, e1=1.0, e2=0.0, delivery_frame=-1) for e in range(episodes)]
+        f.fitness = float(episodes)
+        f.row_usage = [usage_total // rows] * rows
+        results.append(f)
+    return result_msg(request, request.worker_id, results, FORGED_SECONDS)
+
+
+def _drop_last(a: EvaluationResult) -> None:
+    a.results = a.results[:-1]
+
+
+def _empty_detail(a: EvaluationResult) -> None:  # the answer that used to end a run
+    for f in a.results:
+        f.episodes, f.row_usage = [], []
+
+
+def _short_usage(a: EvaluationResult) -> None:
+    for f in a.results:
+        f.row_usage = f.row_usage[:-1]
+
+
+def _unknown_status(a: EvaluationResult) -> None:
+    a.results[0].status = 9
+
+
+def _shifted_index(a: EvaluationResult) -> None:
+    for f in a.results:
+        f.index += 1
+
+
+def _other_generation(a: EvaluationResult) -> None:
+    for f in a.results:
+        f.generation += 1
+
+
+def _other_run(a: EvaluationResult) -> None:
+    a.run_id = 'another-run'
+
+
+def _unassigned_worker(a: EvaluationResult) -> None:
+    a.worker_id = 'intruder'
+
+
+def _fitness_not_the_sum(a: EvaluationResult) -> None:
+    a.results[0].fitness = 9999.0
+
+
+def _wrong_usage_total(a: EvaluationResult) -> None:
+    a.results[0].row_usage[0] += 1
+
+
+# kind -> (how the plausible answer is spoiled, what the coordinator's event says)
+MALFORMATIONS: dict[str, tuple[Callable[[EvaluationResult], None], str]] = {
+    'count': (_drop_last, 'results for'),
+    'no detail': (_empty_detail, 'has episodes []'),
+    'row usage length': (_short_usage, 'row-usage counts'),
+    'status': (_unknown_status, 'unknown status 9'),
+    'index': (_shifted_index, 'the request held generation'),
+    'generation': (_other_generation, 'the request held generation'),
+    'run id': (_other_run, "answered as run 'another-run'"),
+    'worker id': (_unassigned_worker, 'which was sent to'),
+    'fitness': (_fitness_not_the_sum, 'its episodes sum to'),
+    'row usage total': (_wrong_usage_total, 'row lookups'),
+}
+
+
+class Forger(ProbeNode):
+    """Answers the first request of generations 1, 2, ... first, each with the next kind of malformed answer.
+
+    It signs as the assigned worker (except for the 'worker id' kind), so
+    only validation can tell. After that it republishes one genuine answer
+    (a duplicate of an answer already accepted).
+    """
+
+    def __init__(self, domain_id: int, rows: int, usage_total: int):
+        super().__init__(domain_id, 'ebts_test_forger')
+        self.rows, self.usage_total = rows, usage_total
+        self.kinds = list(MALFORMATIONS)
+        self.sent: dict[str, EvaluationResult] = {}
+        self.duplicated: EvaluationResult | None = None
+        self._generations_hit: set[int] = set()
+        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.node.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos)
+        self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos)
+        self.start()
+
+    def _request(self, msg: EvaluationRequest) -> None:
+        generation = msg.genomes[0].generation
+        if generation == 0 or generation in self._generations_hit or len(self.sent) == len(self.kinds):
+            return
+        self._generations_hit.add(generation)
+        kind = self.kinds[len(self.sent)]
+        answer = plausible_result(msg, self.rows, self.usage_total)
+        MALFORMATIONS[kind][0](answer)
+        self.sent[kind] = answer
+        self.pub_results.publish(answer)
+
+    def _result(self, msg: EvaluationResult) -> None:
+        spoiled = {a.request_id for a in self.sent.values()}
+        honest = msg.eval_seconds != FORGED_SECONDS and msg.request_id not in spoiled
+        if self.duplicated is None and len(self.sent) == len(self.kinds) and honest:
+            self.duplicated = copy.deepcopy(msg)
+            self.pub_results.publish(self.duplicated)
