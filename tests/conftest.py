@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from collections import deque
 from pathlib import Path
 
 import pytest
@@ -24,8 +25,12 @@ REPO = Path(__file__).resolve().parents[1]
 WORKSPACE = REPO / 'ebts_ws'
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from ebts_ga.ros.domains import reserved_domain_id  # noqa: E402
+from ebts_ga.ros.domains import FIRST_ID, LAST_ID, reserved_domain_id  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
+from support.shared_memory import clean_shared_memory  # noqa: E402
+
+# domain ids of the last tests: a test must not inherit the domain (and any stray participant) of a recent one
+RECENT_DOMAINS: deque[int] = deque(maxlen=LAST_ID - FIRST_ID)
 
 
 def pytest_configure(config):
@@ -39,6 +44,8 @@ def pytest_configure(config):
 def ros_env(tmp_path):
     """Environment for ROS subprocesses: own domain id, loopback DDS, own logs."""
     with reserved_domain_id() as domain:
+        assert domain not in RECENT_DOMAINS, f'domain {domain} was given to one of the last {len(RECENT_DOMAINS)} tests'
+        RECENT_DOMAINS.append(domain)
         env = dict(os.environ)
         env['ROS_DOMAIN_ID'] = str(domain)
         env['ROS_LOG_DIR'] = str(tmp_path / 'ros_log')
@@ -51,10 +58,11 @@ def ros_env(tmp_path):
 
 @pytest.fixture
 def procs(ros_env, tmp_path):
-    """Start processes in the test's ROS domain; all are stopped at teardown."""
+    """Start processes in the test's ROS domain; all are stopped at teardown, and their shared memory removed."""
     group = ProcessGroup(ros_env, tmp_path)
     yield group
     group.stop_all()
+    clean_shared_memory()  # what processes killed with -9 (by the test, or here) left behind
 
 
 def run_cmd(argv, env=None, timeout=60, **kwargs) -> subprocess.CompletedProcess:

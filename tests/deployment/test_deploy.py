@@ -33,7 +33,7 @@ def evolved_tables(tmp_path_factory):
     return out
 
 
-def deploy(env, target, out, *args, timeout=300):
+def deploy(env, target, out, *args, timeout=120):  # agents and world start, then about 1 s an episode
     return subprocess.run(
         ['ros2', 'run', 'ebts_sim', 'deploy', str(target), '--output-dir', str(out), '--no-progress', *args],
         env=env,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 from support.processes import wait_for
-from support.runs import history, start_coordinator, wait_done
+from support.runs import history, run_budget, start_coordinator, wait_done
 
 
 def test_an_agent_follows_the_best_table_of_a_running_evolution(procs, tmp_path):
@@ -53,7 +53,7 @@ def test_an_agent_follows_the_best_table_of_a_running_evolution(procs, tmp_path)
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=8, workers=1, seed=4, output_dir=tmp_path, run_id='live'
     )
-    wait_done(procs, coordinator, timeout=240)
+    wait_done(procs, coordinator, timeout=run_budget(8))
     best = [row[1] for row in history(run_dir)]
     # a new best table is latched when (and only when) a strictly better genome took the lead
     changes = [0] + [g for g in range(1, len(best)) if best[g] > best[g - 1]]

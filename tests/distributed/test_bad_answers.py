@@ -14,13 +14,11 @@ from support.runs import (
     history,
     read_bag,
     reference_history,
+    run_budget,
     start_coordinator,
     start_worker,
     wait_done,
 )
-
-# a short run (population 10, collective, 2 agents) takes well under a second a generation on one worker
-SECONDS_PER_GENERATION = 5
 
 
 def heard(probe, worker_id: str) -> bool:
@@ -39,7 +37,7 @@ def test_malformed_answers_are_rejected_as_events_and_change_nothing(procs, ros_
         coordinator, run_dir = start_coordinator(
             procs, 'coordinator', generations=generations, workers=0, seed=7, output_dir=tmp_path, run_id='forged'
         )
-        out = wait_done(procs, coordinator, timeout=60 + SECONDS_PER_GENERATION * generations)
+        out = wait_done(procs, coordinator, timeout=run_budget(generations))
     finally:
         forger.close()
     assert set(forger.sent) == set(MALFORMATIONS) and forger.duplicated is not None
@@ -65,7 +63,7 @@ def test_error_answers_are_retried_on_another_worker_at_once(procs, ros_env, tmp
         coordinator, run_dir = start_coordinator(
             procs, 'coordinator', generations=6, workers=0, seed=8, min_workers=2, output_dir=tmp_path, run_id='errors'
         )
-        wait_done(procs, coordinator, timeout=60 + SECONDS_PER_GENERATION * 6)
+        wait_done(procs, coordinator, timeout=run_budget(6))
     finally:
         faulty.close()
     answers = faulty.messages('answers')
@@ -95,7 +93,7 @@ def test_a_genome_no_worker_can_evaluate_stops_the_run_resumably(procs, ros_env,
             output_dir=tmp_path,
             run_id='stuck',
         )
-        wait_for(lambda: checkpoint_generation(run_dir) >= 2, 60, what='generation 2')
+        wait_for(lambda: checkpoint_generation(run_dir) >= 2, run_budget(3), what='generation 2')
         os.kill(honest.pid, signal.SIGKILL)  # only the faulty worker is left
         wait_for(lambda: coordinator.poll() is not None, 30, what='the coordinator to give up')
     finally:
@@ -110,5 +108,5 @@ def test_a_genome_no_worker_can_evaluate_stops_the_run_resumably(procs, ros_env,
     assert 2 <= stopped_at < 7
     start_worker(procs, 'rescuer')
     resumed, _ = start_coordinator(procs, 'resumed', resume=run_dir, workers=0)
-    wait_done(procs, resumed, timeout=60 + SECONDS_PER_GENERATION * 8)
+    wait_done(procs, resumed, timeout=run_budget(8))
     assert history(run_dir) == reference_history(9, 8)

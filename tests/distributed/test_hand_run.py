@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from ebts_ga.core import HAND, load_table
-from support.runs import history, read_bag, reference_history, start_coordinator, wait_done
+from support.runs import history, read_bag, reference_history, run_budget, start_coordinator, wait_done
 
 
 def test_hand_run_over_ros_matches_the_in_process_run(procs, tmp_path):
@@ -20,7 +20,7 @@ def test_hand_run_over_ros_matches_the_in_process_run(procs, tmp_path):
         output_dir=tmp_path,
         run_id='hand',
     )
-    wait_done(procs, coordinator, timeout=240)
+    wait_done(procs, coordinator, timeout=run_budget(4))
     assert history(run_dir) == reference_history(3, 4, task='hand')
     bag = read_bag(run_dir)
     info = bag['/ebts/run_info'][0]

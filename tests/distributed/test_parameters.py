@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from support.runs import history, reference_history, wait_done
+from support.runs import history, reference_history, run_budget, wait_done
 
 
 def test_params_file_configures_a_run(procs, tmp_path):
@@ -26,7 +26,7 @@ def test_params_file_configures_a_run(procs, tmp_path):
     coordinator = procs.start(
         ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args', '--params-file', str(params)], 'coordinator'
     )
-    wait_done(procs, coordinator, timeout=180)
+    wait_done(procs, coordinator, timeout=run_budget(3))
     run_dir = tmp_path / 'from-file'
     assert history(run_dir) == reference_history(4, 6)[:3]
     config = json.loads((run_dir / 'run.json').read_text())

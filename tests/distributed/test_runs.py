@@ -20,6 +20,7 @@ from support.runs import (
     history,
     read_bag,
     reference_history,
+    run_budget,
     start_coordinator,
     start_worker,
     wait_done,
@@ -44,7 +45,7 @@ def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=6, workers=2, seed=4, output_dir=tmp_path / 'runs', run_id='short'
     )
-    out = wait_done(procs, coordinator, timeout=180)
+    out = wait_done(procs, coordinator, timeout=run_budget(6))
     assert out.strip().splitlines()[-1] == str(run_dir.resolve())
     assert history(run_dir) == reference(4)
     bag = read_bag(run_dir)  # rosbags, not our reader
@@ -93,7 +94,7 @@ def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, work
         output_dir=tmp_path,
         run_id=f'n{workers}',
     )
-    wait_done(procs, coordinator, timeout=240)
+    wait_done(procs, coordinator, timeout=run_budget(6))
     assert history(run_dir) == reference(4)
     used = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
     assert used == {f'w{i}' for i in range(workers)}
@@ -129,7 +130,7 @@ def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path, 
         coordinator, run_dir = start_coordinator(
             procs, 'coordinator', generations=14, workers=0, seed=4, min_workers=2, output_dir=tmp_path, run_id='kill9'
         )
-        wait_done(procs, coordinator, timeout=240)
+        wait_done(procs, coordinator, timeout=run_budget(14))
     finally:
         probe.close()
     assert fired and victim.poll() == -signal.SIGKILL
@@ -153,10 +154,10 @@ def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, 
             output_dir=tmp_path,
             run_id='sigstop',
         )
-        wait_for(lambda: fired, 120, what='a request for the sleeper')
+        wait_for(lambda: fired, run_budget(2), what='a request for the sleeper')
         time.sleep(2.5)  # beyond the heartbeat timeout: it is lost meanwhile
         os.kill(sleeper.pid, signal.SIGCONT)  # it wakes up and answers its old request
-        wait_done(procs, coordinator, timeout=240)
+        wait_done(procs, coordinator, timeout=run_budget(14))
     finally:
         probe.close()
     assert history(run_dir) == reference(5, 14)
@@ -170,9 +171,9 @@ def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path, reference
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=14, workers=0, seed=4, output_dir=tmp_path, run_id='late'
     )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 1, 120, what='generation 1')
+    wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
     start_worker(procs, 'late')  # the RunInfo is latched: it learns the run now
-    wait_done(procs, coordinator, timeout=300)
+    wait_done(procs, coordinator, timeout=run_budget(14))
     assert history(run_dir)[:6] == reference(4)
     bag = read_bag(run_dir)
     assert any(e.worker_id == 'late' and e.event == 0 for e in bag['/ebts/worker_events'])
@@ -188,8 +189,8 @@ def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
     b, dir_b = start_coordinator(
         procs, 'coord_b', generations=6, workers=0, seed=6, min_workers=2, output_dir=tmp_path, run_id='B'
     )
-    wait_done(procs, a, timeout=300)
-    wait_done(procs, b, timeout=300)
+    wait_done(procs, a, timeout=run_budget(12))
+    wait_done(procs, b, timeout=run_budget(6))
     assert history(dir_a) == reference(4)
     assert history(dir_b) == reference(6)
     for run_dir, run_id in ((dir_a, 'A'), (dir_b, 'B')):
@@ -203,7 +204,7 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     first, run_dir = start_coordinator(
         procs, 'first', generations=6, workers=0, seed=4, output_dir=tmp_path, run_id='resumed'
     )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 2, 120, what='generation 2')
+    wait_for(lambda: checkpoint_generation(run_dir) >= 2, run_budget(3), what='generation 2')
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
     cut = checkpoint_generation(run_dir)
@@ -213,7 +214,7 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     stats = [m.decode() for m in read_messages(next(run_dir.glob('*_0.mcap'))) if m.topic == '/ebts/generation_stats']
     assert [s.generation for s in stats][: cut + 1] == list(range(cut + 1))
     second, _ = start_coordinator(procs, 'second', workers=0, resume=run_dir)
-    wait_done(procs, second, timeout=240)
+    wait_done(procs, second, timeout=run_budget(6))
     assert history(run_dir) == reference(4)
     bag = read_bag(run_dir)
     assert [s.generation for s in bag['/ebts/generation_stats']] == list(range(6))  # each exactly once
@@ -226,7 +227,7 @@ def test_sigint_leaves_a_complete_mcap_and_sigterm_a_clean_exit(procs, tmp_path)
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=2000, workers=0, seed=1, output_dir=tmp_path, run_id='interrupted'
     )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 1, 120, what='generation 1')
+    wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
     os.kill(coordinator.pid, signal.SIGINT)
     assert coordinator.wait(30) == 0
     out = procs.output(coordinator)
@@ -244,7 +245,7 @@ def test_every_node_exits_cleanly_on_signals(procs, tmp_path, signum):
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=2000, workers=1, seed=2, output_dir=tmp_path, run_id='signals'
     )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 0, 120, what='generation 0')
+    wait_for(lambda: checkpoint_generation(run_dir) >= 0, run_budget(1), what='generation 0')
     for proc in (coordinator, worker):
         assert not [s for s in bound_sockets(proc.pid) if not s.is_loopback]
     for proc in (coordinator, worker):
@@ -259,14 +260,14 @@ def test_kill9_of_a_coordinator_takes_its_local_workers_along_and_resume_starts_
     first, run_dir = start_coordinator(
         procs, 'first', generations=6, workers=2, seed=4, output_dir=tmp_path, run_id='orphans'
     )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 1, 120, what='generation 1')
+    wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
     workers = children_of(first.pid)
     assert len(workers) == 2
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
     wait_for(lambda: gone(workers), 5, what='the local workers to die with their coordinator')
     second, _ = start_coordinator(procs, 'second', workers=2, resume=run_dir)
-    wait_done(procs, second, timeout=180)
+    wait_done(procs, second, timeout=run_budget(6))
     assert history(run_dir) == reference(4)
     events = read_bag(run_dir)['/ebts/worker_events']
     spawned = [e.worker_id for e in events if e.event == 5]  # SPAWNED, two per coordinator session

@@ -8,7 +8,7 @@ import subprocess
 import pytest
 
 from support.errors import one_error_line
-from support.runs import history, reference_history, ros_args, start_worker, wait_done
+from support.runs import history, reference_history, ros_args, run_budget, start_worker, wait_done
 
 
 def without_ebts_sim(env: dict[str, str]) -> dict[str, str]:
@@ -79,7 +79,7 @@ def test_a_coordinator_only_host_runs_with_workers_elsewhere(procs, ros_env, tmp
         'coordinator',
         env=without_ebts_sim(ros_env),
     )
-    wait_done(procs, proc, timeout=180)
+    wait_done(procs, proc, timeout=run_budget(4))
     assert history(tmp_path / 'nosim') == reference_history(2, 4)
 
 

@@ -10,6 +10,17 @@ from rosbags.highlevel import AnyReader
 from .processes import ProcessGroup, wait_for
 
 FAST_FAILURE = {'heartbeat_timeout': 1.5}
+STARTUP_S = 60.0  # processes start, DDS discovery, workers build their worlds (on a loaded 2-core machine)
+SECONDS_PER_AGENT_EVALUATION = 0.1  # about 3x what one evaluation takes here per agent (0.03 s)
+
+
+def run_budget(generations: int, *, agents: int = 2, population: int = 10) -> float:
+    """How long a run of this size may take over ROS on one worker: the bound of every wait for it.
+
+    Generous for a loaded machine, yet a hang shows within a minute or two
+    rather than after the many minutes a fixed bound would allow.
+    """
+    return STARTUP_S + generations * population * agents * SECONDS_PER_AGENT_EVALUATION
 
 
 def ros_args(params: dict) -> list[str]:

@@ -1,4 +1,4 @@
-"""A hung test fails alone: the session goes on and the processes it started are stopped."""
+"""The suite does not hide failures: a hung test fails alone, and no test leaves processes or shared memory."""
 
 from __future__ import annotations
 
@@ -65,3 +65,49 @@ def test_a_timeout_fails_one_test_and_its_processes_are_stopped(tmp_path):
         assert time.monotonic() < deadline, f'the hung test left process {pid} running'
         time.sleep(0.1)
     assert not Path(f'/proc/{pid}').exists() or os.waitpid(pid, os.WNOHANG) is not None
+
+
+KILLED = '''
+import os
+import signal
+
+from ebts_ga.child_processes import installed_executable
+from support.processes import wait_for
+from support.shared_memory import zombie_shared_memory
+
+def test_kill9(procs):
+    worker = procs.start([installed_executable('ebts_sim', 'worker')], 'worker')
+    wait_for(lambda: 'ready' in procs.output(worker), 30, what='the worker')
+    os.kill(worker.pid, signal.SIGKILL)
+    worker.wait()
+    assert zombie_shared_memory()  # its Fast DDS files stay behind
+
+def test_next():
+    pass
+'''
+
+
+def test_a_test_that_kills_with_9_leaves_no_shared_memory_behind(tmp_path):
+    from support.shared_memory import zombie_shared_memory
+
+    (tmp_path / 'conftest.py').write_text(CONFTEST.format(tests=str(REPO / 'tests')))
+    (tmp_path / 'test_killed.py').write_text(KILLED)
+    result = subprocess.run(
+        [
+            sys.executable,
+            '-m',
+            'pytest',
+            '-c',
+            str(REPO / 'pytest.ini'),
+            '--rootdir',
+            str(tmp_path),
+            '-q',
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert '2 passed' in result.stdout, result.stdout[-3000:] + result.stderr[-2000:]
+    assert zombie_shared_memory() == []
