@@ -98,6 +98,13 @@ def test_ir_sees_walls_robots_and_object_never_itself():
     ev._pos[0, 1] = ahead
     ev.world.reset_arena(0, np.array([[ev._pos[0, 0].real, 0], [ahead.real, ahead.imag]]), (0.0, 0.0))
     assert ev._sense()[0, 0, 1] == 1
+    # and the object 30 px beyond robot 2's rim, straight ahead: its front ray sees it, the others do not
+    ev._pos[0, 1] = complex(-p.object_radius - 30 - p.robot_radius, 0)
+    ev._heading = np.array([[math.pi, 0.0]])
+    ev.world.reset_arena(0, np.array([[ev._pos[0, 0].real, 0], [ev._pos[0, 1].real, 0]]), (0.0, 0.0))
+    bits = ev._sense()[0]
+    assert list(bits[1, :3]) == [1, 0, 0] and ev.last_ir_range[0, 1, 0] == pytest.approx(30, abs=1.0)
+    assert np.all(ev.last_ir_range[0, 1, 1:] == p.ir_range)
     ev.close()
 
 
@@ -125,8 +132,8 @@ def test_object_stops_when_nobody_pushes(evaluator):
     # frames where no robot is within touching distance for 40 frames: the object is at rest
     touching = (np.hypot(*(robots - objects[:, None, :]).transpose(2, 0, 1)) <= 51).any(axis=1)
     quiet = [i for i in range(40, len(steps)) if not touching[i - 40 : i + 1].any()]
-    if quiet:
-        assert steps[quiet].max() < 0.05
+    assert len(quiet) >= 20  # here the robots leave it alone for its last 60 frames or so
+    assert steps[quiet].max() < 0.05
 
 
 def random_genomes(count, seed):

@@ -92,6 +92,24 @@ def test_a_joint_step_never_passes_a_limit(seed):
     assert np.all(step[~moving] == 0.0)  # A1 = 0 holds the fingertip
 
 
+@given(st.integers(0, 10**6))
+def test_a_joint_step_never_moves_the_tip_faster_than_asked_even_at_a_limit(seed):
+    rng = np.random.default_rng(seed)
+    p = HandParams()
+    low, high = p.joint_limits(4)
+    # near a limit half of the time: a joint at or close to one of its stops
+    q = np.where(rng.random((4, 2)) < 0.5, np.where(rng.random((4, 2)) < 0.5, low, high), rng.uniform(low, high))
+    bits = np.column_stack([np.ones(4, dtype=int), rng.integers(0, 2, (4, 3))])
+    speed = 5.0
+    velocity = fingertip_velocity(bits, speed)
+    mounts = np.radians([f[1] for f in p.fingers])
+    bases = np.array([f[0] for f in p.fingers])
+    step = limited_joint_step(mounts, *p.link_lengths, q, velocity, p.dls_damping, low, high)
+    assert np.all(q + step >= low - 1e-12) and np.all(q + step <= high + 1e-12)
+    moved = forward(bases, mounts, *p.link_lengths, q + step)[1] - forward(bases, mounts, *p.link_lengths, q)[1]
+    assert np.all(np.hypot(*moved.T) <= speed * 1.05)  # 5 %: the step's second-order part
+
+
 def test_a_small_step_moves_the_tip_the_way_the_table_chose():
     p = HandParams()
     q = p.start_joint_angles(2)

@@ -12,13 +12,16 @@ fingertip) are not felt.
 Actuation: A1 = 1 moves the fingertip at ``fingertip_speed`` px/frame in the
 direction A2..A4 (000 = +x, then counter-clockwise in 45 deg steps: our
 reading of the paper's Table 2); A1 = 0 holds it. The fingertip velocity
-becomes joint velocities through the Jacobian (damped least squares), cut so
-that no joint passes its limit within the frame, and the joints' velocity
-motors drive the fingers; PyBullet's joint limit constraints hold as well.
-Where the dynamics still carry a joint past a limit in a frame (centrifugal
-coupling of a fast proximal joint, a push of the object), the joint is put
-back on the limit at rest. So a fingertip never leaves its kinematic
-workspace.
+becomes joint steps through the Jacobian within the joint limits and the
+fingertip speed (``limited_joint_step``), and the joints' velocity motors
+drive the fingers. A finger that touches nothing then stays within its
+limits by itself (by 0.01 deg, the motors' tracking error). PyBullet's own
+joint limits are soft in a multibody, though: a finger pushed by another
+finger or by the object can be carried past a limit (none of substeps,
+solver iterations, ERP, contact stiffness, joint limit force or a weaker
+motor holds them). So a joint that ends a frame past its limit is put back
+on it, at rest: a mechanical stop. ``last_overshoot`` says by how much the
+dynamics had carried each joint past, before the stop.
 """
 
 from __future__ import annotations
@@ -63,6 +66,7 @@ class HandEvaluator(BatchEvaluator):
         self._half_width = math.radians(p.element_half_width_deg)
         self._thresholds = np.array(p.force_thresholds)
         self.last_forces: np.ndarray = np.zeros(0)  # raw: summed normal force per element (A, k, 3) [N]
+        self.last_overshoot: np.ndarray = np.zeros(0)  # rad past a limit after the last step, before the stop (A, k, 2)
 
     # -- BatchEvaluator ------------------------------------------------------------------------
     def _begin(self, episodes: Sequence[int]) -> None:
@@ -84,6 +88,7 @@ class HandEvaluator(BatchEvaluator):
             for i, link in enumerate(w.distal_links)
         }
         self.last_forces = np.zeros((a, self.agents, 3))
+        self.last_overshoot = np.zeros((a, self.agents, 2))
 
     def _tips(self) -> tuple[np.ndarray, np.ndarray]:
         return forward(self._bases, self._mounts, self._l1, self._l2, self._q)
@@ -137,7 +142,8 @@ class HandEvaluator(BatchEvaluator):
         pb.stepSimulation(c)
         states = pb.getJointStates
         q = np.array([s[0] for body in self._hand_ids for s in states(body, joints, c)]).reshape(a, k, 2)
-        outside = (q < self.q_low) | (q > self.q_high)
+        self.last_overshoot = np.maximum(np.maximum(self.q_low - q, q - self.q_high), 0.0)
+        outside = self.last_overshoot > 0.0
         if outside.any():
             q = np.clip(q, self.q_low, self.q_high)
             for arena, finger, joint in zip(*np.nonzero(outside), strict=True):
@@ -165,6 +171,7 @@ class HandEvaluator(BatchEvaluator):
         distal = self._mounts[None, :] + self._q[..., 0] + self._q[..., 1]
         forces = self.last_forces if len(self.last_forces) else np.zeros((len(self._obj), self.agents, 3))
         grades = self.grade(forces)
+        touching = self._fingers_touching()
         return [
             {
                 'bases': self._bases.copy(),
@@ -172,12 +179,28 @@ class HandEvaluator(BatchEvaluator):
                 'tips': tips[i],
                 'distal': distal[i],
                 'q': self._q[i].copy(),
+                'overshoot': self.last_overshoot[i].copy(),
+                'touching': touching[i],
                 'grades': grades[i],
                 'object': self._obj[i].copy(),
                 'goal': np.zeros(2),
             }
             for i in range(len(self._obj))
         ]
+
+    def _fingers_touching(self) -> np.ndarray:
+        """(A, k) bool: which fingertips touch anything (the object, another finger) after the last step.
+
+        The fingertip is a finger's only collision shape.
+        """
+        finger_of = {distal: i for i, distal in enumerate(self.world.distal_links)}
+        touching = np.zeros((len(self._hand_ids), self.agents), dtype=bool)
+        for arena, body in enumerate(self._hand_ids):
+            for pt in pb.getContactPoints(bodyA=body, physicsClientId=self.world.client):
+                for link in (pt[3], pt[4]) if pt[2] == body else (pt[3],):  # finger against finger: both touch
+                    if link in finger_of:
+                        touching[arena, finger_of[link]] = True
+        return touching
 
     def grade(self, forces: np.ndarray) -> np.ndarray:
         """Tactile grades 0 none .. 3 strong of summed normal forces [N], by ``force_thresholds``."""

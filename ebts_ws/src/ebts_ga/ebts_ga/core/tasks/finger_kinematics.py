@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 Array = npt.NDArray[np.float64]
+SHORTENINGS = 4  # rounds of shortening a step whose tip move is too long (each gets much closer)
 
 
 def forward(base: Array, mount: Array | float, l1: float, l2: float, q: Array) -> tuple[Array, Array]:
@@ -56,10 +57,34 @@ def limited_joint_step(
     """Joint change (..., 2) for one frame that moves the tips by ``tip_velocity`` [px/frame].
 
     Damped least squares gives the joint velocities; they are cut so that no
-    joint passes its limit within the frame.
+    joint passes its limit within the frame. Where one joint is cut, the
+    other is solved again for what is left of the motion (alone it would
+    swing the tip elsewhere, several times faster: near a stretched finger
+    the two joints' moves mostly cancel). Last, a step that would still move
+    the tip farther than asked is shortened (which keeps it within the
+    limits, as both its ends are): a tip never moves faster than asked.
     """
-    qdot = damped_least_squares(jacobian(mount, l1, l2, q), tip_velocity, damping)
-    limited: Array = np.clip(q + qdot, q_low, q_high) - q
+    jac = jacobian(mount, l1, l2, q)
+    qdot = damped_least_squares(jac, tip_velocity, damping)
+    step = np.clip(q + qdot, q_low, q_high) - q
+    cut = step != qdot
+    one = cut[..., 0] != cut[..., 1]
+    if np.any(one):
+        rest = tip_velocity - (jac @ np.where(cut, step, 0.0)[..., None])[..., 0]
+        columns = np.sum(jac * jac, axis=-2) + damping**2  # |J_j|^2 + lambda^2 per joint
+        alone = (np.swapaxes(jac, -1, -2) @ rest[..., None])[..., 0] / columns  # each joint's own DLS
+        again = np.clip(q + np.where(cut, step, alone), q_low, q_high) - q
+        step = np.where(one[..., None], again, step)
+    wanted = np.linalg.norm(tip_velocity, axis=-1)
+    origin = np.zeros(2)
+    start = forward(origin, mount, l1, l2, q)[1]
+    for _ in range(SHORTENINGS):  # the tip's move is nearly proportional to a step's length
+        moved = np.linalg.norm(forward(origin, mount, l1, l2, q + step)[1] - start, axis=-1)
+        too_far = moved > wanted * (1 + 1e-9)
+        if not np.any(too_far):
+            break
+        step = step * np.where(too_far, wanted / np.maximum(moved, 1e-300), 1.0)[..., None]
+    limited: Array = step
     return limited
 
 
