@@ -104,7 +104,11 @@ fi
 
 log "building $ws"
 cd "$ws"
-colcon build --event-handlers console_direct- \
+# colcon runs under the venv's interpreter, whichever colcon it is (a system
+# one has a /usr/bin/python3 shebang): setuptools writes that interpreter into
+# the executables' shebangs, and the environment hook finds the venv from them.
+colcon="$(command -v colcon)" || { log "no colcon found (EBTS_ROS=$ros)"; exit 1; }
+"$venv/bin/python" "$colcon" build --event-handlers console_direct- \
   --cmake-args -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF >&2
 echo "$src_hash" > "$build_stamp"
 log "done: source $ws/install/setup.bash"

@@ -1,0 +1,56 @@
+"""Building on a system ROS 2 Jazzy (a faithful stand-in of /opt/ros/jazzy) gives a workspace that runs."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+from conftest import REPO
+from support.system_ros import base_python, environment_without_ros, link_ebts_only_packages, make_system_ros
+
+
+def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_run(tmp_path):
+    ros = tmp_path / 'opt_ros_jazzy'
+    ros_setup = make_system_ros(ros, Path(os.environ['VIRTUAL_ENV']))
+    # EBTS's own venv as setup.sh makes it on a system ROS (--system-site-packages), holding the EBTS-only
+    # packages; its requirements stamp says they are installed, so nothing is downloaded here
+    venv = tmp_path / 'venv'
+    subprocess.run([base_python(), '-m', 'venv', '--system-site-packages', '--without-pip', str(venv)], check=True)
+    link_ebts_only_packages(Path(os.environ['VIRTUAL_ENV']), venv)
+    requirements = (REPO / 'requirements.txt').read_bytes()
+    stamp = hashlib.sha256(requirements + f'ros={ros}\n'.encode()).hexdigest()
+    (venv / '.ebts-requirements.sha256').write_text(stamp + '\n')
+    checkout = tmp_path / 'ebts'
+    shutil.copytree(REPO / 'scripts', checkout / 'scripts')
+    shutil.copy(REPO / 'requirements.txt', checkout)
+    shutil.copytree(
+        REPO / 'ebts_ws' / 'src', checkout / 'ebts_ws' / 'src', ignore=shutil.ignore_patterns('__pycache__')
+    )
+
+    env = {**environment_without_ros(), 'EBTS_ROS': str(ros), 'EBTS_VENV': str(venv)}
+    built = subprocess.run(
+        ['bash', str(checkout / 'scripts' / 'setup.sh')], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert built.returncode == 0, built.stderr[-4000:]
+    assert 'requirements up to date' in built.stderr
+    install = checkout / 'ebts_ws' / 'install'
+    for package, executable in (('ebts_ga', 'coordinator'), ('ebts_sim', 'worker'), ('ebts_sim', 'evolve')):
+        shebang = (install / package / 'lib' / package / executable).read_text().splitlines()[0]
+        assert shebang == f'#!{venv}/bin/python', shebang
+
+    script = (
+        f'source {ros_setup} && source {install}/setup.bash && command -v ros2 && '
+        'python3 -c "import pybullet, mcap, rclpy; print(pybullet.__file__); print(rclpy.__file__)" && '
+        f'ros2 run ebts_sim evolve --generations 2 --population 4 --seed 1 --no-progress --output-dir {tmp_path}/runs'
+    )
+    ran = subprocess.run(
+        ['bash', '-c', script], env=environment_without_ros(), capture_output=True, text=True, timeout=300
+    )
+    assert ran.returncode == 0, ran.stdout[-2000:] + ran.stderr[-3000:]
+    ros2, pybullet_file, rclpy_file = ran.stdout.splitlines()[:3]
+    assert ros2 == f'{ros}/bin/ros2'  # the system's ros2, not EBTS's fallback
+    assert pybullet_file.startswith(f'{venv}/') and rclpy_file.startswith(f'{ros}/')
+    assert (tmp_path / 'runs' / 'best_table.json').is_file() and (tmp_path / 'runs' / 'history.csv').is_file()
