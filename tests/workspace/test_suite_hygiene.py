@@ -35,29 +35,17 @@ def test_after_the_hung_one():
 '''
 
 
+def inner_session(folder: Path, tests: str, *options: str) -> subprocess.CompletedProcess:
+    """Run ``tests`` (a test module's text) in a pytest session of their own, with the suite's fixtures."""
+    (folder / 'conftest.py').write_text(CONFTEST.format(tests=str(REPO / 'tests')))
+    (folder / 'test_inner.py').write_text(tests)
+    argv = [sys.executable, '-m', 'pytest', '-c', str(REPO / 'pytest.ini'), '--rootdir', str(folder), *options]
+    return subprocess.run([*argv, '-q', str(folder)], capture_output=True, text=True, timeout=120, cwd=folder)
+
+
 def test_a_timeout_fails_one_test_and_its_processes_are_stopped(tmp_path):
     pidfile = tmp_path / 'sleeper.pid'
-    (tmp_path / 'conftest.py').write_text(CONFTEST.format(tests=str(REPO / 'tests')))
-    (tmp_path / 'test_hung.py').write_text(HUNG.format(pidfile=str(pidfile)))
-    result = subprocess.run(
-        [
-            sys.executable,
-            '-m',
-            'pytest',
-            '-c',
-            str(REPO / 'pytest.ini'),
-            '--rootdir',
-            str(tmp_path),
-            '--timeout',
-            '3',
-            '-q',
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
+    result = inner_session(tmp_path, HUNG.format(pidfile=str(pidfile)), '--timeout', '3')
     assert '1 failed, 1 passed' in result.stdout, result.stdout[-3000:] + result.stderr[-2000:]
     pid = int(pidfile.read_text())
     deadline = time.monotonic() + 5
@@ -90,24 +78,6 @@ def test_next():
 def test_a_test_that_kills_with_9_leaves_no_shared_memory_behind(tmp_path):
     from support.shared_memory import zombie_shared_memory
 
-    (tmp_path / 'conftest.py').write_text(CONFTEST.format(tests=str(REPO / 'tests')))
-    (tmp_path / 'test_killed.py').write_text(KILLED)
-    result = subprocess.run(
-        [
-            sys.executable,
-            '-m',
-            'pytest',
-            '-c',
-            str(REPO / 'pytest.ini'),
-            '--rootdir',
-            str(tmp_path),
-            '-q',
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
+    result = inner_session(tmp_path, KILLED)
     assert '2 passed' in result.stdout, result.stdout[-3000:] + result.stderr[-2000:]
     assert zombie_shared_memory() == []
