@@ -56,6 +56,11 @@ class ProcessGroup:
                 proc.wait()
 
 
+def bare_environment() -> dict[str, str]:
+    """A new login shell's environment: no ROS, no venv, no workspace."""
+    return {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/local/bin:/usr/bin:/bin', 'LANG': 'C.UTF-8'}
+
+
 def wait_for(predicate, timeout: float, interval: float = 0.1, what: str = 'condition'):
     """Poll ``predicate`` until it returns a truthy value or ``timeout`` passes."""
     deadline = time.monotonic() + timeout

@@ -13,7 +13,6 @@ exporting what the real one exports. Nothing is downloaded.
 
 from __future__ import annotations
 
-import os
 import sys
 from importlib import metadata
 from pathlib import Path
@@ -112,8 +111,3 @@ def link_ebts_only_packages(venv_from: Path, venv_to: Path) -> None:
             for name in _top_level_names(dist):
                 if (site_from / name).exists() and not (site_to / name).exists():
                     (site_to / name).symlink_to(site_from / name)
-
-
-def environment_without_ros() -> dict[str, str]:
-    """A bare shell's environment: no ROS, no venv."""
-    return {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/local/bin:/usr/bin:/bin', 'LANG': 'C.UTF-8'}

@@ -6,6 +6,7 @@ import os
 import subprocess
 
 from conftest import REPO, WORKSPACE, run_cmd
+from support.processes import bare_environment
 
 
 def test_workspace_builds_from_scratch(tmp_path):
@@ -46,8 +47,9 @@ def test_sourcing_the_workspace_alone_prepares_a_bare_shell():
         ' import os; print(os.environ[\'FASTRTPS_DEFAULT_PROFILES_FILE\'])" && '
         'command -v ros2'
     )
-    bare = {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/local/bin:/usr/bin:/bin'}
-    result = subprocess.run(['bash', '-c', script], env=bare, capture_output=True, text=True, timeout=60, cwd=REPO)
+    result = subprocess.run(
+        ['bash', '-c', script], env=bare_environment(), capture_output=True, text=True, timeout=60, cwd=REPO
+    )
     assert result.returncode == 0, result.stderr
     profile, ros2 = result.stdout.split()
     assert profile.endswith('share/ebts_ga/config/fastdds_loopback.xml') and os.path.isfile(profile)
@@ -59,8 +61,7 @@ def test_loopback_profile_can_be_switched_off():
         f'EBTS_DDS_LOOPBACK=0 source {WORKSPACE}/install/setup.bash && '
         'echo "profile=${FASTRTPS_DEFAULT_PROFILES_FILE:-none}"'
     )
-    bare = {'HOME': os.environ.get('HOME', '/root'), 'PATH': '/usr/bin:/bin'}
-    result = subprocess.run(['bash', '-c', script], env=bare, capture_output=True, text=True, timeout=60)
+    result = subprocess.run(['bash', '-c', script], env=bare_environment(), capture_output=True, text=True, timeout=60)
     assert result.stdout.strip() == 'profile=none', result.stderr
 
 

@@ -9,7 +9,8 @@ import subprocess
 from pathlib import Path
 
 from conftest import REPO
-from support.system_ros import base_python, environment_without_ros, link_ebts_only_packages, make_system_ros
+from support.processes import bare_environment
+from support.system_ros import base_python, link_ebts_only_packages, make_system_ros
 
 
 def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_run(tmp_path):
@@ -30,7 +31,7 @@ def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_ru
         REPO / 'ebts_ws' / 'src', checkout / 'ebts_ws' / 'src', ignore=shutil.ignore_patterns('__pycache__')
     )
 
-    env = {**environment_without_ros(), 'EBTS_ROS': str(ros), 'EBTS_VENV': str(venv)}
+    env = {**bare_environment(), 'EBTS_ROS': str(ros), 'EBTS_VENV': str(venv)}
     built = subprocess.run(
         ['bash', str(checkout / 'scripts' / 'setup.sh')], env=env, capture_output=True, text=True, timeout=600
     )
@@ -46,9 +47,7 @@ def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_ru
         'python3 -c "import pybullet, mcap, rclpy; print(pybullet.__file__); print(rclpy.__file__)" && '
         f'ros2 run ebts_sim evolve --generations 2 --population 4 --seed 1 --no-progress --output-dir {tmp_path}/runs'
     )
-    ran = subprocess.run(
-        ['bash', '-c', script], env=environment_without_ros(), capture_output=True, text=True, timeout=300
-    )
+    ran = subprocess.run(['bash', '-c', script], env=bare_environment(), capture_output=True, text=True, timeout=300)
     assert ran.returncode == 0, ran.stdout[-2000:] + ran.stderr[-3000:]
     ros2, pybullet_file, rclpy_file = ran.stdout.splitlines()[:3]
     assert ros2 == f'{ros}/bin/ros2'  # the system's ros2, not EBTS's fallback

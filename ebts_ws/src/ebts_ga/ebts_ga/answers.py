@@ -24,12 +24,9 @@ from ebts_msgs.msg import Fitness
 
 from .run_config import RunConfig
 
-STATUS_NAMES = {
-    Fitness.STATUS_OK: 'OK',
-    Fitness.STATUS_BAD_GENOME: 'BAD_GENOME',
-    Fitness.STATUS_UNKNOWN_RUN: 'UNKNOWN_RUN',
-    Fitness.STATUS_UNKNOWN_TASK: 'UNKNOWN_TASK',
-    Fitness.STATUS_FAILED: 'FAILED',
+# every STATUS_* constant of the message, by value: OK, BAD_GENOME, UNKNOWN_RUN, UNKNOWN_TASK, FAILED
+STATUS_NAMES: dict[int, str] = {
+    int(getattr(Fitness, name)): name.removeprefix('STATUS_') for name in dir(Fitness) if name.startswith('STATUS_')
 }
 
 
@@ -72,10 +69,9 @@ def check_results(results: Sequence[Any], generation: int, indices: Sequence[int
 
 def _check_ok(result: Any, shape: AnswerShape, where: str) -> None:
     episodes = list(result.episodes)
-    if [int(e.episode) for e in episodes] != list(range(shape.episodes)):
-        raise MalformedAnswerError(
-            f'{where} has episodes {[int(e.episode) for e in episodes]}, the task has 0..{shape.episodes - 1}'
-        )
+    numbers = [int(e.episode) for e in episodes]
+    if numbers != list(range(shape.episodes)):
+        raise MalformedAnswerError(f'{where} has episodes {numbers}, the task has 0..{shape.episodes - 1}')
     fitness = result.fitness
     if not isinstance(fitness, float):
         raise MalformedAnswerError(f'{where} has fitness {fitness!r}, not a float')

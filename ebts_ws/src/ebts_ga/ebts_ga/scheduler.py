@@ -95,7 +95,6 @@ class Scheduler:
         self._next_request = first_request_id
         self._retired: OrderedDict[int, str] = OrderedDict()  # request id -> how it ended
         self._failures: dict[int, list[Attempt]] = {}  # genome index -> failed attempts this generation
-        self._avoid: dict[int, set[str]] = {}  # genome index -> workers that failed it
 
     # -- what the coordinator hears --------------------------------------------------
     def heartbeat(self, worker_id: str, holds_run: bool, now: float) -> str | None:
@@ -149,7 +148,6 @@ class Scheduler:
         """
         attempts = self._failures.setdefault(index, [])
         attempts.append(Attempt(worker_id, reason))
-        self._avoid.setdefault(index, set()).add(worker_id)
         return list(attempts)
 
     def lacks_run(self, worker_id: str) -> None:
@@ -172,7 +170,7 @@ class Scheduler:
         """Begin distributing a generation's genomes (drops any older outstanding work)."""
         self.generation = generation
         self._pending = set(indices)
-        self._failures, self._avoid = {}, {}
+        self._failures = {}
         for request_id, a in list(self.outstanding.items()):
             if a.generation != generation:
                 del self.outstanding[request_id]
@@ -242,5 +240,5 @@ class Scheduler:
         return made
 
     def _may_take(self, index: int, worker_id: str, alive: set[str]) -> bool:
-        avoid = self._avoid.get(index)
-        return avoid is None or worker_id not in avoid or alive <= avoid
+        failed_on = {a.worker_id for a in self._failures.get(index, ())}
+        return worker_id not in failed_on or alive <= failed_on

@@ -66,7 +66,9 @@ class ArenaWorld(LayeredWorld):
                 row.append(body)
             robots.append(row)
             objects.append(pb.createMultiBody(p.object_mass, self._object_shape, -1, [0, 0, z], physicsClientId=c))
-        for body in [b for r in robots[self.arenas :] for b in r]:
+        # frictionless, inelastic, never asleep; only the object is damped (it slides to rest)
+        new_robots = [(b, 0.0) for r in robots[self.arenas :] for b in r]
+        for body, damping in new_robots + [(b, p.object_damping) for b in objects[self.arenas :]]:
             pb.changeDynamics(
                 body,
                 -1,
@@ -74,20 +76,7 @@ class ArenaWorld(LayeredWorld):
                 spinningFriction=0.0,
                 rollingFriction=0.0,
                 restitution=0.0,
-                linearDamping=0.0,
-                angularDamping=0.0,
-                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
-                physicsClientId=c,
-            )
-        for body in objects[self.arenas :]:
-            pb.changeDynamics(
-                body,
-                -1,
-                lateralFriction=0.0,
-                spinningFriction=0.0,
-                rollingFriction=0.0,
-                restitution=0.0,
-                linearDamping=p.object_damping,
+                linearDamping=damping,
                 angularDamping=0.0,
                 activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
                 physicsClientId=c,
