@@ -31,12 +31,14 @@ def events_of(run_dir):
 
 def test_malformed_answers_are_rejected_as_events_and_change_nothing(procs, ros_env, tmp_path):
     generations = len(MALFORMATIONS) + 3
-    start_worker(procs, 'honest')
     forger = Forger(int(ros_env['ROS_DOMAIN_ID']), rows=32, usage_total=2 * 270 * 8)
     try:
         coordinator, run_dir = start_coordinator(
             procs, 'coordinator', generations=generations, workers=0, seed=7, output_dir=tmp_path, run_id='forged'
         )
+        # work starts only once a worker joins: by then the forger must hear every request
+        wait_for(forger.hears_a_coordinator, 30, what='the forger to match the coordinator')
+        start_worker(procs, 'honest')
         out = wait_done(procs, coordinator, timeout=run_budget(generations))
     finally:
         forger.close()

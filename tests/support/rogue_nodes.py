@@ -159,9 +159,15 @@ class Forger(ProbeNode):
         self.duplicated: EvaluationResult | None = None
         self._generations_hit: set[int] = set()
         self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
-        self.node.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos)
+        self.requests = self.node.create_subscription(
+            EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos
+        )
         self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos)
         self.start()
+
+    def hears_a_coordinator(self) -> bool:
+        """Whether a coordinator's requests reach it (requests are volatile: earlier ones are never seen)."""
+        return self.requests.get_publisher_count() > 0
 
     def _request(self, msg: EvaluationRequest) -> None:
         generation = msg.genomes[0].generation
