@@ -209,10 +209,11 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     first.wait(10)
     cut = checkpoint_generation(run_dir)
     # the cut-off bag is readable up to its last complete generation
-    from ebts_ga.recording.bag_recovery import read_messages
+    from ebts_ga.recording.bag_files import open_bag
 
-    stats = [m.decode() for m in read_messages(next(run_dir.glob('*_0.mcap'))) if m.topic == '/ebts/generation_stats']
-    assert [s.generation for s in stats][: cut + 1] == list(range(cut + 1))
+    bag_0 = open_bag(next(run_dir.glob('*_0.mcap')))
+    stats = [bag_0.decode(m) for m in bag_0.topic_messages('/ebts/generation_stats')]
+    assert [s['generation'] for s in stats][: cut + 1] == list(range(cut + 1))
     second, _ = start_coordinator(procs, 'second', workers=0, resume=run_dir)
     wait_done(procs, second, timeout=run_budget(6))
     assert history(run_dir) == reference(4)

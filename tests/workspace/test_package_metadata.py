@@ -21,6 +21,8 @@ PROVIDERS = {
     'PIL': 'python3-pil',
     'pybullet': 'pip:pybullet',
     'mcap': 'pip:mcap',
+    'zstandard': 'python3-zstandard',
+    'lz4': 'python3-lz4',
     'rclpy': 'rclpy',
     'ebts_msgs': 'ebts_msgs',
     'ebts_ga': 'ebts_ga',

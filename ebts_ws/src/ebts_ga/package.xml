@@ -22,6 +22,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <!-- pip only (no rosdep key; pinned in requirements.txt): mcap (the bag writer and reader) -->
 
   <test_depend>python3-pytest</test_depend>

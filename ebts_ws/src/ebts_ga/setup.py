@@ -26,6 +26,7 @@ setup(
     entry_points={
         'console_scripts': [
             'agent = ebts_ga.nodes.agent:main',
+            'bag = ebts_ga.bag_tools.cli:main',
             'coordinator = ebts_ga.nodes.coordinator:main',
             'table = ebts_ga.tools.table_cli:main',
         ],

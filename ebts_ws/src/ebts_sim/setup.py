@@ -23,6 +23,7 @@ setup(
             'deploy = ebts_sim.deploy_cli:main',
             'evolve = ebts_sim.evolve_cli:main',
             'render = ebts_sim.render_cli:main',
+            'replay = ebts_sim.replay_cli:main',
             'worker = ebts_sim.nodes.worker:main',
             'world = ebts_sim.nodes.world:main',
         ],

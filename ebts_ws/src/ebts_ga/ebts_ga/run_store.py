@@ -29,8 +29,9 @@ import yaml
 
 from .core import GenerationRecord
 from .core.atomic_write import write_atomic
-from .recording.bag_recovery import RecordedMessage, read_messages, surviving_messages
+from .recording.bag_files import BagError, BagMessage, codec_for, open_bag
 from .recording.bag_writer import BagWriter, FileInfo, QosInfo, TopicInfo
+from .recording.cdr import CdrError
 from .run_config import RunConfig, SettingsError
 
 
@@ -92,7 +93,7 @@ class RunStore:
             # the newest file may have been cut by a kill -9: rewrite it complete
             newest = directory / files.pop().path
             kept = (
-                surviving_messages(newest, lambda m: _belongs_to_complete_generation(m, last))
+                [m for m in _file_messages(newest) if _belongs_to_complete_generation(m, last)]
                 if newest.exists()
                 else []
             )
@@ -110,8 +111,9 @@ class RunStore:
                 custom_data={'ebts_run_id': config.run_id},
             )
             for m in kept:
-                recovered.add_topic(m.topic, m.type_name, topics[m.topic].qos if m.topic in topics else None)
-                recovered.write_serialized(m.topic, m.data, m.log_time_ns)
+                qos = topics[m.topic].qos if m.topic in topics else None
+                recovered.add_topic(m.topic, m.type_name, qos, definition=m.schema.schema_data)
+                recovered.write_serialized(m.topic, m.data, m.log_time)
             recovered.close()
             files, topics = recovered.files + [recovered.file], recovered.topics
             moved.unlink(missing_ok=True)
@@ -158,7 +160,7 @@ class RunStore:
         """Per-topic message counts of the complete earlier files."""
         counts: dict[str, int] = {}
         for f in files:
-            for m in read_messages(directory / f.path):
+            for m in _file_messages(directory / f.path):
                 counts[m.topic] = counts.get(m.topic, 0) + 1
         return counts
 
@@ -185,7 +187,18 @@ class RunStore:
         return [records[g] for g in sorted(records)]
 
 
-def _belongs_to_complete_generation(message: RecordedMessage, last_generation: int) -> bool:
-    """Keep run-wide messages and those of generations up to ``last_generation``."""
-    generation = getattr(message.decode(), 'generation', None)
+def _file_messages(path: Path) -> list[BagMessage]:
+    """The readable messages of one (possibly cut-off) MCAP file of the run."""
+    try:
+        return list(open_bag(path).messages())
+    except BagError:
+        return []
+
+
+def _belongs_to_complete_generation(message: BagMessage, last_generation: int) -> bool:
+    """Keep run-wide messages and those of generations up to ``last_generation`` (and none that do not decode)."""
+    try:
+        generation = codec_for(message.schema)(message.data).get('generation')
+    except (CdrError, ValueError):
+        return False
     return generation is None or int(generation) <= last_generation

@@ -32,9 +32,10 @@ from visualization_msgs.msg import MarkerArray
 from ebts_ga.child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
 from ebts_ga.core.tasks import CollectiveParams, TaskParams
-from ebts_ga.recording.bag_writer import BagWriter, QosInfo
+from ebts_ga.recording.bag_writer import BagWriter
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import yaw_quaternion
+from ebts_ga.ros.recorded_qos import recorded_qos
 from ebts_ga.ros.sensor_codec import Codec, agent_namespace, codec_for
 from ebts_ga.run_config import RunConfig
 from ebts_msgs.msg import AgentStep, WorldEpisode
@@ -123,7 +124,7 @@ class Recorder(Node):
             ]
         self.subscriptions_expecting_publishers: list[Any] = []
         for topic, msg_type, qos in topics:
-            bag.add_topic(topic, _type_name(msg_type), QosInfo.from_profile(qos))
+            bag.add_topic(topic, _type_name(msg_type), recorded_qos(qos))
             sub = self.create_subscription(msg_type, topic, self._keeper(topic, msg_type), qos, raw=True)
             if topic != '/robot_description':
                 self.subscriptions_expecting_publishers.append(sub)

@@ -38,7 +38,7 @@ from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ..core import BehaviorTable, TableFileError, TableSpec, get_task, load_table
 from ..core.tasks import Task
 from ..ros import interfaces as ifc
-from ..ros.convert import bits_from_msg
+from ..ros.convert import agent_step_msg, bits_from_msg
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..ros.sensor_codec import Codec, Decoded, UnusableReadingError, codec_for
@@ -250,17 +250,8 @@ class Agent(LifecycleNode):
     # -- outputs ---------------------------------------------------------------------------
     def _trace(self, stamp: Time, decoded: Decoded | None, row: int, actuators: np.ndarray, stopped: bool) -> None:
         assert self.task is not None
-        spec = self.task.spec
-        msg = AgentStep()
-        msg.header.stamp = stamp
-        msg.header.frame_id = self.frame_id
-        msg.agent = self.agent_name
-        msg.sensor_names = list(spec.sensors.names)
-        msg.sensor_bits = [] if decoded is None else [int(b) for b in decoded.bits]
-        msg.row = int(row)
-        msg.actuator_names = list(spec.actuators.names)
-        msg.actuator_bits = [int(b) for b in actuators]
-        msg.stopped = stopped
+        bits = None if decoded is None else decoded.bits
+        msg = agent_step_msg(stamp, self.frame_id, self.agent_name, self.task.spec, bits, row, actuators, stopped)
         self.pub_trace.publish(msg)
 
     def _reject(self, kind: str, why: str) -> None:

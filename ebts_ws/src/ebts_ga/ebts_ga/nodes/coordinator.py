@@ -42,11 +42,12 @@ from ..cli import fail
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
 from ..evolution import CompletedGeneration, Evolution
 from ..local_workers import LocalWorkerError, LocalWorkers, worker_executable
-from ..recording.bag_writer import BagWriter, QosInfo
+from ..recording.bag_writer import BagWriter
 from ..ros import interfaces as ifc
 from ..ros.convert import individual_msg, request_msg, run_info_msg, stats_msg, table_msg, worker_event_msg
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
+from ..ros.recorded_qos import recorded_qos
 from ..run_config import SettingsError
 from ..run_store import RunStore, RunStoreError
 from ..scheduler import Assignment, Scheduler
@@ -79,7 +80,7 @@ class Coordinator(Node):
         self.failure = ''  # why the run stops before its end: a genome no worker could evaluate
         self.bag: BagWriter = self.store.bag
         for topic in RECORDED:
-            self.bag.add_topic(topic.name, topic.type_name, QosInfo.from_profile(topic.qos))
+            self.bag.add_topic(topic.name, topic.type_name, recorded_qos(topic.qos))
         self.scheduler = Scheduler(
             heartbeat_timeout=o.heartbeat_timeout,
             request_timeout=o.request_timeout,

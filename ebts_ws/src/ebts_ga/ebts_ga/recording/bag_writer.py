@@ -1,12 +1,19 @@
 """Writing a run as a rosbag2 bag: ``metadata.yaml`` plus MCAP files (ros2msg + CDR).
 
 Each coordinator session writes one MCAP file (``<name>_<k>.mcap``; a
-resumed run adds the next k). Messages are serialized by rclpy (CDR, as
-rosbag2 stores them) under ``ros2msg`` schemas holding full definitions, so
-rosbags, mcap-ros2-support, Foxglove and ``ros2 bag`` read the bag without
-EBTS. ``flush`` closes the current chunk (with its CRC), fsyncs the file and
-rewrites ``metadata.yaml``: after a kill -9 everything written before the last
-flush stays readable. ``close`` writes the MCAP summary as well.
+resumed run adds the next k). Messages are CDR (as rosbag2 stores them) under
+``ros2msg`` schemas holding full definitions, and each channel carries
+``offered_qos_profiles`` and ``topic_type_hash`` as rosbag2's MCAP plugin
+writes them, so rosbags, mcap-ros2-support, Foxglove and ``ros2 bag`` read
+the bag without EBTS. Alignment padding is zeroed before a message is
+written (rclpy leaves stale bytes of earlier messages there), so a
+deterministic run records byte-identical messages. ``flush`` closes the
+current chunk (with its CRC), fsyncs the file and rewrites ``metadata.yaml``:
+after a kill -9 everything written before the last flush stays readable.
+``close`` writes the MCAP summary as well.
+
+No rclpy here (the bag tools copy bags without ROS): ``write`` serializes
+with rclpy, imported when first called.
 """
 
 from __future__ import annotations
@@ -19,10 +26,9 @@ from typing import Any
 
 import yaml
 from mcap.writer import CompressionType, Writer
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
 
 from ..core.atomic_write import write_atomic
+from .cdr import CdrError, MessageCodec
 from .msgdefs import message_definition, type_hash
 
 _Dumper: type[yaml.SafeDumper] = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)  # libyaml when available: fast
@@ -53,13 +59,34 @@ class QosInfo:
     history: str = 'keep_last'
 
     @classmethod
-    def from_profile(cls, qos: QoSProfile) -> 'QosInfo':
-        """What rosbag2 records of a topic published with ``qos``."""
+    def from_metadata(cls, entry: Any) -> 'QosInfo':
+        """Inverse of ``as_metadata`` (missing or odd values fall back to the defaults)."""
+        entry = entry if isinstance(entry, dict) else {}
+        default = cls()
+
+        def word(key: str, allowed: tuple[str, ...], fallback: str) -> str:
+            value = str(entry.get(key, fallback)).lower()
+            return value if value in allowed else fallback
+
+        try:
+            depth = int(entry.get('depth', default.depth))
+        except (TypeError, ValueError):
+            depth = default.depth
         return cls(
-            depth=qos.depth,
-            reliability='reliable' if qos.reliability == ReliabilityPolicy.RELIABLE else 'best_effort',
-            durability='transient_local' if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else 'volatile',
+            depth=depth,
+            reliability=word('reliability', ('reliable', 'best_effort'), default.reliability),
+            durability=word('durability', ('volatile', 'transient_local'), default.durability),
+            history=word('history', ('keep_last', 'keep_all'), default.history),
         )
+
+    @classmethod
+    def from_channel(cls, offered_qos_profiles: str) -> 'QosInfo':
+        """The QoS of a channel's ``offered_qos_profiles`` metadata (YAML list; its first entry)."""
+        try:
+            entries = yaml.safe_load(offered_qos_profiles or '[]')
+        except yaml.YAMLError:
+            entries = None
+        return cls.from_metadata(entries[0] if isinstance(entries, list) and entries else {})
 
     def as_metadata(self) -> dict[str, Any]:
         """rosbag2 (version 9) QoS entry."""
@@ -104,6 +131,12 @@ class TopicInfo:
     type_name: str
     qos: QosInfo = field(default_factory=QosInfo)
     count: int = 0
+    type_hash: str = ''  # RIHS01 hash ('' = look it up in the installed packages)
+
+    @property
+    def hash(self) -> str:
+        """The type description hash to record."""
+        return self.type_hash or type_hash(self.type_name)
 
 
 class BagWriter:
@@ -118,7 +151,12 @@ class BagWriter:
         previous_topics: dict[str, TopicInfo] | None = None,
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         custom_data: dict[str, str] | None = None,
+        canonical: bool = True,
     ):
+        """Start ``<directory>/<name>_<k>.mcap`` (k = the number of earlier files).
+
+        ``canonical`` zeroes CDR padding; a copy of another bag passes False to keep its bytes.
+        """
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         self.files = list(previous_files or [])
@@ -129,39 +167,84 @@ class BagWriter:
         self._stream = open(self.path, 'xb')
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.ZSTD, enable_crcs=True)
         self._writer.start(profile='ros2', library='ebts')
-        self._schemas: dict[str, int] = {}
+        self._schemas: dict[tuple[str, str, bytes], int] = {}
         self._channels: dict[str, int] = {}
+        self._codecs: dict[str, MessageCodec | None] = {}
+        self.canonical = canonical
         self._sequence = 0
         self._closed = False
         self.write_metadata()
 
-    def add_topic(self, topic: str, type_name: str, qos: QosInfo | None = None) -> None:
-        """Declare a topic (idempotent) before writing to it."""
+    def add_topic(
+        self,
+        topic: str,
+        type_name: str,
+        qos: QosInfo | None = None,
+        *,
+        definition: bytes | None = None,
+        schema_encoding: str = 'ros2msg',
+        message_encoding: str = 'cdr',
+        channel_metadata: dict[str, str] | None = None,
+    ) -> None:
+        """Declare a topic (idempotent) before writing to it.
+
+        The schema is the installed definition of ``type_name``, or ``definition``
+        (as another bag recorded it). ``channel_metadata`` adds or overrides channel keys.
+        """
         if topic in self._channels:
             return
-        if type_name not in self._schemas:
-            self._schemas[type_name] = self._writer.register_schema(
-                name=type_name, encoding='ros2msg', data=message_definition(type_name).encode()
-            )
-        info = self.topics.get(topic) or TopicInfo(topic, type_name, qos or QosInfo())
-        self.topics[topic] = info
-        qos_yaml = _dump([info.qos.as_metadata()])
-        self._channels[topic] = self._writer.register_channel(
-            topic=topic,
-            message_encoding='cdr',
-            schema_id=self._schemas[type_name],
-            metadata={'offered_qos_profiles': qos_yaml},
+        data = message_definition(type_name).encode() if definition is None else bytes(definition)
+        key = (type_name, schema_encoding, data)
+        if key not in self._schemas:
+            self._schemas[key] = self._writer.register_schema(name=type_name, encoding=schema_encoding, data=data)
+        extra = dict(channel_metadata or {})
+        info = self.topics.get(topic) or TopicInfo(
+            topic, type_name, qos or QosInfo(), type_hash=extra.get('topic_type_hash', '')
         )
+        self.topics[topic] = info
+        metadata = {'offered_qos_profiles': _dump([info.qos.as_metadata()])}
+        if message_encoding == 'cdr' and schema_encoding == 'ros2msg':
+            metadata['topic_type_hash'] = info.hash
+        metadata.update(extra)
+        self._channels[topic] = self._writer.register_channel(
+            topic=topic, message_encoding=message_encoding, schema_id=self._schemas[key], metadata=metadata
+        )
+        codec = None
+        if self.canonical and message_encoding == 'cdr' and schema_encoding == 'ros2msg':
+            try:
+                codec = MessageCodec(type_name, data.decode('utf-8'))
+            except (CdrError, UnicodeDecodeError):
+                codec = None  # written as given
+        self._codecs[topic] = codec
 
     def write(self, topic: str, message: Any, log_time_ns: int | None = None) -> None:
-        """Serialize (CDR) and append one ROS message to a declared topic."""
+        """Serialize (CDR, by rclpy) and append one ROS message to a declared topic."""
+        from rclpy.serialization import serialize_message  # only ROS callers use this
+
         self.write_serialized(topic, serialize_message(message), log_time_ns)
 
-    def write_serialized(self, topic: str, data: bytes, log_time_ns: int | None = None) -> None:
-        """Append an already CDR-serialized message."""
+    def write_serialized(
+        self,
+        topic: str,
+        data: bytes,
+        log_time_ns: int | None = None,
+        publish_time_ns: int | None = None,
+        sequence: int | None = None,
+    ) -> None:
+        """Append an already serialized message (its CDR padding zeroed when the writer is canonical)."""
         stamp = time.time_ns() if log_time_ns is None else log_time_ns
+        codec = self._codecs.get(topic)
+        if codec is not None:
+            try:
+                data = codec.canonical(data)
+            except CdrError:
+                pass  # a message that does not fit its definition is kept as it came
         self._writer.add_message(
-            channel_id=self._channels[topic], log_time=stamp, data=data, publish_time=stamp, sequence=self._sequence
+            channel_id=self._channels[topic],
+            log_time=stamp,
+            data=data,
+            publish_time=stamp if publish_time_ns is None else publish_time_ns,
+            sequence=self._sequence if sequence is None else sequence,
         )
         self._sequence += 1
         f = self.file
@@ -206,7 +289,7 @@ class BagWriter:
                         'type': t.type_name,
                         'serialization_format': 'cdr',
                         'offered_qos_profiles': [t.qos.as_metadata()],
-                        'type_description_hash': type_hash(t.type_name),
+                        'type_description_hash': t.hash,
                     },
                     'message_count': t.count,
                 }

@@ -100,10 +100,10 @@ def message_definition(type_name: str) -> str:
 @cache
 def type_hash(type_name: str) -> str:
     """The RIHS01 type description hash rosidl generated for a type ('' if unknown)."""
-    package, name = split_type(type_name)
     try:
+        package, name = split_type(type_name)
         doc = json.loads((_share(package) / f'{name}.json').read_text())
-    except (OSError, ValueError):
+    except (OSError, ValueError, LookupError):  # LookupError: a package the ament index does not know
         return ''
     wanted = f'{package}/msg/{name}'
     for entry in doc.get('type_hashes', []):

@@ -18,8 +18,8 @@ from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
-from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ebts_msgs.msg import (
+    AgentStep,
     EpisodeResult,
     EvaluationRequest,
     EvaluationResult,
@@ -32,6 +32,7 @@ from ebts_msgs.msg import (
     WorkerStatus,
     WorldEpisode,
 )
+from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 
 from ..core import GenerationRecord, TableSpec
 from ..core.tasks import EpisodeOutcome
@@ -258,4 +259,28 @@ def world_episode_msg(
     msg.frames = frames
     msg.stale_frames = stale
     msg.inexact_commands = inexact
+    return msg
+
+
+def agent_step_msg(
+    stamp: Time,
+    frame_id: str,
+    agent: str,
+    spec: TableSpec,
+    bits: Sequence[int] | None,
+    row: int,
+    actuators: Any,
+    stopped: bool,
+) -> AgentStep:
+    """One step of an agent: the sensor bits it read (none when it stopped), the row and the actuator bits."""
+    msg = AgentStep()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.agent = agent
+    msg.sensor_names = list(spec.sensors.names)
+    msg.sensor_bits = [] if bits is None else [int(b) for b in bits]
+    msg.row = int(row)
+    msg.actuator_names = list(spec.actuators.names)
+    msg.actuator_bits = [int(b) for b in actuators]
+    msg.stopped = stopped
     return msg

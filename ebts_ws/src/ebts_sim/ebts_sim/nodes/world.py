@@ -39,18 +39,18 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from ebts_ga.core import get_task
-from ebts_ga.core.tasks import CollectiveParams, HandParams
+from ebts_ga.core.tasks import HandParams
 from ebts_ga.ros import interfaces as ifc
-from ebts_ga.ros.convert import clock_msg, odometry_msg, time_msg, world_episode_msg
+from ebts_ga.ros.convert import time_msg, world_episode_msg
 from ebts_ga.ros.node_main import node_main
 from ebts_ga.ros.parameters import declare_and_read, usage_text
-from ebts_ga.ros.sensor_codec import Codec, UnusableReadingError, agent_namespace, codec_for
+from ebts_ga.ros.sensor_codec import Codec, UnusableReadingError
 from ebts_ga.run_config import SettingsError, parse_task_params
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
 
-from ..live_arena import LiveArena, SensedFrame
-from ..world_markers import world_markers
+from ..live_arena import LiveArena
+from ..world_messages import AgentFrame, frame_messages
 
 PARAMETERS: dict[str, tuple[object, str]] = {
     'task': ('collective', 'task: collective or hand'),
@@ -75,15 +75,22 @@ class WorldError(ValueError):
 
 @dataclass
 class AgentLink:
-    """One agent as the world sees it: its codec, publishers and the commands it sent."""
+    """One agent as the world sees it: who it is, its sensor publishers and the commands it sent."""
 
-    name: str  # namespace, e.g. /robot1
-    frame_id: str
-    codec: Codec
-    sensor_pubs: dict[str, Any]
-    odom_pub: Any
+    frame: AgentFrame
+    sensor_pubs: list[Any]
     command: np.ndarray  # the command in force (task units)
     received: list[Any] = field(default_factory=list)  # commands not yet used
+
+    @property
+    def name(self) -> str:
+        """Its namespace, e.g. /robot1."""
+        return self.frame.name
+
+    @property
+    def codec(self) -> Codec:
+        """Its sensor and command codec."""
+        return self.frame.codec
 
 
 class World(Node):
@@ -119,11 +126,13 @@ class World(Node):
         self.frame_budget = self.arena.frames * len(self.episodes) if frames < 0 else frames  # 0 = forever
         self.frame_seconds = float(params.frame_seconds)
         sensor_qos = ifc.SENSORS if self.mode == 'lockstep' else ifc.SENSOR_DATA
+        self.frame_pubs: dict[str, Any] = {
+            '/clock': self.create_publisher(Clock, '/clock', ifc.SENSORS),
+            '/world/object': self.create_publisher(Odometry, '/world/object', ifc.SENSORS),
+            '/world/markers': self.create_publisher(MarkerArray, '/world/markers', ifc.SENSORS),
+        }
         self.links = [self._link(i, params, sensor_qos) for i in range(agents)]
-        self.pub_clock = self.create_publisher(Clock, '/clock', ifc.SENSORS)
-        self.pub_object = self.create_publisher(Odometry, '/world/object', ifc.SENSORS)
         self.pub_episode = self.create_publisher(WorldEpisode, '/world/episode', ifc.LATCHED)
-        self.pub_markers = self.create_publisher(MarkerArray, '/world/markers', ifc.SENSORS)
         if isinstance(params, HandParams):
             description = self.create_publisher(String, '/robot_description', ifc.LATCHED)
             description.publish(String(data=self.arena.evaluator.world.urdf_text()))  # type: ignore[attr-defined]
@@ -144,12 +153,12 @@ class World(Node):
         self._start_episode()
 
     def _link(self, i: int, params: Any, sensor_qos: Any) -> AgentLink:
-        name, codec = agent_namespace(params, i), codec_for(params, i)
-        frame_id = name.strip('/') + ('/base_link' if isinstance(params, CollectiveParams) else '/fingertip')
-        pubs = {t: self.create_publisher(k, f'{name}/{t}', sensor_qos) for t, k in codec.inputs.items()}
-        link = AgentLink(
-            name, frame_id, codec, pubs, self.create_publisher(Odometry, f'{name}/odom', ifc.SENSORS), np.zeros(2)
-        )
+        frame = AgentFrame.of(params, i)
+        name, codec = frame.name, frame.codec
+        for t, k in codec.inputs.items():
+            self.frame_pubs[f'{name}/{t}'] = self.create_publisher(k, f'{name}/{t}', sensor_qos)
+        self.frame_pubs[f'{name}/odom'] = self.create_publisher(Odometry, f'{name}/odom', ifc.SENSORS)
+        link = AgentLink(frame, [self.frame_pubs[f'{name}/{t}'] for t in codec.inputs], np.zeros(2))
         self.create_subscription(
             codec.COMMAND_TYPE, f'{name}/{codec.COMMAND_TOPIC}', link.received.append, ifc.COMMANDS
         )
@@ -205,28 +214,14 @@ class World(Node):
         if self.first_frame_at is None:
             self.first_frame_at = time.monotonic()
         sensed = self.arena.sense()
-        self.pub_clock.publish(clock_msg(stamp))
-        for i, link in enumerate(self.links):
-            raw = {k: v[i] for k, v in sensed.raw.items()}
+        for link in self.links:
             link.received.clear()  # what came before this frame's sensors is not this frame's answer
-            for topic, msg in link.codec.encode(sensed.bits[i], raw, stamp, link.frame_id).items():
-                link.sensor_pubs[topic].publish(msg)
-        self._publish_poses(sensed, stamp)
+        frames = [link.frame for link in self.links]
+        for topic, msg in frame_messages(
+            self.task.name, self.params, frames, sensed, stamp, bool(self.values['markers'])
+        ):
+            self.frame_pubs[topic].publish(msg)
         return stamp
-
-    def _publish_poses(self, sensed: SensedFrame, stamp: Any) -> None:
-        state, s = sensed.state, float(self.params.metres_per_px)
-        for i, link in enumerate(self.links):
-            if 'robots' in state:
-                x, y = state['robots'][i]
-                link.odom_pub.publish(odometry_msg(stamp, link.frame_id, x * s, y * s, float(state['heading'][i])))
-            else:
-                x, y = state['tips'][i]
-                link.odom_pub.publish(odometry_msg(stamp, link.frame_id, x * s, y * s, float(state['distal'][i])))
-        ox, oy = state['object']
-        self.pub_object.publish(odometry_msg(stamp, 'object', ox * s, oy * s, 0.0))
-        if bool(self.values['markers']):
-            self.pub_markers.publish(world_markers(self.task.name, self.params, state, sensed.bits, stamp))
 
     def answer(self, link: AgentLink, stamp: Any) -> Any | None:
         """The command of ``link`` for the frame stamped ``stamp``, if it has come."""
@@ -293,14 +288,17 @@ class World(Node):
         """Every agent reads its sensors and publishes its command (and every recorder hears them all)."""
         extra = int(self.values['recorders'])
         for link in self.links:
-            if any(p.get_subscription_count() < 1 + extra for p in link.sensor_pubs.values()):
+            if any(p.get_subscription_count() < 1 + extra for p in link.sensor_pubs):
                 return False
             command = f'{link.name}/{link.codec.COMMAND_TOPIC}'
             if self.count_publishers(command) == 0 or self.count_subscribers(command) < 1 + extra:
                 return False
-            if self.count_subscribers(f'{link.name}/trace') < extra or link.odom_pub.get_subscription_count() < extra:
+            if (
+                self.count_subscribers(f'{link.name}/trace') < extra
+                or self.frame_pubs[f'{link.name}/odom'].get_subscription_count() < extra
+            ):
                 return False
-        return self.pub_clock.get_subscription_count() >= extra
+        return self.frame_pubs['/clock'].get_subscription_count() >= extra
 
 
 def _spin_until(executor: SingleThreadedExecutor, done: Any, timeout: float, stop: threading.Event) -> bool:

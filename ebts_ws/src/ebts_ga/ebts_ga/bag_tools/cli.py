@@ -1,0 +1,204 @@
+"""``ros2 run ebts_ga bag VERB PATH ...``: inspect, check, export, cut and play a bag.
+
+PATH is a run directory, a deployment bag, any rosbag2 directory or one
+.mcap file, complete or cut by kill -9. Verbs::
+
+    info PATH [--json]
+    check PATH [--recover OUT]
+    export PATH --topic T [--format csv|ndjson] [--start S] [--end E] [-o FILE]
+    filter PATH OUT [--topics T ...] [--exclude-topics T ...] [--start S] [--end E] [--generations A:B]
+    play PATH [--rate R] [--topics T ...] [--loop] [--start-offset S] [--clock [HZ]] [--start-paused]
+         [--delay S] [--verify-agent]
+
+Times (--start, --end) are seconds from the bag's first message, ISO 8601
+instants or @nanoseconds. Exit status: 0 done; 1 nothing usable or bad
+input (one line on stderr); 2 bad arguments; 3 ``check`` found problems but
+messages are readable (``--recover`` keeps them); 4 ``play --verify-agent``
+found an agent that acts otherwise than recorded. Only ``play`` needs rclpy;
+no verb ever writes to its input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from tqdm import tqdm
+
+from ..cli import fail
+from ..recording.bag_files import Bag, BagError, open_bag
+from .check import check_bag, recoverable
+from .export import FORMATS, rows, write_rows
+from .info import render, summarize
+from .rewrite import write_selection
+from .selection import Selection
+
+PROG = 'bag'
+
+
+def _progress(what: str, total: int | None = None) -> tqdm:
+    """A progress bar on stderr, shown only on a terminal."""
+    return tqdm(total=total, desc=what, unit='msg', disable=None, leave=False, file=sys.stderr)
+
+
+def _open(path: str) -> Bag:
+    bar = _progress('scanning', None)
+    bar.unit = 'file'
+
+    def scanned(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(1)
+
+    bag = open_bag(path, progress=scanned)
+    scans = bag.scans
+    bar.close()
+    if not any(s.is_mcap for s in scans):
+        first = scans[0].defects[0] if scans[0].defects else 'not readable'
+        raise BagError(f'nothing usable in {path}: {bag.files[0].name}: {first}')
+    return bag
+
+
+def _info(args: argparse.Namespace) -> int:
+    summary = summarize(_open(args.path))
+    print(json.dumps(summary, indent=1) if args.json else render(summary))
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    bag = _open(args.path)
+    total = sum(len(s.messages) for s in bag.scans)
+    with _progress('decoding', total) as bar:
+        report = check_bag(bag, bar)
+    for problem in report.problems:
+        print(f'problem: {problem}')
+    print(
+        f'{len(report.problems)} problems; {report.messages} messages readable in {report.files} files, '
+        f'{report.undecodable} of them do not decode'
+    )
+    if args.recover:
+        written = write_selection(bag, args.recover, recoverable(bag))
+        print(f'recovered {written} messages into {args.recover}')
+    return report.status
+
+
+def _selection(args: argparse.Namespace) -> Selection:
+    return Selection(
+        tuple(getattr(args, 'topics', None) or ()),
+        tuple(getattr(args, 'exclude_topics', None) or ()),
+        args.start,
+        args.end,
+        getattr(args, 'generations', None),
+    )
+
+
+def _export(args: argparse.Namespace) -> int:
+    bag = _open(args.path)
+    if args.output and Path(args.output).resolve() in {p.resolve() for p in bag.files}:
+        raise BagError(f'{args.output} is a file of the bag; export never writes over its input')
+    chosen = Selection((args.topic,), (), args.start, args.end).messages(bag)
+    flat = rows(bag, chosen, bag.start_ns)
+    if args.output:
+        with open(args.output, 'w', newline='') as out:
+            count = write_rows(flat, args.format, out)
+        print(f'{count} rows of {args.topic} written to {args.output}', file=sys.stderr)
+    else:
+        write_rows(flat, args.format, sys.stdout)
+    return 0
+
+
+def _filter(args: argparse.Namespace) -> int:
+    bag = _open(args.path)
+    count = write_selection(bag, args.output, _selection(args).messages(bag))
+    print(f'{count} messages written to {args.output}')
+    return 0
+
+
+def _play(args: argparse.Namespace) -> int:
+    from .play import play_main  # the one verb that needs rclpy
+
+    return play_main(args, _open(args.path))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``bag`` and its verbs."""
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description='Inspect, check, export, filter and play bags: run directories, deployment bags, .mcap files.',
+    )
+    verbs = parser.add_subparsers(dest='verb', metavar='VERB', required=True)
+
+    info = verbs.add_parser('info', help='files, times and topics, and the run or deployment the bag records')
+    info.add_argument('path')
+    info.add_argument('--json', action='store_true', help='print the summary as JSON')
+    info.set_defaults(func=_info)
+
+    check = verbs.add_parser('check', help='validate every file and message (exit 0 fine, 3 with loss, 1 unusable)')
+    check.add_argument('path')
+    check.add_argument('--recover', metavar='OUT', help='write everything readable as a complete bag in OUT')
+    check.set_defaults(func=_check)
+
+    export = verbs.add_parser('export', help="one topic's messages as CSV or NDJSON rows")
+    export.add_argument('path')
+    export.add_argument('--topic', required=True)
+    export.add_argument('--format', choices=FORMATS, default='csv')
+    export.add_argument('--start', help='first log time kept')
+    export.add_argument('--end', help='last log time kept')
+    export.add_argument('-o', '--output', help='file to write (default: standard output)')
+    export.set_defaults(func=_export)
+
+    cut = verbs.add_parser('filter', help='write a selection of the bag as a new bag')
+    cut.add_argument('path')
+    cut.add_argument('output', metavar='OUT', help='new bag directory')
+    cut.add_argument('--topics', nargs='+', metavar='T', help='keep only these topics')
+    cut.add_argument('--exclude-topics', nargs='+', metavar='T', help='drop these topics')
+    cut.add_argument('--start', help='first log time kept')
+    cut.add_argument('--end', help='last log time kept')
+    cut.add_argument('--generations', metavar='A:B', help='keep generations A to B (messages without one stay)')
+    cut.set_defaults(func=_filter)
+
+    play = verbs.add_parser('play', help='publish the recorded messages at their recorded timing (needs rclpy)')
+    play.add_argument('path')
+    play.add_argument('-r', '--rate', type=float, default=1.0, help='playback speed factor')
+    play.add_argument('--topics', nargs='+', metavar='T', help='play only these topics')
+    play.add_argument('-l', '--loop', action='store_true', help='play again from the start when done')
+    play.add_argument('--start-offset', type=float, default=0.0, metavar='S', help='skip the first S seconds')
+    play.add_argument(
+        '--clock', type=float, nargs='?', const=40.0, default=None, metavar='HZ', help='publish /clock (default 40 Hz)'
+    )
+    play.add_argument('--start-paused', action='store_true', help='wait for ~/resume before the first message')
+    play.add_argument('-d', '--delay', type=float, default=0.0, metavar='S', help='wait S seconds before playing')
+    play.add_argument(
+        '--verify-agent',
+        action='store_true',
+        help="feed a deployment's recorded sensors to the running agents frame by frame and compare their commands",
+    )
+    play.add_argument(
+        '--agent-timeout', type=float, default=10.0, metavar='S', help='--verify-agent: seconds to wait for an answer'
+    )
+    play.set_defaults(func=_play)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ros2 run ebts_ga bag``."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except BagError as exc:
+        return fail(PROG, exc, 1)
+    except BrokenPipeError:  # the reader (e.g. head) stopped reading: not an error
+        sys.stdout = open(os.devnull, 'w')  # noqa: SIM115 - so that the final flush at exit does not fail
+        return 0
+
+    except OSError as exc:  # an output it cannot write, a file that vanished
+        return fail(PROG, f'{exc.filename or ""}: {exc.strerror or exc}', 1)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,88 @@
+"""``bag export``: one topic's messages as flat rows (CSV with a header row, or NDJSON).
+
+Each message is decoded from CDR with its recorded definition and flattened:
+nested fields become ``a.b`` columns; arrays (and byte arrays) stay one cell,
+written as JSON in CSV and as JSON arrays in NDJSON. Two columns come first:
+``log_time_ns`` (when the message was recorded) and ``time_s`` (seconds since
+the bag's first message). Floats keep every digit (Python's repr); a NaN or
+infinite value is written ``nan``, ``inf`` or ``-inf`` (in NDJSON as strings,
+which JSON has no literal for).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Iterable, Iterator
+from typing import IO, Any
+
+from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError, codec_for
+from ..recording.cdr import CdrError
+
+FORMATS = ('csv', 'ndjson')
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)  # 'nan', 'inf', '-inf'
+    if isinstance(value, bytes):
+        return list(value)
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def flatten(message: dict[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Nested fields as 'a.b' keys; arrays and scalars as they are (bytes as lists of ints)."""
+    out: dict[str, Any] = {}
+    for key, value in message.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            out.update(flatten(value, f'{name}.'))
+        else:
+            out[name] = _plain(value)
+    return out
+
+
+def rows(bag: Bag, messages: Iterable[BagMessage], start_ns: int) -> Iterator[dict[str, Any]]:
+    """Flat rows of ``messages``; BagError (one line) at the first that does not decode."""
+    for m in messages:
+        try:
+            decoded = codec_for(m.schema)(m.data)
+        except (CdrError, UndecodableError) as exc:
+            raise BagError(f'a message on {m.topic} at {m.log_time} ns does not decode: {exc}') from None
+        yield {'log_time_ns': m.log_time, 'time_s': (m.log_time - start_ns) / 1e9, **flatten(decoded)}
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, list):
+        return json.dumps(value, separators=(',', ':'))
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def write_rows(rows_: Iterable[dict[str, Any]], fmt: str, out: IO[str]) -> int:
+    """Write the rows as CSV (header from the first row) or NDJSON; returns how many."""
+    count = 0
+    if fmt == 'ndjson':
+        for row in rows_:
+            out.write(json.dumps(row, separators=(',', ':')) + '\n')
+            count += 1
+        return count
+    writer = csv.writer(out, lineterminator='\n')
+    columns: list[str] | None = None
+    for row in rows_:
+        if columns is None:
+            columns = list(row)
+            writer.writerow(columns)
+        elif list(row) != columns:
+            raise BagError('the messages of this topic do not all have the same fields; use --format ndjson')
+        writer.writerow([_cell(row[c]) for c in columns])
+        count += 1
+    return count

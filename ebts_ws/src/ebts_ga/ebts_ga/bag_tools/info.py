@@ -1,0 +1,256 @@
+"""``bag info``: what ``ros2 bag info`` shows, and what the bag says about an EBTS run or deployment.
+
+:func:`summarize` returns plain data (the ``--json`` output); :func:`render`
+the text. Files without a summary section (cut by kill -9) are scanned
+record by record like any other, so the figures are what is readable.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter, defaultdict
+from typing import Any
+
+from ..recording.bag_files import Bag, BagMessage, UndecodableError, codec_for
+from ..recording.cdr import CdrError, constants
+from .times import show_duration, show_time
+
+RUN_INFO = '/ebts/run_info'
+GENERATIONS = '/ebts/generation_stats'
+WORKER_EVENTS = '/ebts/worker_events'
+WORLD_EPISODES = '/world/episode'
+
+
+def _size(n: int) -> str:
+    for unit in ('B', 'KiB', 'MiB', 'GiB'):
+        if n < 1024 or unit == 'GiB':
+            return f'{n:.1f} {unit}' if unit != 'B' else f'{n} B'
+        n /= 1024  # type: ignore[assignment]
+    return f'{n} B'  # pragma: no cover
+
+
+def _decoded(bag: Bag, topic: str) -> list[dict[str, Any]]:
+    out = []
+    for m in bag.topic_messages(topic):
+        try:
+            out.append(codec_for(m.schema)(m.data))
+        except (CdrError, UndecodableError):
+            continue  # check names these; info shows what decodes
+    return out
+
+
+def _event_names(message: BagMessage | None) -> dict[int, str]:
+    if message is None:
+        return {}
+    try:
+        found = constants(message.type_name, message.schema.schema_data.decode('utf-8'))
+    except UnicodeDecodeError:
+        return {}
+    return {int(v): k for k, v in found.items() if v.isdigit()}
+
+
+def bag_state(bag: Bag) -> dict[str, Any]:
+    """Whether every file is complete, and if not, where the first one is cut or damaged."""
+    for path, scan in zip(bag.files, bag.scans, strict=True):
+        if not scan.lossless:
+            first = next((d for d in scan.defects if d.lost), None)
+            return {
+                'complete': False,
+                'file': path.name,
+                'offset': first.offset if first else scan.readable_to,
+                'problem': first.what if first else 'incomplete',
+            }
+    return {'complete': True}
+
+
+def _run_view(bag: Bag) -> dict[str, Any]:
+    infos = _decoded(bag, RUN_INFO)
+    info = infos[0] if infos else {}
+    stats = _decoded(bag, GENERATIONS)
+    try:
+        ga = json.loads(info.get('ga_params_json') or '{}')
+        task_params = json.loads(info.get('task_params_json') or '{}')
+    except ValueError:
+        ga, task_params = {}, {}
+    generations = sorted({int(s['generation']) for s in stats})
+    usable = [s for s in stats if isinstance(s['best'], float) and math.isfinite(s['best'])]
+    best = max(usable, key=lambda s: (s['best'], -s['generation'])) if usable else None
+    events = list(bag.topic_messages(WORKER_EVENTS))
+    names = _event_names(events[0] if events else None)
+    workers: dict[str, Counter[str]] = defaultdict(Counter)
+    for event in _decoded(bag, WORKER_EVENTS):
+        workers[event['worker_id']][names.get(event['event'], str(event['event']))] += 1
+    last = stats[-1] if stats else {}
+    return {
+        'run_id': info.get('run_id') or bag.custom_data.get('ebts_run_id', ''),
+        'task': info.get('task', ''),
+        'agents': info.get('agents'),
+        'ebts_version': info.get('ebts_version', ''),
+        'ga': ga,
+        'task_params': task_params,
+        'generations_recorded': len(generations),
+        'generations_planned': ga.get('generations'),
+        'first_generation': generations[0] if generations else None,
+        'last_generation': generations[-1] if generations else None,
+        'best_fitness': best['best'] if best else None,
+        'best_generation': best['generation'] if best else None,
+        'evaluations': last.get('evaluations'),
+        'workers': {w: dict(sorted(c.items())) for w, c in sorted(workers.items())},
+    }
+
+
+def _deployment_view(bag: Bag) -> dict[str, Any]:
+    episodes = _decoded(bag, WORLD_EPISODES)
+    first = episodes[0] if episodes else {}
+    return {
+        'task': first.get('task', bag.custom_data.get('ebts_deployment', '')),
+        'agents': first.get('agents'),
+        'episodes': [
+            {
+                'episode': e['result']['episode'],
+                'e1': e['result']['e1'],
+                'e2': e['result']['e2'],
+                'fitness': e['result']['e1'] + e['result']['e2'],
+                'delivery_frame': e['result']['delivery_frame'],
+                'frames': e['frames'],
+                'stale_frames': e['stale_frames'],
+                'inexact_commands': e['inexact_commands'],
+            }
+            for e in episodes
+        ],
+    }
+
+
+def summarize(bag: Bag) -> dict[str, Any]:
+    """Files, size, times, topics, and the EBTS view (run or deployment), as plain data."""
+    counts: Counter[str] = Counter()
+    start = end = None
+    for m in bag.messages():
+        counts[m.topic] += 1
+        start = m.log_time if start is None else min(start, m.log_time)
+        end = m.log_time if end is None else max(end, m.log_time)
+    duration = (end - start) if start is not None and end is not None else 0
+    topics = []
+    for name, schema in bag.topics.items():
+        n = counts.get(name, 0)
+        topics.append(
+            {
+                'name': name,
+                'type': schema.type_name,
+                'count': n,
+                'rate_hz': (n - 1) / (duration / 1e9) if n > 1 and duration > 0 else None,
+                'serialization_format': schema.message_encoding,
+            }
+        )
+    files = [
+        {
+            'path': path.name,
+            'size': scan.size,
+            'messages': len(scan.messages),
+            'complete': scan.lossless,
+            'has_summary': scan.has_summary,
+            'defects': [str(d) for d in scan.defects],
+        }
+        for path, scan in zip(bag.files, bag.scans, strict=True)
+    ]
+    summary: dict[str, Any] = {
+        'path': str(bag.path),
+        'kind': bag.kind,
+        'files': files,
+        'missing_files': bag.missing_files,
+        'metadata': 'metadata.yaml' if bag.metadata is not None else bag.metadata_problem,
+        'size': sum(f['size'] for f in files),
+        'storage_identifier': 'mcap',
+        'ros_distro': (bag.metadata or {}).get('ros_distro', ''),
+        'message_count': sum(counts.values()),
+        'start_ns': start,
+        'end_ns': end,
+        'duration_ns': duration,
+        'topics': topics,
+        'state': bag_state(bag),
+    }
+    if bag.kind == 'run':
+        summary['run'] = _run_view(bag)
+    elif bag.kind == 'deployment':
+        summary['deployment'] = _deployment_view(bag)
+    return summary
+
+
+def _fmt(value: Any) -> str:
+    return 'unknown' if value is None else str(value)
+
+
+def render(summary: dict[str, Any]) -> str:
+    """The text ``bag info`` prints (ros2 bag info's layout, then the EBTS view)."""
+    lines = []
+
+    def row(label: str, value: Any) -> None:
+        lines.append(f'{label + ":":<19}{value}')
+
+    row('Files', summary['files'][0]['path'])
+    for f in summary['files'][1:]:
+        lines.append(' ' * 19 + f['path'])
+    row('Bag size', _size(summary['size']))
+    row('Storage id', summary['storage_identifier'])
+    if summary['ros_distro']:
+        row('ROS Distro', summary['ros_distro'])
+    row('Duration', show_duration(summary['duration_ns']))
+    if summary['start_ns'] is not None:
+        row('Start', show_time(summary['start_ns']))
+        row('End', show_time(summary['end_ns']))
+    row('Messages', summary['message_count'])
+    width = max((len(t['name']) for t in summary['topics']), default=0)
+    for i, t in enumerate(summary['topics']):
+        rate = f"{t['rate_hz']:.2f} Hz" if t['rate_hz'] is not None else '-'
+        text = (
+            f"Topic: {t['name']:<{width}} | Type: {t['type'] or '(no schema)'} | Count: {t['count']} | "
+            f"Rate: {rate} | Serialization Format: {t['serialization_format']}"
+        )
+        if i == 0:
+            row('Topic information', text)
+        else:
+            lines.append(' ' * 19 + text)
+    state = summary['state']
+    if state['complete']:
+        row('State', 'complete (every file has its summary and footer)')
+    else:
+        row('State', f"cut or damaged: {state['file']} at byte {state['offset']}: {state['problem']}")
+    if summary['missing_files']:
+        row('Missing files', ', '.join(summary['missing_files']))
+    if summary['metadata'] != 'metadata.yaml':
+        row('Metadata', summary['metadata'])
+    if 'run' in summary:
+        run = summary['run']
+        lines.append('')
+        row('EBTS run', f"{run['run_id']} ({run['task']}, {_fmt(run['agents'])} agents, EBTS {run['ebts_version']})")
+        if run['generations_recorded']:
+            span = f"{run['first_generation']}..{run['last_generation']}"
+            row(
+                'Generations',
+                f"{span} recorded ({run['generations_recorded']} of {_fmt(run['generations_planned'])} planned)",
+            )
+        else:
+            row('Generations', f"none recorded (of {_fmt(run['generations_planned'])} planned)")
+        if run['best_fitness'] is not None:
+            row('Best fitness', f"{run['best_fitness']!r} (found in generation {run['best_generation']})")
+        row('Evaluations', _fmt(run['evaluations']))
+        row('GA', ', '.join(f'{k} {v}' for k, v in run['ga'].items()))
+        row('Task parameters', json.dumps(run['task_params'], sort_keys=True))
+        for i, (worker, events) in enumerate(run['workers'].items()):
+            text = f"{worker}: " + ', '.join(f'{k.lower()} {v}x' for k, v in events.items())
+            if i == 0:
+                row('Workers', text)
+            else:
+                lines.append(' ' * 19 + text)
+    if 'deployment' in summary:
+        dep = summary['deployment']
+        lines.append('')
+        row('EBTS deployment', f"{dep['task']}, {_fmt(dep['agents'])} agents, {len(dep['episodes'])} episodes")
+        for e in dep['episodes']:
+            row(
+                f"Episode {e['episode']}",
+                f"E1 {e['e1']:.3f}, E2 {e['e2']:.3f}, fitness {e['fitness']:.3f}, "
+                f"{e['stale_frames']} stale frames of {e['frames']}",
+            )
+    return '\n'.join(lines)
