@@ -9,10 +9,13 @@ import signal
 import time
 
 import pytest
+import yaml
 from mcap.reader import make_reader
 from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
+from rosbags.highlevel import AnyReader
 
+from conftest import run_cmd
 from ebts_ga.core import COLLECTIVE, load_table
 from support.processes import children_of, gone, wait_for
 from support.runs import (
@@ -26,6 +29,8 @@ from support.runs import (
     wait_done,
 )
 from support.sockets import bound_sockets
+
+DETERMINISTIC_TOPICS = ('/ebts/individuals', '/ebts/best_table')  # the others carry wall times
 
 
 @pytest.fixture(scope='module')
@@ -98,6 +103,31 @@ def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, work
     assert history(run_dir) == reference(4)
     used = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
     assert used == {f'w{i}' for i in range(workers)}
+
+
+def test_same_seed_runs_record_byte_identical_messages_with_type_hashes(procs, tmp_path):
+    start_worker(procs, 'w0')
+    payloads = []
+    for k in range(2):
+        coordinator, run_dir = start_coordinator(
+            procs, f'c{k}', generations=4, workers=0, seed=5, output_dir=tmp_path / f'out{k}', run_id='same'
+        )
+        wait_done(procs, coordinator, timeout=run_budget(4))
+        with AnyReader([run_dir]) as reader:  # rosbags, not our reader
+            payloads.append(
+                [(c.topic, bytes(raw)) for c, _, raw in reader.messages() if c.topic in DETERMINISTIC_TOPICS]
+            )
+        meta = yaml.safe_load((run_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        hashes = {
+            t['topic_metadata']['name']: t['topic_metadata']['type_description_hash']
+            for t in meta['topics_with_message_count']
+        }
+        with open(next(run_dir.glob('*.mcap')), 'rb') as f:
+            channels = make_reader(f).get_summary().channels.values()
+        assert {c.topic: c.metadata['topic_type_hash'] for c in channels} == hashes
+        assert all(h.startswith('RIHS01_') and len(h) == 71 for h in hashes.values())
+    assert len(payloads[0]) == 4 * 10 + 4
+    assert payloads[0] == payloads[1]  # CDR padding zeroed: no stale bytes of earlier messages
 
 
 def _kill_when_assigned(ros_env, victim_id, action):
@@ -214,6 +244,10 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     bag_0 = open_bag(next(run_dir.glob('*_0.mcap')))
     stats = [bag_0.decode(m) for m in bag_0.topic_messages('/ebts/generation_stats')]
     assert [s['generation'] for s in stats][: cut + 1] == list(range(cut + 1))
+    check = run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(run_dir)], env=procs.env)
+    assert check.returncode == 3 and 'cut' in check.stdout, check.stdout
+    info = json.loads(run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir), '--json'], env=procs.env).stdout)
+    assert info['state']['complete'] is False and info['run']['last_generation'] >= cut
     second, _ = start_coordinator(procs, 'second', workers=0, resume=run_dir)
     wait_done(procs, second, timeout=run_budget(6))
     assert history(run_dir) == reference(4)

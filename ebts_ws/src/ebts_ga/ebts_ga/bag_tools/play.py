@@ -61,7 +61,6 @@ class Player(Node):
     def __init__(self, bag: Bag, topics: list[str]):
         super().__init__('ebts_bag_player')
         self.paused = False
-        self.paused_changed = threading.Event()
         self.publishers_: dict[str, Any] = {}
         for topic in topics:
             schema = bag.topics[topic]
@@ -77,13 +76,11 @@ class Player(Node):
 
     def _pause(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.paused = True
-        self.paused_changed.set()
         response.success, response.message = True, 'paused'
         return response
 
     def _resume(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.paused = False
-        self.paused_changed.set()
         response.success, response.message = True, 'resumed'
         return response
 
@@ -102,8 +99,13 @@ def _played(bag: Bag, topics: list[str], start_offset: float) -> list[BagMessage
     return [m for m in messages if m.log_time >= first]
 
 
-def play(player: Player, messages: list[BagMessage], args: argparse.Namespace, stop: threading.Event) -> None:
-    """Publish ``messages`` at their recorded spacing divided by ``rate`` (forever with ``loop``)."""
+def play(
+    player: Player, messages: list[BagMessage], args: argparse.Namespace, stop: threading.Event, idle: Any
+) -> None:
+    """Publish ``messages`` at their recorded spacing divided by ``rate`` (forever with ``loop``).
+
+    ``idle(seconds)`` waits while serving the node's services.
+    """
     if not messages:
         return
     rate = float(args.rate)
@@ -120,7 +122,7 @@ def play(player: Player, messages: list[BagMessage], args: argparse.Namespace, s
                 if player.paused:
                     began = time.monotonic()
                     while player.paused and not stop.is_set():
-                        stop.wait(0.05)
+                        idle(0.05)
                     paused_for += time.monotonic() - began
                     continue
                 now = time.monotonic() - wall_start - paused_for
@@ -130,7 +132,7 @@ def play(player: Player, messages: list[BagMessage], args: argparse.Namespace, s
                 wait = due - now
                 if wait <= 0:
                     break
-                stop.wait(min(wait, clock_period or wait, 0.05))
+                idle(min(wait, clock_period or wait, 0.05))
             if stop.is_set():
                 break
             player.publishers_[m.topic].publish(m.data)
@@ -339,16 +341,20 @@ def play_main(args: argparse.Namespace, bag: Bag) -> int:
         player = Player(bag, topics)
         executor = SingleThreadedExecutor()
         executor.add_node(player)
-        spinner = threading.Thread(target=executor.spin, daemon=True)
-        spinner.start()
+
+        def idle(seconds: float) -> None:
+            deadline = time.monotonic() + seconds
+            while not stop.is_set() and (left := deadline - time.monotonic()) > 0:
+                executor.spin_once(timeout_sec=min(left, 0.05))
+
         try:
-            if args.start_paused:
-                player.paused = True
-            stop.wait(max(0.0, float(args.delay)))
-            play(player, _played(bag, list(player.publishers_), float(args.start_offset)), args, stop)
-            return 130 if stop.is_set() else 0
+            player.paused = bool(args.start_paused)
+            idle(max(0.0, float(args.delay)))
+            play(player, _played(bag, list(player.publishers_), float(args.start_offset)), args, stop, idle)
+            idle(0.2)  # let reliable subscribers take the last messages before the publishers go
+            return 0
         finally:
-            executor.shutdown(timeout_sec=1.0)
+            executor.remove_node(player)
             player.destroy_node()
 
     return node_main(PROG, '', ['bag'], run, ())  # a BagError reaches the bag command: one line, status 1

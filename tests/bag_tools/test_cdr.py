@@ -1,0 +1,114 @@
+"""The rclpy-free CDR decoder reads what rclpy writes, as rosbags reads it; canonical() zeroes only padding."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from nav_msgs.msg import Odometry
+from rclpy.serialization import serialize_message
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ebts_ga.recording.cdr import CdrError, MessageCodec
+from ebts_ga.recording.msgdefs import message_definition
+from ebts_msgs.msg import AgentStep, EpisodeResult, Individual
+
+
+def codec(type_name: str) -> MessageCodec:
+    return MessageCodec(type_name, message_definition(type_name))
+
+
+def rosbags_store(type_name: str) -> Typestore:
+    from rosbags.typesys import get_types_from_msg
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    store.register(get_types_from_msg(message_definition(type_name), type_name))
+    return store
+
+
+def individual(run_id='run', worker='w1', fitness=12.5) -> Individual:
+    return Individual(
+        run_id=run_id,
+        generation=3,
+        index=7,
+        bits=[1, 0, 1, 1] * 32,
+        fitness=fitness,
+        episodes=[
+            EpisodeResult(episode=i, e1=0.5 * i, e2=0.25, delivery_frame=-1, final_distance=3.0) for i in range(8)
+        ],
+        row_usage=list(range(32)),
+        worker_id=worker,
+    )
+
+
+def test_an_individual_decodes_as_rosbags_decodes_it():
+    data = serialize_message(individual())
+    mine = codec('ebts_msgs/msg/Individual').decode(data)
+    theirs = rosbags_store('ebts_msgs/msg/Individual').deserialize_cdr(data, 'ebts_msgs/msg/Individual')
+    assert mine['run_id'] == theirs.run_id == 'run'
+    assert list(mine['bits']) == theirs.bits.tolist()
+    assert mine['row_usage'] == theirs.row_usage.tolist()
+    assert [e['e1'] for e in mine['episodes']] == [e.e1 for e in theirs.episodes]
+    assert [e['delivery_frame'] for e in mine['episodes']] == [-1] * 8
+    assert mine['worker_id'] == 'w1' and mine['fitness'] == 12.5
+
+
+def test_nested_arrays_of_messages_and_fixed_arrays_decode():
+    markers = MarkerArray(markers=[Marker(ns=f'n{i}', id=i, text='x' * i) for i in range(5)])
+    decoded = codec('visualization_msgs/msg/MarkerArray').decode(serialize_message(markers))
+    assert [m['id'] for m in decoded['markers']] == list(range(5))
+    assert [m['text'] for m in decoded['markers']] == ['x' * i for i in range(5)]
+    odom = Odometry()
+    odom.pose.covariance[7] = 2.5
+    odom.twist.twist.angular.z = -1.0
+    decoded = codec('nav_msgs/msg/Odometry').decode(serialize_message(odom))
+    assert len(decoded['pose']['covariance']) == 36 and decoded['pose']['covariance'][7] == 2.5
+    assert decoded['twist']['twist']['angular']['z'] == -1.0
+
+
+def test_rclpy_leaves_stale_padding_and_canonical_zeroes_exactly_that():
+    c = codec('ebts_msgs/msg/AgentStep')
+    raw = []
+    for i in range(20):  # the same short message, each after a different longer one
+        serialize_message(AgentStep(agent='/x' * i + '/long_agent', sensor_names=['abcdefg' * i]))
+        raw.append(serialize_message(AgentStep(agent='/r', sensor_names=['a'], row=5)))
+    canonical = [c.canonical(r) for r in raw]
+    # rclpy's bytes carry stale padding (the writer's defect (a)) ...
+    assert sum(r != k for r, k in zip(raw, canonical, strict=True)) > 0
+    # ... and their canonical forms are one byte string, of the same length, decoding the same
+    assert len(set(canonical)) == 1
+    assert len(canonical[0]) == len(raw[0])
+    assert all(c.decode(k) == c.decode(r) for r, k in zip(raw, canonical, strict=True))
+
+
+def test_truncated_and_trailing_bytes_are_cdr_errors():
+    c = codec('ebts_msgs/msg/Individual')
+    data = serialize_message(individual())
+    with pytest.raises(CdrError):
+        c.decode(data[: len(data) // 2])
+    with pytest.raises(CdrError):
+        c.decode(data + b'\0' * 8)
+    with pytest.raises(CdrError):
+        c.decode(b'\x07\x07' + data[2:])  # unknown encapsulation
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=600))
+def test_any_bytes_decode_or_give_a_cdr_error(data):
+    c = codec('ebts_msgs/msg/Individual')
+    try:
+        c.decode(data)
+    except CdrError:
+        pass
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.text(max_size=40), st.text(max_size=40), st.floats(allow_nan=True))
+def test_strings_and_floats_round_trip(run_id, worker, fitness):
+    decoded = codec('ebts_msgs/msg/Individual').decode(serialize_message(individual(run_id, worker, fitness)))
+    assert decoded['run_id'] == run_id and decoded['worker_id'] == worker
+    assert decoded['fitness'] == fitness or (math.isnan(fitness) and math.isnan(decoded['fitness']))

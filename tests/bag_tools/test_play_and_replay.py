@@ -1,0 +1,181 @@
+"""``bag play`` (timing, pause/resume, recorded QoS), ``ebts_sim replay`` and ``bag play --verify-agent``."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+from rclpy.qos import DurabilityPolicy
+from std_srvs.srv import Trigger
+
+from conftest import run_cmd
+from ebts_ga.core import BehaviorTable, TableRecord, get_task, save_table
+from ebts_ga.recording.bag_files import open_bag
+from ebts_ga.ros import interfaces as ifc
+from ebts_msgs.msg import GenerationStats
+from support.bags import STEP, write_run_bag
+from support.errors import one_error_line
+from support.probe_node import ProbeNode
+from support.processes import wait_for
+
+GENERATIONS = 6
+
+
+class StatsProbe(ProbeNode):
+    def __init__(self, domain_id: int):
+        super().__init__(domain_id, 'ebts_test_play_probe')
+        self.node.create_subscription(GenerationStats, ifc.GENERATIONS.name, self.keeper('stats'), ifc.GENERATIONS.qos)
+        self.resume = self.node.create_client(Trigger, '/ebts_bag_player/resume')
+        self.start()
+
+
+def test_play_publishes_at_the_recorded_timing_after_resume_with_the_recorded_qos(procs, ros_env, tmp_path):
+    run_dir, _ = write_run_bag(tmp_path, generations=GENERATIONS, population=4)
+    probe = StatsProbe(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        rate = 0.25
+        player = procs.start(
+            ['ros2', 'run', 'ebts_ga', 'bag', 'play', str(run_dir), '--start-paused', '--rate', str(rate)], 'play'
+        )
+        wait_for(lambda: probe.node.count_publishers(ifc.GENERATIONS.name) > 0, 20, what='the player')
+        wait_for(lambda: probe.resume.service_is_ready(), 20, what='~/resume')
+        time.sleep(1.0)
+        assert probe.messages('stats') == []  # paused: nothing played
+        infos = probe.node.get_publishers_info_by_topic(ifc.RUN_INFO.name)
+        assert [i.qos_profile.durability for i in infos] == [DurabilityPolicy.TRANSIENT_LOCAL]  # latched as recorded
+        probe.resume.call_async(Trigger.Request())
+        wait_for(lambda: len(probe.messages('stats')) == GENERATIONS, 30, what='every generation')
+        assert [m.generation for m in probe.messages('stats')] == list(range(GENERATIONS))
+        arrivals = probe.arrivals('stats')
+        recorded_span = (GENERATIONS - 1) * 7 * STEP / 1e9  # 7 messages per generation of 4 individuals
+        assert arrivals[-1] - arrivals[0] >= 0.8 * recorded_span / rate
+        player.wait(30)
+        assert player.returncode == 0, procs.output(player)
+    finally:
+        probe.close()
+
+
+def test_replay_reproduces_a_recorded_individual_bit_for_bit_and_writes_its_world(tmp_path):
+    run_dir, _ = write_run_bag(tmp_path, generations=2, population=3, evaluate=True)
+    out = tmp_path / 'replay'
+    result = run_cmd(
+        [
+            'ros2',
+            'run',
+            'ebts_sim',
+            'replay',
+            str(run_dir),
+            '--generation',
+            '1',
+            '--index',
+            '2',
+            '--episode',
+            '3',
+            '--output-dir',
+            str(out),
+        ],
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    assert 'generation 1 individual 2: fitness' in result.stdout and 'identical to the record' in result.stdout
+    assert (out / 'g1_i2_episode3.png').stat().st_size > 0 and (out / 'g1_i2_episode3.gif').stat().st_size > 0
+    world = out / 'g1_i2_world'
+    assert run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(world)]).returncode == 0
+    summary = json.loads(run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(world), '--json']).stdout)
+    run = open_bag(run_dir)
+    recorded = [run.decode(m) for m in run.topic_messages('/ebts/individuals')]
+    individual = next(i for i in recorded if (i['generation'], i['index']) == (1, 2))
+    (episode,) = summary['deployment']['episodes']
+    assert (episode['episode'], episode['e1'], episode['e2']) == (
+        3,
+        individual['episodes'][3]['e1'],
+        individual['episodes'][3]['e2'],
+    )
+    topics = {t['name'] for t in summary['topics']}
+    assert {
+        '/clock',
+        '/world/markers',
+        '/world/object',
+        '/robot1/odom',
+        '/robot1/ir/front',
+        '/robot2/cmd_vel',
+        '/robot2/trace',
+    } <= topics
+
+
+def test_replay_of_a_record_that_the_physics_does_not_give_names_the_first_difference(tmp_path):
+    run_dir, _ = write_run_bag(tmp_path, generations=1, population=2, evaluate=False)  # made-up fitness values
+    result = run_cmd(
+        ['ros2', 'run', 'ebts_sim', 'replay', str(run_dir), '--best', '--output-dir', str(tmp_path / 'o')], timeout=120
+    )
+    assert result.returncode == 4
+    assert 'differs from its record: fitness: recorded' in one_error_line('replay', result)
+    missing = run_cmd(['ros2', 'run', 'ebts_sim', 'replay', str(run_dir), '--generation', '5', '--index', '0'])
+    assert missing.returncode == 1 and 'no individual 0 of generation 5' in one_error_line('replay', missing)
+
+
+@pytest.fixture
+def world_bag(tmp_path):
+    """A world bag of one recorded individual (episode 0), and the table file of that individual."""
+    run_dir, _ = write_run_bag(tmp_path, generations=1, population=2, evaluate=True)
+    out = tmp_path / 'replay'
+    result = run_cmd(
+        [
+            'ros2',
+            'run',
+            'ebts_sim',
+            'replay',
+            str(run_dir),
+            '--generation',
+            '0',
+            '--index',
+            '1',
+            '--episode',
+            '0',
+            '--output-dir',
+            str(out),
+        ],
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    run = open_bag(run_dir)
+    bits = [run.decode(m)['bits'] for m in run.topic_messages('/ebts/individuals')][1]
+    return out / 'g0_i1_world', np.frombuffer(bits, dtype=np.uint8).copy()
+
+
+def start_agents(procs, genome, tmp_path, name):
+    spec = get_task('collective').spec
+    table = save_table(
+        tmp_path / f'{name}.json', TableRecord(BehaviorTable(spec, genome), float('nan'), {'agents': 2}, None)
+    )
+    for i in (1, 2):
+        procs.start(
+            ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', f'__ns:=/robot{i}', '-p', f'table:={table}'],
+            f'{name}{i}',
+        )
+
+
+def verify(env, bag_dir):
+    return run_cmd(
+        ['ros2', 'run', 'ebts_ga', 'bag', 'play', str(bag_dir), '--verify-agent', '--agent-timeout', '20'],
+        env=env,
+        timeout=180,
+    )
+
+
+def test_verify_agent_passes_the_recorded_table_and_names_the_first_difference_of_another(
+    procs, ros_env, world_bag, tmp_path
+):
+    bag_dir, genome = world_bag
+    start_agents(procs, genome, tmp_path, 'same')
+    same = verify(ros_env, bag_dir)
+    assert same.returncode == 0, same.stderr
+    assert '270 frames of 2 agents (/robot1, /robot2) act as recorded' in same.stdout
+    procs.stop_all()
+    start_agents(procs, 1 - genome, tmp_path, 'other')  # every actuator bit flipped
+    other = verify(ros_env, bag_dir)
+    assert other.returncode == 4, other.stdout + other.stderr
+    line = next(line for line in other.stderr.splitlines() if 'first difference' in line)
+    assert 'frame 1 ' in line and 'actuator_bits' in line
