@@ -255,3 +255,10 @@ def test_the_verbs_but_play_run_without_rclpy(run_dir, tmp_path):
     )
     result = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
+
+
+def test_the_fallback_ros2_answers_bag_info_and_play_with_these_tools(run_dir):
+    via_ros2 = run_cmd(['ros2', 'bag', 'info', str(run_dir)])
+    assert via_ros2.returncode == 0 and via_ros2.stdout == bag('info', run_dir).stdout
+    unknown = run_cmd(['ros2', 'bag', 'record', '-a'])
+    assert unknown.returncode == 2 and 'invalid choice' in unknown.stderr

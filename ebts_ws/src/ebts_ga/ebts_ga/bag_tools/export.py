@@ -5,8 +5,9 @@ nested fields become ``a.b`` columns; arrays (and byte arrays) stay one cell,
 written as JSON in CSV and as JSON arrays in NDJSON. Two columns come first:
 ``log_time_ns`` (when the message was recorded) and ``time_s`` (seconds since
 the bag's first message). Floats keep every digit (Python's repr); a NaN or
-infinite value is written ``nan``, ``inf`` or ``-inf`` (in NDJSON as strings,
-which JSON has no literal for).
+infinite field is written ``nan``, ``inf`` or ``-inf`` (in NDJSON as strings);
+inside an array it is ``NaN``/``Infinity``, as Python's and JavaScript's JSON
+readers take it.
 """
 
 from __future__ import annotations
@@ -23,28 +24,24 @@ from ..recording.cdr import CdrError
 FORMATS = ('csv', 'ndjson')
 
 
-def _plain(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return repr(value)  # 'nan', 'inf', '-inf'
-    if isinstance(value, bytes):
-        return list(value)
-    if isinstance(value, list):
-        return [_plain(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    return value
-
-
 def flatten(message: dict[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Nested fields as 'a.b' keys; arrays and scalars as they are (bytes as lists of ints)."""
+    """Nested fields as 'a.b' keys; arrays as they are (bytes as lists of ints); non-finite scalars as text."""
     out: dict[str, Any] = {}
     for key, value in message.items():
         name = f'{prefix}{key}'
-        if isinstance(value, dict):
+        kind = type(value)
+        if kind is dict:
             out.update(flatten(value, f'{name}.'))
+        elif kind is bytes:
+            out[name] = list(value)
+        elif kind is float and not math.isfinite(value):
+            out[name] = repr(value)  # 'nan', 'inf', '-inf'
         else:
-            out[name] = _plain(value)
+            out[name] = value
     return out
+
+
+_json = json.JSONEncoder(separators=(',', ':'), default=list).encode  # default: bytes inside arrays of messages
 
 
 def rows(bag: Bag, messages: Iterable[BagMessage], start_ns: int) -> Iterator[dict[str, Any]]:
@@ -59,7 +56,7 @@ def rows(bag: Bag, messages: Iterable[BagMessage], start_ns: int) -> Iterator[di
 
 def _cell(value: Any) -> str:
     if isinstance(value, list):
-        return json.dumps(value, separators=(',', ':'))
+        return _json(value)
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float):
@@ -72,7 +69,7 @@ def write_rows(rows_: Iterable[dict[str, Any]], fmt: str, out: IO[str]) -> int:
     count = 0
     if fmt == 'ndjson':
         for row in rows_:
-            out.write(json.dumps(row, separators=(',', ':')) + '\n')
+            out.write(_json(row) + '\n')
             count += 1
         return count
     writer = csv.writer(out, lineterminator='\n')

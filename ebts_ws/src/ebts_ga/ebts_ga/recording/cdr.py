@@ -162,10 +162,41 @@ class _Compiler:
 
         self.readers[name] = read  # before the fields: a type may not contain itself, but guard recursion
         defs = self.types[name]
+        if defs and all(f.array is None and f.base in _PRIMITIVE_FORMATS and f.base != 'bool' for f in defs):
+            self.readers[name] = self.flat_struct(name, defs)
+            return self.readers[name]
         if not defs:
             fields.append(('structure_needs_at_least_one_member', self.primitive('uint8')))
         for f in defs:
             fields.append((f.name, self.field(f)))
+        return read
+
+    def flat_struct(self, name: str, defs: list[FieldDef]) -> Reader:
+        """A message of scalar numbers only (Time, Point, EpisodeResult...): one unpack per message.
+
+        Its padding depends only on where it starts modulo 8, so there is one layout per start.
+        """
+        names = [f.name for f in defs]
+        layouts = []
+        for start in range(8):
+            cur, fmt, gaps = start, self.order, []
+            for f in defs:
+                size = struct.calcsize(_PRIMITIVE_FORMATS[f.base])
+                pad = (-cur) % size if size > 1 else 0
+                if pad:
+                    gaps.append((cur - start, cur - start + pad))
+                fmt += f'{pad}x{_PRIMITIVE_FORMATS[f.base]}' if pad else _PRIMITIVE_FORMATS[f.base]
+                cur += pad + size
+            layouts.append((struct.Struct(fmt), cur - start, gaps))
+
+        def read(buf: bytes, pos: int, gaps: list[tuple[int, int]] | None) -> tuple[Any, int]:
+            layout, size, pads = layouts[(pos - ORIGIN) % 8]
+            if pos + size > len(buf):
+                raise CdrError(f'the message ends inside a {name} at byte {pos}')
+            if gaps is not None:
+                gaps.extend((pos + a, pos + b) for a, b in pads)
+            return dict(zip(names, layout.unpack_from(buf, pos), strict=True)), pos + size
+
         return read
 
     def element(self, base: str) -> Reader:

@@ -10,6 +10,9 @@ environment hook of ebts_ga). It mirrors ros2cli where it is implemented:
   ``--ros-args ...`` included, pass through untouched. The executable replaces
   this process (exec), so its PID is the one the caller started.
 * ``ros2 pkg list``, ``ros2 pkg prefix PKG``, ``ros2 pkg executables [PKG]``.
+* ``ros2 bag info PATH`` and ``ros2 bag play PATH [...]`` run EBTS's bag tool
+  (``ros2 run ebts_ga bag info|play``), whose flags are the subset of
+  ros2bag's that it implements.
 
 Where a real ROS 2 install provides ``ros2``, the hook does not put this one
 on PATH.
@@ -89,9 +92,23 @@ def _pkg(args: argparse.Namespace) -> int | str:
     return 0
 
 
+def _bag(args: argparse.Namespace) -> int | str:
+    try:
+        matches = [p for p in executable_paths('ebts_ga') if os.path.basename(p) == 'bag']
+    except PackageNotFoundError:
+        return "Package 'ebts_ga' not found"
+    if not matches:
+        return 'No executable found'
+    sys.stdout.flush()
+    os.execv(matches[0], [matches[0], args.bag_verb, *args.argv])
+    return 0  # not reached
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the fallback command (subset of ros2cli)."""
-    parser = argparse.ArgumentParser(prog='ros2', description='EBTS fallback ros2 command (run and pkg verbs only).')
+    parser = argparse.ArgumentParser(
+        prog='ros2', description='EBTS fallback ros2 command (run, pkg, bag info and bag play only).'
+    )
     verbs = parser.add_subparsers(dest='verb', metavar='VERB')
     run = verbs.add_parser('run', help='Run a package specific executable')
     run.add_argument('--prefix', metavar='PREFIX', help='Prefix command, which should go before the executable')
@@ -107,6 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     exes = pkg_verbs.add_parser('executables', help='Output a list of package specific executables')
     exes.add_argument('package_name', nargs='?')
     pkg.set_defaults(func=_pkg)
+    bag = verbs.add_parser('bag', help='Various rosbag related sub-commands (info and play, by EBTS)')
+    bag.add_argument('bag_verb', choices=['info', 'play'])
+    bag.add_argument('argv', nargs=argparse.REMAINDER, help='the verb\'s arguments')
+    bag.set_defaults(func=_bag)
     return parser
 
 

@@ -1,0 +1,90 @@
+#!/usr/bin/env python3
+"""Benchmark: ``bag info``, ``bag check`` and ``bag export`` on a paper-scale run bag.
+
+The bag is synthesised with EBTS's real writer and message converters
+(tests/support/bags.py): a collective run with 4 agents, 2,000 generations of
+10 individuals (made-up fitness values: running the evolution would take
+about 14 minutes and adds nothing to what is measured). Each round times, in
+one process, the work of each verb from opening the bag to its output:
+``info`` (scan + summary), ``check`` (scan + decoding every message +
+metadata comparison) and ``export`` of ``/ebts/individuals`` to CSV (rows per
+second); the ``bag info`` command line (process start included) is timed too.
+Every round is printed; the medians are reported.
+
+Usage: bench/bag_tools.py [--rounds 3] [--generations 2000]
+The last line is one JSON object with info_s, check_s, export_rows_per_s,
+info_cli_s and bag_mb (medians); a copy goes to bench/results/bag_tools.json.
+Targets: info under 1 s, check under 5 s, export at least 20,000 rows/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tests'))
+
+from bench_results import write_result  # noqa: E402
+from ebts_ga.bag_tools.check import check_bag  # noqa: E402
+from ebts_ga.bag_tools.export import rows, write_rows  # noqa: E402
+from ebts_ga.bag_tools.info import summarize  # noqa: E402
+from ebts_ga.bag_tools.selection import Selection  # noqa: E402
+from ebts_ga.recording.bag_files import open_bag  # noqa: E402
+from support.bags import write_run_bag  # noqa: E402
+
+
+def timed(work) -> tuple[float, object]:
+    start = time.perf_counter()
+    out = work()
+    return time.perf_counter() - start, out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--rounds', type=int, default=3)
+    parser.add_argument('--generations', type=int, default=2000)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        t, (run_dir, _) = timed(
+            lambda: write_run_bag(Path(tmp), run_id='paper', agents=4, generations=args.generations, population=10)
+        )
+        size = sum(p.stat().st_size for p in run_dir.glob('*.mcap'))
+        print(f'synthesised {args.generations} generations x 10 individuals: {size / 1e6:.2f} MB in {t:.1f} s')
+        results: dict[str, list[float]] = {'info_s': [], 'check_s': [], 'export_rows_per_s': [], 'info_cli_s': []}
+        for r in range(1, args.rounds + 1):
+            info_s, summary = timed(lambda: summarize(open_bag(run_dir)))
+            check_s, report = timed(lambda: check_bag(open_bag(run_dir)))
+            assert report.problems == [], report.problems  # type: ignore[attr-defined]
+
+            def export() -> int:
+                bag = open_bag(run_dir)
+                chosen = Selection(('/ebts/individuals',)).messages(bag)
+                return write_rows(rows(bag, chosen, bag.start_ns), 'csv', io.StringIO())
+
+            export_s, count = timed(export)
+            cli_s, _ = timed(
+                lambda: subprocess.run(
+                    ['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir)], check=True, capture_output=True
+                )
+            )
+            rate = count / export_s  # type: ignore[operator]
+            for key, value in zip(results, (info_s, check_s, rate, cli_s), strict=True):
+                results[key].append(value)
+            print(
+                f'round {r}: info {info_s:.3f} s, check {check_s:.3f} s, export {count} rows in {export_s:.3f} s '
+                f'({rate:,.0f} rows/s), bag info command {cli_s:.3f} s'
+            )
+        assert summary['run']['generations_recorded'] == args.generations  # type: ignore[index]
+    result = {k: round(statistics.median(v), 4) for k, v in results.items()}
+    result['bag_mb'] = round(size / 1e6, 3)
+    write_result('bag_tools', result)
+
+
+if __name__ == '__main__':
+    main()
