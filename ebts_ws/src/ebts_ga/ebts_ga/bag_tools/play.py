@@ -37,7 +37,7 @@ from ..cli import fail
 from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError, codec_for
 from ..recording.bag_writer import QosInfo
 from ..recording.cdr import CdrError
-from ..ros.node_main import node_main
+from ..ros.node_main import node_main, spin_until
 from ..ros.recorded_qos import profile_of
 
 PROG = 'bag play'
@@ -260,15 +260,6 @@ class AgentVerifier(Node):
         return all(self.count_publishers(f'{a.namespace}/trace') > 0 for a in self.agents)
 
 
-def _spin_until(executor: SingleThreadedExecutor, done: Any, timeout: float, stop: threading.Event) -> bool:
-    deadline = time.monotonic() + timeout
-    while not done():
-        if stop.is_set() or time.monotonic() > deadline:
-            return False
-        executor.spin_once(timeout_sec=0.02)
-    return True
-
-
 def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
     """Run --verify-agent against the live agents; the exit status."""
     agents = recorded_agents(bag)
@@ -276,7 +267,7 @@ def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
     executor = SingleThreadedExecutor()
     executor.add_node(verifier)
     try:
-        if not _spin_until(executor, verifier.ready, timeout, stop):
+        if not spin_until(executor, verifier.ready, timeout, stop):
             names = ', '.join(a.namespace for a in agents)
             return fail(PROG, f'no running agent for every one of {names} within {timeout:g} s', 1)
         frames = sorted(set().union(*(a.traces for a in agents)))
@@ -297,7 +288,7 @@ def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
                     for a in waiting
                 )
 
-            if not _spin_until(executor, answered, timeout, stop):
+            if not spin_until(executor, answered, timeout, stop):
                 if stop.is_set():
                     return 130
                 late = [a.namespace for a in waiting if stamp not in verifier.traces[a.namespace]]

@@ -10,10 +10,12 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import Executor
 from rclpy.signals import SignalHandlerOptions
 
 from ..cli import fail
@@ -65,3 +67,13 @@ def node_main(
         return fail(prog, exc, 2)
     finally:
         rclpy.try_shutdown()
+
+
+def spin_until(executor: Executor, done: Callable[[], bool], timeout: float, stop: threading.Event) -> bool:
+    """Spin ``executor`` until ``done()`` (True), the timeout or the stop event (False)."""
+    deadline = time.monotonic() + timeout
+    while not done():
+        if stop.is_set() or time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.005)
+    return True

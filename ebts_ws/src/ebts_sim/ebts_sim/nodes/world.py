@@ -42,7 +42,7 @@ from ebts_ga.core import get_task
 from ebts_ga.core.tasks import HandParams
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import time_msg, world_episode_msg
-from ebts_ga.ros.node_main import node_main
+from ebts_ga.ros.node_main import node_main, spin_until
 from ebts_ga.ros.parameters import declare_and_read, usage_text
 from ebts_ga.ros.sensor_codec import Codec, UnusableReadingError
 from ebts_ga.run_config import SettingsError, parse_task_params
@@ -301,18 +301,9 @@ class World(Node):
         return self.frame_pubs['/clock'].get_subscription_count() >= extra
 
 
-def _spin_until(executor: SingleThreadedExecutor, done: Any, timeout: float, stop: threading.Event) -> bool:
-    deadline = time.monotonic() + timeout
-    while not done():
-        if stop.is_set() or time.monotonic() > deadline:
-            return False
-        executor.spin_once(timeout_sec=0.005)
-    return True
-
-
 def run_lockstep(world: World, executor: SingleThreadedExecutor, stop: threading.Event) -> None:
     """Frame by frame, each waiting for every agent's answer."""
-    if not _spin_until(executor, world.agents_connected, float(world.values['agent_wait']), stop):
+    if not spin_until(executor, world.agents_connected, float(world.values['agent_wait']), stop):
         if stop.is_set():
             return
         world.get_logger().warning('not every agent is connected; starting anyway')
@@ -322,7 +313,7 @@ def run_lockstep(world: World, executor: SingleThreadedExecutor, stop: threading
             executor.spin_once(timeout_sec=0.05)
             continue
         stamp = world.publish_frame()
-        _spin_until(executor, functools.partial(world.answered, stamp), timeout, stop)
+        spin_until(executor, functools.partial(world.answered, stamp), timeout, stop)
         world.apply_commands([world.answer(link, stamp) for link in world.links])
 
 
