@@ -7,13 +7,15 @@ The bag is synthesised with EBTS's real writer and message converters
 about 14 minutes and adds nothing to what is measured). Each round times, in
 one process, the work of each verb from opening the bag to its output:
 ``info`` (scan + summary), ``check`` (scan + decoding every message +
-metadata comparison) and ``export`` of ``/ebts/individuals`` to CSV (rows per
-second); the ``bag info`` command line (process start included) is timed too.
+metadata comparison) and ``export`` to CSV (rows per second) of
+``/ebts/individuals`` (the heaviest rows: genome, 8 episodes, row usage) and
+of ``/ebts/generation_stats``; the ``bag info`` command line (process start
+included) is timed too.
 Every round is printed; the medians are reported.
 
 Usage: bench/bag_tools.py [--rounds 3] [--generations 2000]
-The last line is one JSON object with info_s, check_s, export_rows_per_s,
-info_cli_s and bag_mb (medians); a copy goes to bench/results/bag_tools.json.
+The last line is one JSON object with info_s, check_s, export_rows_per_s
+(individuals), export_stats_rows_per_s, info_cli_s and bag_mb (medians); a copy goes to bench/results/bag_tools.json.
 Targets: info under 1 s, check under 5 s, export at least 20,000 rows/s.
 """
 
@@ -56,29 +58,38 @@ def main() -> None:
         )
         size = sum(p.stat().st_size for p in run_dir.glob('*.mcap'))
         print(f'synthesised {args.generations} generations x 10 individuals: {size / 1e6:.2f} MB in {t:.1f} s')
-        results: dict[str, list[float]] = {'info_s': [], 'check_s': [], 'export_rows_per_s': [], 'info_cli_s': []}
+        results: dict[str, list[float]] = {
+            'info_s': [],
+            'check_s': [],
+            'export_rows_per_s': [],
+            'export_stats_rows_per_s': [],
+            'info_cli_s': [],
+        }
         for r in range(1, args.rounds + 1):
             info_s, summary = timed(lambda: summarize(open_bag(run_dir)))
             check_s, report = timed(lambda: check_bag(open_bag(run_dir)))
             assert report.problems == [], report.problems  # type: ignore[attr-defined]
 
-            def export() -> int:
+            def export(topic: str) -> int:
                 bag = open_bag(run_dir)
-                chosen = Selection(('/ebts/individuals',)).messages(bag)
+                chosen = Selection((topic,)).messages(bag)
                 return write_rows(rows(bag, chosen, bag.start_ns), 'csv', io.StringIO())
 
-            export_s, count = timed(export)
+            export_s, count = timed(lambda: export('/ebts/individuals'))
+            stats_s, stats_count = timed(lambda: export('/ebts/generation_stats'))
             cli_s, _ = timed(
                 lambda: subprocess.run(
                     ['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir)], check=True, capture_output=True
                 )
             )
             rate = count / export_s  # type: ignore[operator]
-            for key, value in zip(results, (info_s, check_s, rate, cli_s), strict=True):
+            stats_rate = stats_count / stats_s  # type: ignore[operator]
+            for key, value in zip(results, (info_s, check_s, rate, stats_rate, cli_s), strict=True):
                 results[key].append(value)
             print(
-                f'round {r}: info {info_s:.3f} s, check {check_s:.3f} s, export {count} rows in {export_s:.3f} s '
-                f'({rate:,.0f} rows/s), bag info command {cli_s:.3f} s'
+                f'round {r}: info {info_s:.3f} s, check {check_s:.3f} s, export individuals {count} rows in '
+                f'{export_s:.3f} s ({rate:,.0f} rows/s), generation stats {stats_count} rows in {stats_s:.3f} s '
+                f'({stats_rate:,.0f} rows/s), bag info command {cli_s:.3f} s'
             )
         assert summary['run']['generations_recorded'] == args.generations  # type: ignore[index]
     result = {k: round(statistics.median(v), 4) for k, v in results.items()}

@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 from rclpy.qos import DurabilityPolicy
+from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from conftest import run_cmd
@@ -15,7 +16,7 @@ from ebts_ga.core import BehaviorTable, TableRecord, get_task, save_table
 from ebts_ga.recording.bag_files import open_bag
 from ebts_ga.ros import interfaces as ifc
 from ebts_msgs.msg import GenerationStats
-from support.bags import STEP, write_run_bag
+from support.bags import STEP, T0, write_run_bag
 from support.errors import one_error_line
 from support.probe_node import ProbeNode
 from support.processes import wait_for
@@ -27,6 +28,7 @@ class StatsProbe(ProbeNode):
     def __init__(self, domain_id: int):
         super().__init__(domain_id, 'ebts_test_play_probe')
         self.node.create_subscription(GenerationStats, ifc.GENERATIONS.name, self.keeper('stats'), ifc.GENERATIONS.qos)
+        self.node.create_subscription(Clock, '/clock', self.keeper('clock'), 10)
         self.resume = self.node.create_client(Trigger, '/ebts_bag_player/resume')
         self.start()
 
@@ -49,10 +51,28 @@ def test_play_publishes_at_the_recorded_timing_after_resume_with_the_recorded_qo
         wait_for(lambda: len(probe.messages('stats')) == GENERATIONS, 30, what='every generation')
         assert [m.generation for m in probe.messages('stats')] == list(range(GENERATIONS))
         arrivals = probe.arrivals('stats')
-        recorded_span = (GENERATIONS - 1) * 7 * STEP / 1e9  # 7 messages per generation of 4 individuals
+        recorded_span = (GENERATIONS - 1) * 6 * STEP / 1e9  # 6 messages per generation of 4 individuals
         assert arrivals[-1] - arrivals[0] >= 0.8 * recorded_span / rate
         player.wait(30)
         assert player.returncode == 0, procs.output(player)
+    finally:
+        probe.close()
+
+
+def test_play_from_an_offset_with_a_clock_and_a_loop(procs, ros_env, tmp_path):
+    run_dir, _ = write_run_bag(tmp_path, generations=GENERATIONS, population=4)
+    probe = StatsProbe(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        offset = 3 + 6 * 3  # in steps: past the run info, 2 worker events and generations 0..2
+        argv = ['ros2', 'run', 'ebts_ga', 'bag', 'play', str(run_dir), '--start-offset', str(offset * STEP / 1e9)]
+        player = procs.start([*argv, '--rate', '0.5', '--clock', '50', '--loop', '--delay', '0.5'], 'play')
+        wait_for(lambda: len(probe.messages('stats')) >= 2 * (GENERATIONS - 3), 60, what='two loops')
+        generations = [m.generation for m in probe.messages('stats')]
+        assert generations[: 2 * (GENERATIONS - 3)] == [3, 4, 5] * 2  # from the offset, then again
+        clock = [m.clock.sec * 10**9 + m.clock.nanosec for m in probe.messages('clock')]
+        assert len(clock) >= 10
+        assert all(T0 + offset * STEP <= c <= T0 + (3 + 6 * GENERATIONS) * STEP for c in clock)  # the bag's time
+        assert player.poll() is None  # looping until stopped
     finally:
         probe.close()
 

@@ -255,6 +255,11 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     assert [s.generation for s in bag['/ebts/generation_stats']] == list(range(6))  # each exactly once
     assert [(i.generation, i.index) for i in bag['/ebts/individuals']] == [(g, k) for g in range(6) for k in range(10)]
     assert len(list(run_dir.glob('*.mcap'))) == 2
+    check = run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(run_dir)], env=procs.env)
+    assert check.returncode == 0, check.stdout  # both files complete, metadata.yaml true again
+    info = json.loads(run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir), '--json'], env=procs.env).stdout)
+    assert [f['path'] for f in info['files']] == ['resumed_0.mcap', 'resumed_1.mcap']
+    assert info['run']['generations_recorded'] == 6 and info['state'] == {'complete': True}
 
 
 def test_sigint_leaves_a_complete_mcap_and_sigterm_a_clean_exit(procs, tmp_path):

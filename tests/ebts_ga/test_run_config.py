@@ -3,9 +3,11 @@
 import json
 
 import pytest
+import yaml
 
 from ebts_ga.recording.bag_writer import QosInfo
 from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros.recorded_qos import profile_of, recorded_qos
 from ebts_ga.run_config import RunConfig, SettingsError, resolve_run_config
 
 
@@ -55,10 +57,15 @@ def test_bad_settings_are_one_line(settings, message):
     assert '\n' not in str(caught.value)
 
 
-def test_recorded_qos_is_derived_from_the_topic_registry():
-    assert QosInfo.from_profile(ifc.BEST_TABLE.qos) == QosInfo(
-        depth=20, reliability='reliable', durability='transient_local'
-    )
-    assert QosInfo.from_profile(ifc.INDIVIDUALS.qos) == QosInfo(
-        depth=200, reliability='reliable', durability='volatile'
-    )
+def test_recorded_qos_is_derived_from_the_topic_registry_and_plays_back_the_same():
+    assert recorded_qos(ifc.BEST_TABLE.qos) == QosInfo(depth=20, reliability='reliable', durability='transient_local')
+    assert recorded_qos(ifc.INDIVIDUALS.qos) == QosInfo(depth=200, reliability='reliable', durability='volatile')
+    for profile in (ifc.LATCHED, ifc.JOBS, ifc.STATUS, ifc.SENSORS, ifc.SENSOR_DATA, ifc.COMMANDS):
+        recorded = recorded_qos(profile)
+        again = profile_of(QosInfo.from_channel(yaml.safe_dump([recorded.as_metadata()])))
+        assert (again.depth, again.reliability, again.durability, again.history) == (
+            profile.depth,
+            profile.reliability,
+            profile.durability,
+            profile.history,
+        )

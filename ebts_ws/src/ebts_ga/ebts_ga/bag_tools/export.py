@@ -15,7 +15,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import IO, Any
 
 from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError, codec_for
@@ -25,7 +25,7 @@ FORMATS = ('csv', 'ndjson')
 
 
 def flatten(message: dict[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Nested fields as 'a.b' keys; arrays as they are (bytes as lists of ints); non-finite scalars as text."""
+    """Nested fields as 'a.b' keys; arrays as they are (uint8 arrays as bytes); non-finite scalars as text."""
     out: dict[str, Any] = {}
     for key, value in message.items():
         name = f'{prefix}{key}'
@@ -33,7 +33,7 @@ def flatten(message: dict[str, Any], prefix: str = '') -> dict[str, Any]:
         if kind is dict:
             out.update(flatten(value, f'{name}.'))
         elif kind is bytes:
-            out[name] = list(value)
+            out[name] = value  # a JSON array when written
         elif kind is float and not math.isfinite(value):
             out[name] = repr(value)  # 'nan', 'inf', '-inf'
         else:
@@ -41,27 +41,37 @@ def flatten(message: dict[str, Any], prefix: str = '') -> dict[str, Any]:
     return out
 
 
+_DIGITS = bytes.maketrans(bytes(range(10)), b'0123456789')
 _json = json.JSONEncoder(separators=(',', ':'), default=list).encode  # default: bytes inside arrays of messages
 
 
 def rows(bag: Bag, messages: Iterable[BagMessage], start_ns: int) -> Iterator[dict[str, Any]]:
     """Flat rows of ``messages``; BagError (one line) at the first that does not decode."""
+    last: tuple[Any, Callable[[bytes], dict[str, Any]]] | None = None  # (schema object, its decoder)
     for m in messages:
         try:
-            decoded = codec_for(m.schema)(m.data)
+            if last is None or last[0] is not m.schema:
+                last = (m.schema, codec_for(m.schema))
+            decoded = last[1](m.data)
         except (CdrError, UndecodableError) as exc:
             raise BagError(f'a message on {m.topic} at {m.log_time} ns does not decode: {exc}') from None
         yield {'log_time_ns': m.log_time, 'time_s': (m.log_time - start_ns) / 1e9, **flatten(decoded)}
 
 
-def _cell(value: Any) -> str:
+def _cell(value: Any) -> Any:
+    """A CSV cell: arrays as JSON, booleans as true/false (numbers and text go to the csv module as they are)."""
     if isinstance(value, list):
         return _json(value)
+    if isinstance(value, bytes):
+        if value and max(value) < 10:  # genomes, sensor and actuator bits: one digit each
+            return '[' + ','.join(value.translate(_DIGITS).decode('ascii')) + ']'
+        return _json(list(value))
     if isinstance(value, bool):
         return 'true' if value else 'false'
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
+    return value
+
+
+_PLAIN = frozenset((int, float, str))  # written by the csv module as they are
 
 
 def write_rows(rows_: Iterable[dict[str, Any]], fmt: str, out: IO[str]) -> int:
@@ -78,8 +88,8 @@ def write_rows(rows_: Iterable[dict[str, Any]], fmt: str, out: IO[str]) -> int:
         if columns is None:
             columns = list(row)
             writer.writerow(columns)
-        elif list(row) != columns:
+        elif len(row) != len(columns) or list(row) != columns:
             raise BagError('the messages of this topic do not all have the same fields; use --format ndjson')
-        writer.writerow([_cell(row[c]) for c in columns])
+        writer.writerow([v if type(v) in _PLAIN else _cell(v) for v in row.values()])
         count += 1
     return count

@@ -49,8 +49,8 @@ class Selection:
         keep = set(self.topics)
         drop = set(self.exclude_topics)
         by_generation = self.generations is not None
-        for m in bag.messages():
-            if (keep and m.topic not in keep) or m.topic in drop:
+        for m in bag.messages(keep or None):
+            if m.topic in drop:
                 continue
             if (low is not None and m.log_time < low) or (high is not None and m.log_time > high):
                 continue

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import os
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -93,20 +93,18 @@ class Bag:
                 self.progress(i + 1, len(self.files))
         return out
 
-    def messages(self) -> Iterator[BagMessage]:
-        """Every readable message, file by file, in file order."""
+    def messages(self, topics: Collection[str] | None = None) -> Iterator[BagMessage]:
+        """Every readable message (of ``topics``, if given), file by file, in file order."""
         for index, scan in enumerate(self.scans):
-            schemas = {cid: _topic_schema(scan, cid) for cid in scan.channels}
+            chosen = {
+                cid: (channel.topic, _topic_schema(scan, cid))
+                for cid, channel in scan.channels.items()
+                if topics is None or channel.topic in topics
+            }
             for m in scan.messages:
-                yield BagMessage(
-                    scan.channels[m.channel_id].topic,
-                    schemas[m.channel_id],
-                    m.log_time,
-                    m.publish_time,
-                    m.sequence,
-                    m.data,
-                    index,
-                )
+                found = chosen.get(m.channel_id)
+                if found is not None:
+                    yield BagMessage(found[0], found[1], m.log_time, m.publish_time, m.sequence, m.data, index)
 
     @cached_property
     def start_ns(self) -> int:
@@ -153,7 +151,7 @@ class Bag:
 
     def topic_messages(self, topic: str) -> Iterator[BagMessage]:
         """The messages of one topic, in file order."""
-        return (m for m in self.messages() if m.topic == topic)
+        return self.messages({topic})
 
 
 def _topic_schema(scan: ScannedFile, channel_id: int) -> TopicSchema:

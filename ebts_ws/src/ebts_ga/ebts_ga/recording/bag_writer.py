@@ -165,7 +165,14 @@ class BagWriter:
         self.file = FileInfo(f'{name}_{len(self.files)}.mcap')
         self.path = self.directory / self.file.path
         self._stream = open(self.path, 'xb')
-        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.ZSTD, enable_crcs=True)
+        # CRCs of every chunk, the summary and the whole data section: any flipped byte of a complete file shows
+        self._writer = Writer(
+            self._stream,
+            chunk_size=chunk_size,
+            compression=CompressionType.ZSTD,
+            enable_crcs=True,
+            enable_data_crcs=True,
+        )
         self._writer.start(profile='ros2', library='ebts')
         self._schemas: dict[tuple[str, str, bytes], int] = {}
         self._channels: dict[str, int] = {}

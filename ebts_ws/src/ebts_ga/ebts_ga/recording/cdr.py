@@ -129,6 +129,11 @@ def _parse_field(line: str, package: str, owner: str) -> FieldDef | None:
     return FieldDef(match['name'], base, array, bound)
 
 
+def _is_flat(defs: list[FieldDef]) -> bool:
+    """A message of scalar numbers only (no bool: its 0/1 is checked), whose layout needs no walk."""
+    return bool(defs) and all(f.array is None and f.base in _PRIMITIVE_FORMATS and f.base != 'bool' for f in defs)
+
+
 def _align(pos: int, size: int, gaps: list[tuple[int, int]] | None) -> int:
     rem = (pos - ORIGIN) % size
     if rem:
@@ -162,7 +167,7 @@ class _Compiler:
 
         self.readers[name] = read  # before the fields: a type may not contain itself, but guard recursion
         defs = self.types[name]
-        if defs and all(f.array is None and f.base in _PRIMITIVE_FORMATS and f.base != 'bool' for f in defs):
+        if _is_flat(defs):
             self.readers[name] = self.flat_struct(name, defs)
             return self.readers[name]
         if not defs:
@@ -199,6 +204,57 @@ class _Compiler:
 
         return read
 
+    def flat_array(self, f: FieldDef, defs: list[FieldDef]) -> Reader:
+        """An array of all-number messages (EpisodeResult[]...): one unpack for the whole array.
+
+        The layout depends on the count and where the array starts modulo 8; each is built once.
+        """
+        names = [d.name for d in defs]
+        width = len(names)
+        codes = [_PRIMITIVE_FORMATS[d.base] for d in defs]
+        sizes = [struct.calcsize(c) for c in codes]
+        fixed = f.array if f.array is not None else -1
+        count_reader = self.primitive('uint32')
+        order = self.order
+        layouts: dict[tuple[int, int], tuple[struct.Struct, int, list[tuple[int, int]]]] = {}
+        where = f.name
+
+        def layout(count: int, start: int) -> tuple[struct.Struct, int, list[tuple[int, int]]]:
+            cur, fmt, gaps = start, order, []
+            for _ in range(count):
+                for code, size in zip(codes, sizes, strict=True):
+                    pad = (-cur) % size if size > 1 else 0
+                    if pad:
+                        gaps.append((cur - start, cur - start + pad))
+                        fmt += f'{pad}x'
+                    fmt += code
+                    cur += pad + size
+            return struct.Struct(fmt), cur - start, gaps
+
+        def read(buf: bytes, pos: int, gaps: list[tuple[int, int]] | None) -> tuple[Any, int]:
+            if fixed >= 0:
+                count = fixed
+            else:
+                count, pos = count_reader(buf, pos, gaps)
+                if count > len(buf) - pos:
+                    raise CdrError(f'{where}: a sequence of {count} elements is longer than the message')
+            key = (count, (pos - ORIGIN) % 8)
+            found = layouts.get(key)
+            if found is None:
+                if len(layouts) > 256:
+                    layouts.clear()
+                found = layouts[key] = layout(*key)
+            unpacker, size, pads = found
+            if pos + size > len(buf):
+                raise CdrError(f'{where}: an array of {count} elements runs past the end of the message')
+            if gaps is not None:
+                gaps.extend((pos + a, pos + b) for a, b in pads)
+            values = unpacker.unpack_from(buf, pos)
+            items = [dict(zip(names, values[i : i + width])) for i in range(0, len(values), width)]  # noqa: B905
+            return items, pos + size
+
+        return read
+
     def element(self, base: str) -> Reader:
         if base in _PRIMITIVE_FORMATS:
             return self.primitive(base)
@@ -213,6 +269,8 @@ class _Compiler:
             return self.element(f.base)
         if f.base in _PRIMITIVE_FORMATS:
             return self.primitive_array(f)
+        if _is_flat(self.types.get(f.base, [])):
+            return self.flat_array(f, self.types[f.base])
         element = self.element(f.base)
         fixed = f.array
         count_reader = self.primitive('uint32')

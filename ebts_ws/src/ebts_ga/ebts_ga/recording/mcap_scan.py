@@ -19,6 +19,7 @@ import io
 import os
 import struct
 import zlib
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,6 +42,7 @@ from mcap.records import (
 MAGIC = b'\x89MCAP0\r\n'
 _RECORD_HEAD = struct.Struct('<BQ')
 _MESSAGE_HEAD = struct.Struct('<HIQQ')  # channel id, sequence, log time, publish time
+_ZSTD = zstandard.ZstdDecompressor()  # one for every chunk (making one costs more than a small chunk)
 _NAMES = {int(op): op.name.lower().replace('_', ' ') for op in Opcode}
 
 
@@ -105,20 +107,21 @@ class ScannedFile:
 
 
 def _parse(opcode: int, body: bytes) -> object:
-    stream = ReadDataStream(io.BytesIO(body))
-    readers: dict[int, type] = {
-        Opcode.HEADER: Header,
-        Opcode.FOOTER: Footer,
-        Opcode.SCHEMA: Schema,
-        Opcode.CHANNEL: Channel,
-        Opcode.CHUNK: Chunk,
-        Opcode.CHUNK_INDEX: ChunkIndex,
-        Opcode.STATISTICS: Statistics,
-        Opcode.METADATA: Metadata,
-        Opcode.DATA_END: DataEnd,
-    }
-    reader = readers.get(opcode)
-    return None if reader is None else reader.read(stream)  # type: ignore[attr-defined]
+    reader = _READERS.get(opcode)
+    return None if reader is None else reader.read(ReadDataStream(io.BytesIO(body)))  # type: ignore[attr-defined]
+
+
+_READERS: dict[int, type] = {
+    Opcode.HEADER: Header,
+    Opcode.FOOTER: Footer,
+    Opcode.SCHEMA: Schema,
+    Opcode.CHANNEL: Channel,
+    Opcode.CHUNK: Chunk,
+    Opcode.CHUNK_INDEX: ChunkIndex,
+    Opcode.STATISTICS: Statistics,
+    Opcode.METADATA: Metadata,
+    Opcode.DATA_END: DataEnd,
+}
 
 
 class _Scanner:
@@ -127,9 +130,6 @@ class _Scanner:
         self.out = ScannedFile(path, len(buf))
         self.in_summary = False
         self.chunk_offsets: set[int] = set()
-        self.message_count = 0
-        self.channel_counts: dict[int, int] = {}
-        self.times: list[int] = []  # min, max log time
 
     def defect(self, offset: int, what: str, lost: bool = False) -> None:
         self.out.defects.append(Defect(offset, what, lost))
@@ -178,9 +178,13 @@ class _Scanner:
                 else:
                     self.defect(end, 'no closing magic bytes after the footer', lost=False)
                 break
+            if record is None and opcode not in _NAMES and opcode < 0x80:
+                self.defect(pos, f'a record of unknown opcode 0x{opcode:02x} (reserved by the MCAP format)')
             self.record(pos, opcode, record, body)
             out.readable_to = end
             pos = end
+        if first and not out.defects:
+            self.defect(pos, 'the file ends before its header record (cut)', lost=True)
         if out.is_mcap and not out.complete and not any(d.lost for d in out.defects):
             self.defect(len(buf), 'the file ends without a footer (cut after a complete record)', lost=True)
         self.check_statistics()
@@ -236,20 +240,13 @@ class _Scanner:
         self.out.messages.append(
             ScannedMessage(channel_id, sequence, log_time, publish_time, body[_MESSAGE_HEAD.size :])
         )
-        self.message_count += 1
-        self.channel_counts[channel_id] = self.channel_counts.get(channel_id, 0) + 1
-        if self.times:
-            self.times[0] = min(self.times[0], log_time)
-            self.times[1] = max(self.times[1], log_time)
-        else:
-            self.times = [log_time, log_time]
 
     def chunk(self, pos: int, chunk: Chunk) -> None:
         self.out.chunks += 1
         self.chunk_offsets.add(pos)
         try:
             if chunk.compression == 'zstd':
-                data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+                data = _ZSTD.decompress(chunk.data, max_output_size=chunk.uncompressed_size)
             elif chunk.compression == 'lz4':
                 import lz4.frame
 
@@ -293,6 +290,8 @@ class _Scanner:
         self.defect(pos, what, lost=True)
 
     def footer(self, pos: int, footer: Footer) -> None:
+        if not self.in_summary:
+            self.defect(pos, 'the footer comes without a data end record before it')
         if footer.summary_start:
             self.out.has_summary = True
             covered = self.buf[footer.summary_start : pos + _RECORD_HEAD.size + 16]
@@ -303,14 +302,17 @@ class _Scanner:
         stats, out = self.out.statistics, self.out
         if stats is None or out.chunks_lost or any(d.lost for d in out.defects):
             return  # counts cannot agree when messages were lost; that loss is reported already
-        if stats.message_count != self.message_count:
-            self.defect(0, f'the statistics count {stats.message_count} messages, the file holds {self.message_count}')
-        if dict(stats.channel_message_counts) != self.channel_counts:
+        count = len(out.messages)
+        if stats.message_count != count:
+            self.defect(0, f'the statistics count {stats.message_count} messages, the file holds {count}')
+        if dict(stats.channel_message_counts) != dict(Counter(m.channel_id for m in out.messages)):
             self.defect(0, 'the statistics per channel do not match the messages')
         if stats.chunk_count != out.chunks:
             self.defect(0, f'the statistics count {stats.chunk_count} chunks, the file holds {out.chunks}')
-        if self.times and (stats.message_start_time, stats.message_end_time) != tuple(self.times):
-            self.defect(0, 'the statistics start and end times do not match the messages')
+        if out.messages:
+            times = [m.log_time for m in out.messages]
+            if (stats.message_start_time, stats.message_end_time) != (min(times), max(times)):
+                self.defect(0, 'the statistics start and end times do not match the messages')
 
 
 def scan_mcap(path: str | os.PathLike[str]) -> ScannedFile:
