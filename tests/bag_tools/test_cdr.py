@@ -112,3 +112,14 @@ def test_strings_and_floats_round_trip(run_id, worker, fitness):
     decoded = codec('ebts_msgs/msg/Individual').decode(serialize_message(individual(run_id, worker, fitness)))
     assert decoded['run_id'] == run_id and decoded['worker_id'] == worker
     assert decoded['fitness'] == fitness or (math.isnan(fitness) and math.isnan(decoded['fitness']))
+
+
+def test_rclpy_slack_after_empty_sequences_of_8_byte_numbers_is_accepted():
+    from sensor_msgs.msg import JointState
+
+    c = codec('sensor_msgs/msg/JointState')
+    data = serialize_message(JointState(name=['abcd', 'e'], position=[], velocity=[0.5], effort=[2.0]))
+    decoded = c.decode(data)
+    assert (decoded['position'], decoded['velocity'], decoded['effort']) == ([], [0.5], [2.0])
+    assert c.slack == 3 + 3 * 8
+    assert codec('ebts_msgs/msg/Individual').slack == 3  # no such sequences: only the final padding

@@ -136,10 +136,11 @@ def test_replay_of_a_record_that_the_physics_does_not_give_names_the_first_diffe
     assert missing.returncode == 1 and 'no individual 0 of generation 5' in one_error_line('replay', missing)
 
 
-@pytest.fixture
-def world_bag(tmp_path):
-    """A world bag of one recorded individual (episode 0), and the table file of that individual."""
-    run_dir, _ = write_run_bag(tmp_path, generations=1, population=2, evaluate=True)
+@pytest.fixture(params=['collective', 'hand'])
+def world_bag(request, tmp_path):
+    """A world bag of one recorded individual (episode 0) of a task, the task and that individual's genome."""
+    task = request.param
+    run_dir, _ = write_run_bag(tmp_path, task=task, generations=1, population=2, evaluate=True)
     out = tmp_path / 'replay'
     result = run_cmd(
         [
@@ -160,21 +161,20 @@ def world_bag(tmp_path):
         timeout=120,
     )
     assert result.returncode == 0, result.stderr
+    assert run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(out / 'g0_i1_world')]).returncode == 0
     run = open_bag(run_dir)
     bits = [run.decode(m)['bits'] for m in run.topic_messages('/ebts/individuals')][1]
-    return out / 'g0_i1_world', np.frombuffer(bits, dtype=np.uint8).copy()
+    return out / 'g0_i1_world', task, np.frombuffer(bits, dtype=np.uint8).copy()
 
 
-def start_agents(procs, genome, tmp_path, name):
-    spec = get_task('collective').spec
-    table = save_table(
-        tmp_path / f'{name}.json', TableRecord(BehaviorTable(spec, genome), float('nan'), {'agents': 2}, None)
-    )
+def start_agents(procs, task, genome, tmp_path, name):
+    spec = get_task(task).spec
+    record = TableRecord(BehaviorTable(spec, genome), float('nan'), {'agents': 2}, None)
+    table = save_table(tmp_path / f'{name}.json', record)
+    prefix = 'robot' if task == 'collective' else 'finger'
     for i in (1, 2):
-        procs.start(
-            ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', f'__ns:=/robot{i}', '-p', f'table:={table}'],
-            f'{name}{i}',
-        )
+        argv = ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', f'__ns:=/{prefix}{i}', '-p', f'table:={table}']
+        procs.start([*argv, '-p', f'finger:={i}'] if task == 'hand' else argv, f'{name}{i}')
 
 
 def verify(env, bag_dir):
@@ -188,13 +188,14 @@ def verify(env, bag_dir):
 def test_verify_agent_passes_the_recorded_table_and_names_the_first_difference_of_another(
     procs, ros_env, world_bag, tmp_path
 ):
-    bag_dir, genome = world_bag
-    start_agents(procs, genome, tmp_path, 'same')
+    bag_dir, task, genome = world_bag
+    start_agents(procs, task, genome, tmp_path, 'same')
     same = verify(ros_env, bag_dir)
     assert same.returncode == 0, same.stderr
-    assert '270 frames of 2 agents (/robot1, /robot2) act as recorded' in same.stdout
+    names = '/robot1, /robot2' if task == 'collective' else '/finger1, /finger2'
+    assert f'270 frames of 2 agents ({names}) act as recorded' in same.stdout
     procs.stop_all()
-    start_agents(procs, 1 - genome, tmp_path, 'other')  # every actuator bit flipped
+    start_agents(procs, task, 1 - genome, tmp_path, 'other')  # every actuator bit flipped
     other = verify(ros_env, bag_dir)
     assert other.returncode == 4, other.stdout + other.stderr
     line = next(line for line in other.stderr.splitlines() if 'first difference' in line)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -69,6 +70,16 @@ def test_lockstep_deployment_reproduces_the_evaluator(ros_env, tmp_path, evolved
     assert [r.stale_frames for r in results] == [0] * len(episodes)
     reference = reference_run(resolve_target(evolved_tables[task], agents), [int(e) for e in episodes])
     assert [(r.result.e1, r.result.e2) for r in results] == [(ref.e1, ref.e2) for ref in reference]
+    # the bag tools read the deployment bag: every message decodes, and info shows its episodes
+    check = subprocess.run(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(out)], capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout
+    info = json.loads(
+        subprocess.run(
+            ['ros2', 'run', 'ebts_ga', 'bag', 'info', str(out), '--json'], capture_output=True, text=True
+        ).stdout
+    )
+    shown = [(e['episode'], e['e1'], e['e2'], e['stale_frames']) for e in info['deployment']['episodes']]
+    assert shown == [(ref.episode, ref.e1, ref.e2, 0) for ref in reference]
 
 
 def test_the_check_names_the_first_frame_agent_and_bit_that_differ(evolved_tables):

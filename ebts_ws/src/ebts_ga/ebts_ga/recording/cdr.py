@@ -134,6 +134,26 @@ def _is_flat(defs: list[FieldDef]) -> bool:
     return bool(defs) and all(f.array is None and f.base in _PRIMITIVE_FORMATS and f.base != 'bool' for f in defs)
 
 
+def _slack(types: dict[str, list[FieldDef]], root: str) -> int | None:
+    """Bytes that may follow a message's last field (see ``MessageCodec.decode``); None: no bound."""
+    wide = 0
+
+    def visit(name: str, repeated: bool, seen: tuple[str, ...]) -> bool:
+        nonlocal wide
+        for f in types.get(name, []):
+            if f.base in _PRIMITIVE_FORMATS:
+                if f.array == -1 and struct.calcsize(_PRIMITIVE_FORMATS[f.base]) == 8:
+                    if repeated:
+                        return False  # one per element of an outer sequence: no static bound
+                    wide += 1
+            elif f.base in types and f.base not in seen:
+                if not visit(f.base, repeated or f.array == -1, (*seen, f.base)):
+                    return False
+        return True
+
+    return 3 + 8 * wide if visit(root, False, (root,)) else None
+
+
 def _align(pos: int, size: int, gaps: list[tuple[int, int]] | None) -> int:
     rem = (pos - ORIGIN) % size
     if rem:
@@ -375,6 +395,7 @@ class MessageCodec:
         types = parse_definitions(type_name, definition)
         root = normalise_type(type_name)
         self._readers = {order: _Compiler(types, order).message(root) for order in ('<', '>')}
+        self.slack = _slack(types, root)
 
     def _walk(self, data: bytes, gaps: list[tuple[int, int]] | None) -> tuple[dict[str, Any], int]:
         if len(data) < ORIGIN:
@@ -392,10 +413,13 @@ class MessageCodec:
     def decode(self, data: bytes) -> dict[str, Any]:
         """The message as a dict of its fields; CdrError if it does not fit the definition.
 
-        At most 3 bytes may follow the last field (the CDR stream's final padding to 4).
+        After the last field may follow the final padding to 4 bytes and, for each
+        sequence of 8-byte numbers in the type, 8 more: Fast CDR sizes its buffer
+        for an empty one as if it were aligned (rclpy serializes ``JointState``
+        with an empty ``position`` 8 bytes longer than its fields).
         """
         value, end = self._walk(data, None)
-        if len(data) - end > 3:
+        if self.slack is not None and len(data) - end > self.slack:
             raise CdrError(f'{len(data) - end} bytes follow the end of the message')
         return value
 
