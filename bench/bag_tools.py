@@ -10,7 +10,9 @@ one process, the work of each verb from opening the bag to its output:
 metadata comparison) and ``export`` to CSV (rows per second) of
 ``/ebts/individuals`` (the heaviest rows: genome, 8 episodes, row usage) and
 of ``/ebts/generation_stats``; the ``bag info`` command line (process start
-included) is timed too.
+included) is timed too. For scale on a shared machine, each round also
+times rosbags reading and deserializing the same individuals (no output):
+``export_vs_rosbags_decode`` is the median ratio of the two rates.
 Every round is printed; the medians are reported.
 
 Usage: bench/bag_tools.py [--rounds 3] [--generations 2000]
@@ -32,6 +34,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tests'))
 
+from rosbags.highlevel import AnyReader  # noqa: E402
+
 from bench_results import write_result  # noqa: E402
 from ebts_ga.bag_tools.check import check_bag  # noqa: E402
 from ebts_ga.bag_tools.export import rows, write_rows  # noqa: E402
@@ -39,6 +43,17 @@ from ebts_ga.bag_tools.info import summarize  # noqa: E402
 from ebts_ga.bag_tools.selection import Selection  # noqa: E402
 from ebts_ga.recording.bag_files import open_bag  # noqa: E402
 from support.bags import write_run_bag  # noqa: E402
+
+
+def rosbags_decode(run_dir: Path, topic: str) -> int:
+    """The independent reader's rate, for scale: rosbags reads and deserializes every message of ``topic``."""
+    count = 0
+    with AnyReader([run_dir]) as reader:
+        chosen = [c for c in reader.connections if c.topic == topic]
+        for connection, _, raw in reader.messages(connections=chosen):
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+    return count
 
 
 def timed(work) -> tuple[float, object]:
@@ -63,8 +78,10 @@ def main() -> None:
             'check_s': [],
             'export_rows_per_s': [],
             'export_stats_rows_per_s': [],
+            'rosbags_decode_per_s': [],
             'info_cli_s': [],
         }
+        ratios: list[float] = []
         for r in range(1, args.rounds + 1):
             info_s, summary = timed(lambda: summarize(open_bag(run_dir)))
             check_s, report = timed(lambda: check_bag(open_bag(run_dir)))
@@ -76,6 +93,7 @@ def main() -> None:
                 return write_rows(rows(bag, chosen, bag.start_ns), 'csv', io.StringIO())
 
             export_s, count = timed(lambda: export('/ebts/individuals'))
+            reference_s, reference_count = timed(lambda: rosbags_decode(run_dir, '/ebts/individuals'))
             stats_s, stats_count = timed(lambda: export('/ebts/generation_stats'))
             cli_s, _ = timed(
                 lambda: subprocess.run(
@@ -84,15 +102,19 @@ def main() -> None:
             )
             rate = count / export_s  # type: ignore[operator]
             stats_rate = stats_count / stats_s  # type: ignore[operator]
-            for key, value in zip(results, (info_s, check_s, rate, stats_rate, cli_s), strict=True):
+            reference = reference_count / reference_s  # type: ignore[operator]
+            for key, value in zip(results, (info_s, check_s, rate, stats_rate, reference, cli_s), strict=True):
                 results[key].append(value)
             print(
                 f'round {r}: info {info_s:.3f} s, check {check_s:.3f} s, export individuals {count} rows in '
                 f'{export_s:.3f} s ({rate:,.0f} rows/s), generation stats {stats_count} rows in {stats_s:.3f} s '
-                f'({stats_rate:,.0f} rows/s), bag info command {cli_s:.3f} s'
+                f'({stats_rate:,.0f} rows/s); rosbags decodes the individuals at {reference:,.0f}/s '
+                f'(export / rosbags {rate / reference:.2f}); bag info command {cli_s:.3f} s'
             )
+            ratios.append(rate / reference)
         assert summary['run']['generations_recorded'] == args.generations  # type: ignore[index]
     result = {k: round(statistics.median(v), 4) for k, v in results.items()}
+    result['export_vs_rosbags_decode'] = round(statistics.median(ratios), 3)
     result['bag_mb'] = round(size / 1e6, 3)
     write_result('bag_tools', result)
 

@@ -12,7 +12,6 @@ readers take it.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from collections.abc import Callable, Iterable, Iterator
@@ -24,20 +23,20 @@ from ..recording.cdr import CdrError
 FORMATS = ('csv', 'ndjson')
 
 
-def flatten(message: dict[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Nested fields as 'a.b' keys; arrays as they are (uint8 arrays as bytes); non-finite scalars as text."""
-    out: dict[str, Any] = {}
+def flatten(message: dict[str, Any], prefix: str = '', into: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Nested fields as 'a.b' keys; arrays as they are (uint8 arrays as bytes); non-finite scalars as text.
+
+    The columns are added to ``into`` when given (and it is returned).
+    """
+    out: dict[str, Any] = {} if into is None else into
     for key, value in message.items():
-        name = f'{prefix}{key}'
         kind = type(value)
         if kind is dict:
-            out.update(flatten(value, f'{name}.'))
-        elif kind is bytes:
-            out[name] = value  # a JSON array when written
+            flatten(value, f'{prefix}{key}.', out)
         elif kind is float and not math.isfinite(value):
-            out[name] = repr(value)  # 'nan', 'inf', '-inf'
+            out[prefix + key] = repr(value)  # 'nan', 'inf', '-inf'
         else:
-            out[name] = value
+            out[prefix + key] = value  # bytes (uint8 arrays) become JSON arrays when written
     return out
 
 
@@ -55,23 +54,35 @@ def rows(bag: Bag, messages: Iterable[BagMessage], start_ns: int) -> Iterator[di
             decoded = last[1](m.data)
         except (CdrError, UndecodableError) as exc:
             raise BagError(f'a message on {m.topic} at {m.log_time} ns does not decode: {exc}') from None
-        yield {'log_time_ns': m.log_time, 'time_s': (m.log_time - start_ns) / 1e9, **flatten(decoded)}
+        yield flatten(decoded, '', {'log_time_ns': m.log_time, 'time_s': (m.log_time - start_ns) / 1e9})
 
 
-def _cell(value: Any) -> Any:
-    """A CSV cell: arrays as JSON, booleans as true/false (numbers and text go to the csv module as they are)."""
-    if isinstance(value, list):
-        return _json(value)
-    if isinstance(value, bytes):
+def _cell(value: Any) -> str:
+    """One CSV field: arrays as JSON, booleans as true/false, floats as their shortest round-trip text.
+
+    Quoted as the csv module quotes (QUOTE_MINIMAL): when it holds a quote, a comma or a line break.
+    """
+    kind = type(value)
+    if kind is str:
+        text = value
+    elif kind is int or kind is float:
+        return str(value)
+    elif kind is list:
+        text = _json(value)
+    elif kind is bytes:
         if value and max(value) < 10:  # genomes, sensor and actuator bits: one digit each
-            return '[' + ','.join(value.translate(_DIGITS).decode('ascii')) + ']'
-        return _json(list(value))
-    if isinstance(value, bool):
+            text = '[' + ','.join(value.translate(_DIGITS).decode('ascii')) + ']'
+            return f'"{text}"' if len(value) > 1 else text
+        text = _json(list(value))
+    elif kind is bool:
         return 'true' if value else 'false'
-    return value
-
-
-_PLAIN = frozenset((int, float, str))  # written by the csv module as they are
+    else:
+        text = _json(value)
+    if '"' in text:
+        return '"' + text.replace('"', '""') + '"'
+    if ',' in text or '\n' in text or '\r' in text:
+        return '"' + text + '"'
+    return text
 
 
 def write_rows(rows_: Iterable[dict[str, Any]], fmt: str, out: IO[str]) -> int:
@@ -82,14 +93,13 @@ def write_rows(rows_: Iterable[dict[str, Any]], fmt: str, out: IO[str]) -> int:
             out.write(_json(row) + '\n')
             count += 1
         return count
-    writer = csv.writer(out, lineterminator='\n')
     columns: list[str] | None = None
     for row in rows_:
         if columns is None:
             columns = list(row)
-            writer.writerow(columns)
+            out.write(','.join(map(_cell, columns)) + '\n')
         elif len(row) != len(columns) or list(row) != columns:
             raise BagError('the messages of this topic do not all have the same fields; use --format ndjson')
-        writer.writerow([v if type(v) in _PLAIN else _cell(v) for v in row.values()])
+        out.write(','.join(map(_cell, row.values())) + '\n')
         count += 1
     return count

@@ -317,8 +317,11 @@ class _Compiler:
         is_bool = base == 'bool'
 
         def read(buf: bytes, pos: int, gaps: list[tuple[int, int]] | None) -> tuple[Any, int]:
-            if size > 1:
-                pos = _align(pos, size, gaps)
+            rem = (pos - ORIGIN) % size  # _align, inlined: this is the hottest reader
+            if rem:
+                if gaps is not None:
+                    gaps.append((pos, pos + size - rem))
+                pos += size - rem
             if pos + size > len(buf):
                 raise CdrError(f'the message ends inside a {base} at byte {pos}')
             if is_bool and buf[pos] > 1:
@@ -356,10 +359,18 @@ class _Compiler:
         return read
 
     def string(self) -> Reader:
-        count_reader = self.primitive('uint32')
+        unpack = struct.Struct(self.order + 'I').unpack_from
 
         def read(buf: bytes, pos: int, gaps: list[tuple[int, int]] | None) -> tuple[Any, int]:
-            length, pos = count_reader(buf, pos, gaps)
+            rem = (pos - ORIGIN) % 4
+            if rem:
+                if gaps is not None:
+                    gaps.append((pos, pos + 4 - rem))
+                pos += 4 - rem
+            if pos + 4 > len(buf):
+                raise CdrError(f'the message ends inside a string length at byte {pos}')
+            length = unpack(buf, pos)[0]
+            pos += 4
             end = pos + length
             if length == 0 or end > len(buf):
                 raise CdrError(f'a string of length {length} at byte {pos} does not fit the message')

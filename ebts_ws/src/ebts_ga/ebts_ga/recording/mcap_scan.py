@@ -265,16 +265,29 @@ class _Scanner:
             self.lose_chunk(pos, 'a chunk CRC does not match (its messages are skipped)')
             return
         inner = 0
-        while inner < len(data):
-            if len(data) - inner < _RECORD_HEAD.size:
+        size = len(data)
+        head, message_head = _RECORD_HEAD.size, _MESSAGE_HEAD.size
+        channels, messages = self.out.channels, self.out.messages
+        while inner < size:
+            if size - inner < head:
                 self.defect(pos, f'a chunk ends inside a record head at chunk byte {inner}', lost=True)
                 return
             opcode, length = _RECORD_HEAD.unpack_from(data, inner)
-            end = inner + _RECORD_HEAD.size + length
-            if end > len(data):
+            end = inner + head + length
+            if end > size:
                 self.defect(pos, f'a chunk ends inside a record at chunk byte {inner}', lost=True)
                 return
-            body = data[inner + _RECORD_HEAD.size : end]
+            if opcode == Opcode.MESSAGE and length >= message_head:  # the common case, inlined
+                channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, inner + head)
+                if channel_id in channels:
+                    messages.append(
+                        ScannedMessage(
+                            channel_id, sequence, log_time, publish_time, data[inner + head + message_head : end]
+                        )
+                    )
+                    inner = end
+                    continue
+            body = data[inner + head : end]
             if opcode == Opcode.MESSAGE:
                 self.message(pos, body)
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
