@@ -24,6 +24,10 @@ from support.processes import wait_for
 GENERATIONS = 6
 
 
+def replay(run_dir, *args):
+    return run_cmd(['ros2', 'run', 'ebts_sim', 'replay', str(run_dir), *map(str, args)], timeout=120)
+
+
 class StatsProbe(ProbeNode):
     def __init__(self, domain_id: int):
         super().__init__(domain_id, 'ebts_test_play_probe')
@@ -80,24 +84,7 @@ def test_play_from_an_offset_with_a_clock_and_a_loop(procs, ros_env, tmp_path):
 def test_replay_reproduces_a_recorded_individual_bit_for_bit_and_writes_its_world(tmp_path):
     run_dir, _ = write_run_bag(tmp_path, generations=2, population=3, evaluate=True)
     out = tmp_path / 'replay'
-    result = run_cmd(
-        [
-            'ros2',
-            'run',
-            'ebts_sim',
-            'replay',
-            str(run_dir),
-            '--generation',
-            '1',
-            '--index',
-            '2',
-            '--episode',
-            '3',
-            '--output-dir',
-            str(out),
-        ],
-        timeout=120,
-    )
+    result = replay(run_dir, '--generation', '1', '--index', '2', '--episode', '3', '--output-dir', out)
     assert result.returncode == 0, result.stderr
     assert 'generation 1 individual 2: fitness' in result.stdout and 'identical to the record' in result.stdout
     assert (out / 'g1_i2_episode3.png').stat().st_size > 0 and (out / 'g1_i2_episode3.gif').stat().st_size > 0
@@ -127,12 +114,10 @@ def test_replay_reproduces_a_recorded_individual_bit_for_bit_and_writes_its_worl
 
 def test_replay_of_a_record_that_the_physics_does_not_give_names_the_first_difference(tmp_path):
     run_dir, _ = write_run_bag(tmp_path, generations=1, population=2, evaluate=False)  # made-up fitness values
-    result = run_cmd(
-        ['ros2', 'run', 'ebts_sim', 'replay', str(run_dir), '--best', '--output-dir', str(tmp_path / 'o')], timeout=120
-    )
+    result = replay(run_dir, '--best', '--output-dir', tmp_path / 'o')
     assert result.returncode == 4
     assert 'differs from its record: fitness: recorded' in one_error_line('replay', result)
-    missing = run_cmd(['ros2', 'run', 'ebts_sim', 'replay', str(run_dir), '--generation', '5', '--index', '0'])
+    missing = replay(run_dir, '--generation', '5', '--index', '0')
     assert missing.returncode == 1 and 'no individual 0 of generation 5' in one_error_line('replay', missing)
 
 
@@ -142,24 +127,7 @@ def world_bag(request, tmp_path):
     task = request.param
     run_dir, _ = write_run_bag(tmp_path, task=task, generations=1, population=2, evaluate=True)
     out = tmp_path / 'replay'
-    result = run_cmd(
-        [
-            'ros2',
-            'run',
-            'ebts_sim',
-            'replay',
-            str(run_dir),
-            '--generation',
-            '0',
-            '--index',
-            '1',
-            '--episode',
-            '0',
-            '--output-dir',
-            str(out),
-        ],
-        timeout=120,
-    )
+    result = replay(run_dir, '--generation', '0', '--index', '1', '--episode', '0', '--output-dir', out)
     assert result.returncode == 0, result.stderr
     assert run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(out / 'g0_i1_world')]).returncode == 0
     run = open_bag(run_dir)

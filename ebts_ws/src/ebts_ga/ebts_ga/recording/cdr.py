@@ -164,6 +164,18 @@ def _align(pos: int, size: int, gaps: list[tuple[int, int]] | None) -> int:
     return pos
 
 
+def _element_count(
+    buf: bytes, pos: int, gaps: list[tuple[int, int]] | None, fixed: int, count_reader: Reader, where: str
+) -> tuple[int, int]:
+    """The element count of an array of messages (its fixed size, or the sequence's uint32) and where they start."""
+    if fixed >= 0:
+        return fixed, pos
+    count, pos = count_reader(buf, pos, gaps)
+    if count > len(buf) - pos:  # every element takes at least one byte
+        raise CdrError(f'{where}: a sequence of {count} elements is longer than the message')
+    return count, pos
+
+
 class _Compiler:
     """Builds the reader of each type once (per byte order)."""
 
@@ -252,12 +264,7 @@ class _Compiler:
             return struct.Struct(fmt), cur - start, gaps
 
         def read(buf: bytes, pos: int, gaps: list[tuple[int, int]] | None) -> tuple[Any, int]:
-            if fixed >= 0:
-                count = fixed
-            else:
-                count, pos = count_reader(buf, pos, gaps)
-                if count > len(buf) - pos:
-                    raise CdrError(f'{where}: a sequence of {count} elements is longer than the message')
+            count, pos = _element_count(buf, pos, gaps, fixed, count_reader, where)
             key = (count, (pos - ORIGIN) % 8)
             found = layouts.get(key)
             if found is None:
@@ -297,12 +304,7 @@ class _Compiler:
         where = f.name
 
         def read(buf: bytes, pos: int, gaps: list[tuple[int, int]] | None) -> tuple[Any, int]:
-            if fixed >= 0:
-                count = fixed
-            else:
-                count, pos = count_reader(buf, pos, gaps)
-                if count > len(buf) - pos:
-                    raise CdrError(f'{where}: a sequence of {count} elements is longer than the message')
+            count, pos = _element_count(buf, pos, gaps, fixed, count_reader, where)
             items = []
             for _ in range(count):
                 item, pos = element(buf, pos, gaps)
