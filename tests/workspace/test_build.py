@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import subprocess
 
+import pytest
+
 from conftest import REPO, WORKSPACE, run_cmd
 from support.processes import bare_environment
 
@@ -56,10 +58,10 @@ def test_sourcing_the_workspace_alone_prepares_a_bare_shell():
     assert ros2.endswith('/ros2')
 
 
-def test_loopback_profile_can_be_switched_off():
+@pytest.mark.parametrize('setting', ['EBTS_DDS_LOOPBACK=0', 'EBTS_DDS_PEERS=10.0.0.1,10.0.0.2'])
+def test_loopback_profile_can_be_switched_off(setting):
     script = (
-        f'EBTS_DDS_LOOPBACK=0 source {WORKSPACE}/install/setup.bash && '
-        'echo "profile=${FASTRTPS_DEFAULT_PROFILES_FILE:-none}"'
+        f'{setting} source {WORKSPACE}/install/setup.bash && echo "profile=${{FASTRTPS_DEFAULT_PROFILES_FILE:-none}}"'
     )
     result = subprocess.run(['bash', '-c', script], env=bare_environment(), capture_output=True, text=True, timeout=60)
     assert result.stdout.strip() == 'profile=none', result.stderr

@@ -5,7 +5,8 @@
 #    use (found from their shebang), and, when ROS 2 comes from pip wheels in
 #    it, that ROS prefix and its libraries;
 #  - the loopback-only Fast DDS profile (set EBTS_DDS_LOOPBACK=0 before
-#    sourcing to use every network interface, e.g. for workers on other hosts);
+#    sourcing to use every network interface, e.g. for workers on other hosts,
+#    or EBTS_DDS_PEERS to discover named hosts by unicast);
 #  - a minimal `ros2` (run, pkg) where no real ros2 command is installed.
 
 _ebts_prefix="${COLCON_CURRENT_PREFIX:-}"
@@ -42,7 +43,8 @@ if [ -n "$_ebts_venv" ] && [ -f "$_ebts_venv/pyvenv.cfg" ]; then
   fi
 fi
 
-if [ "${EBTS_DDS_LOOPBACK:-1}" != "0" ]; then
+# EBTS_DDS_PEERS: each EBTS process makes its own unicast profile (ebts_ga/ros/dds_profile.py)
+if [ "${EBTS_DDS_LOOPBACK:-1}" != "0" ] && [ -z "${EBTS_DDS_PEERS:-}" ]; then
   case "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" in
     ""|*/share/ebts_ga/config/fastdds_loopback.xml)
       export FASTRTPS_DEFAULT_PROFILES_FILE="$_ebts_share/config/fastdds_loopback.xml" ;;

@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from ebts_ga.cli import fail, positive_int
 from ebts_ga.core import TableFileError
+from ebts_ga.ros.dds_profile import DdsSettingsError
 from ebts_ga.ros.node_main import init_without_signal_handlers
 
 from .deployment import DeploymentError, best_episode, deploy, episode_gifs, fitness_line, resolve_target
@@ -70,7 +71,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.output_dir) if args.output_dir else (source if source.is_dir() else source.parent) / 'deployment'
     if (out / 'metadata.yaml').exists():
         return fail('deploy', f'{out} holds a deployment already (choose --output-dir)', 2)
-    stop = init_without_signal_handlers([])
+    try:
+        stop = init_without_signal_handlers([])
+    except DdsSettingsError as exc:
+        return fail('deploy', exc, 2)
     frames = target.params.scoring.frames * len(episodes)
     bar = tqdm(
         total=frames,

@@ -19,10 +19,15 @@ from rclpy.executors import Executor
 from rclpy.signals import SignalHandlerOptions
 
 from ..cli import fail
+from . import dds_profile
 
 
 def init_without_signal_handlers(args: list[str] | None = None) -> threading.Event:
-    """rclpy.init without rclpy's signal handling; returns the stop event SIGINT/SIGTERM set."""
+    """rclpy.init without rclpy's signal handling; returns the stop event SIGINT/SIGTERM set.
+
+    The EBTS_DDS_PEERS profile, if asked for, is put in place first (DdsSettingsError if it cannot be).
+    """
+    dds_profile.apply()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
 
@@ -61,6 +66,8 @@ def node_main(
         stop = init_without_signal_handlers(args=argv)
     except RCLError as exc:  # malformed --ros-args: rcl says which, with a source location we leave out
         return fail(prog, str(exc).split(', at /')[0], 2)
+    except dds_profile.DdsSettingsError as exc:
+        return fail(prog, exc, 2)
     try:
         return run(stop)
     except errors as exc:
