@@ -262,3 +262,20 @@ def test_the_fallback_ros2_answers_bag_info_and_play_with_these_tools(run_dir):
     assert via_ros2.returncode == 0 and via_ros2.stdout == bag('info', run_dir).stdout
     unknown = run_cmd(['ros2', 'bag', 'record', '-a'])
     assert unknown.returncode == 2 and 'invalid choice' in unknown.stderr
+
+
+def test_recover_drops_messages_that_do_not_fit_their_definition_and_keeps_the_rest(tmp_path):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    from ebts_ga.recording.bag_writer import BagWriter
+
+    good = serialize_message(String(data='hello'))
+    with BagWriter(tmp_path / 'bad', 'bad', canonical=False) as writer:  # a writer that cut one message short
+        writer.add_topic('/s', 'std_msgs/msg/String')
+        for stamp, data in ((1, good), (2, good[:6]), (3, good)):
+            writer.write_serialized('/s', data, stamp)
+    check = bag('check', tmp_path / 'bad', '--recover', tmp_path / 'out')
+    assert check.returncode == 3 and '1 of 3 messages on /s do not decode' in check.stdout
+    assert [t for _, t, _ in rosbags_messages(tmp_path / 'out')] == [1, 3]
+    assert bag('check', tmp_path / 'out').returncode == 0

@@ -31,6 +31,7 @@ class CheckReport:
     messages: int = 0  # readable messages
     undecodable: int = 0  # readable messages that do not decode
     files: int = 0
+    damaged: set[int] = field(default_factory=set)  # positions (in bag order) of messages that fail their definition
 
     @property
     def status(self) -> int:
@@ -103,13 +104,15 @@ def check_bag(bag: Bag, progress: Any = None) -> CheckReport:
             report.problems.append(f'topic {topic} is recorded with several types: {", ".join(sorted(names))}')
     counts: Counter[str] = Counter()
     failures: dict[str, tuple[int, str]] = {}
-    for m in bag.messages():
+    for position, m in enumerate(bag.messages()):
         counts[m.topic] += 1
         report.messages += 1
         try:
             codec_for(m.schema)(m.data)
         except (CdrError, UndecodableError) as exc:
             report.undecodable += 1
+            if isinstance(exc, CdrError):
+                report.damaged.add(position)
             n, first = failures.get(m.topic, (0, str(exc)))
             failures[m.topic] = (n + 1, first)
         if progress is not None:
@@ -120,14 +123,9 @@ def check_bag(bag: Bag, progress: Any = None) -> CheckReport:
     return report
 
 
-def recoverable(bag: Bag) -> Iterator[BagMessage]:
-    """What ``--recover`` keeps: every readable message that decodes, and those of topics no one can decode here."""
-    for m in bag.messages():
-        try:
-            codec_for(m.schema)(m.data)
-        except UndecodableError:
-            yield m  # a foreign encoding: kept as it is
-        except CdrError:
-            continue  # damaged
-        else:
-            yield m
+def recoverable(bag: Bag, report: CheckReport) -> Iterator[BagMessage]:
+    """What ``--recover`` keeps: every readable message but those ``report`` found damaged.
+
+    A message of a foreign encoding (nothing here decodes it) is kept as it is.
+    """
+    return (m for position, m in enumerate(bag.messages()) if position not in report.damaged)

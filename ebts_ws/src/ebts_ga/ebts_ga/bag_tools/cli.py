@@ -80,7 +80,7 @@ def _check(args: argparse.Namespace) -> int:
         f'{report.undecodable} of them do not decode'
     )
     if args.recover:
-        written = write_selection(bag, args.recover, recoverable(bag))
+        written = write_selection(bag, args.recover, recoverable(bag, report))
         print(f'recovered {written} messages into {args.recover}')
     return report.status
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from typing import IO, Any
 
 from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError, codec_for
@@ -46,12 +46,9 @@ _json = json.JSONEncoder(separators=(',', ':'), default=list).encode  # default:
 
 def rows(bag: Bag, messages: Iterable[BagMessage], start_ns: int) -> Iterator[dict[str, Any]]:
     """Flat rows of ``messages``; BagError (one line) at the first that does not decode."""
-    last: tuple[Any, Callable[[bytes], dict[str, Any]]] | None = None  # (schema object, its decoder)
     for m in messages:
         try:
-            if last is None or last[0] is not m.schema:
-                last = (m.schema, codec_for(m.schema))
-            decoded = last[1](m.data)
+            decoded = codec_for(m.schema)(m.data)
         except (CdrError, UndecodableError) as exc:
             raise BagError(f'a message on {m.topic} at {m.log_time} ns does not decode: {exc}') from None
         yield flatten(decoded, '', {'log_time_ns': m.log_time, 'time_s': (m.log_time - start_ns) / 1e9})

@@ -34,7 +34,7 @@ from std_srvs.srv import Trigger
 from tqdm import tqdm
 
 from ..cli import fail
-from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError, codec_for
+from ..recording.bag_files import Bag, BagError, BagMessage, TopicSchema, UndecodableError, codec_for
 from ..recording.bag_writer import QosInfo
 from ..recording.cdr import CdrError
 from ..ros.node_main import node_main, spin_until
@@ -55,6 +55,15 @@ def message_class(type_name: str) -> type | None:
         return None
 
 
+def recorded_publisher(node: Node, topic: str, schema: TopicSchema) -> Any | None:
+    """A publisher of ``topic`` on its recorded type and QoS (None when that type is not installed here)."""
+    msg_type = message_class(schema.type_name)
+    if msg_type is None or schema.message_encoding != 'cdr':
+        return None
+    qos = QosInfo.from_channel(schema.metadata.get('offered_qos_profiles', ''))
+    return node.create_publisher(msg_type, topic, profile_of(qos))
+
+
 class Player(Node):
     """Publishers for a bag's topics, the pause/resume services and /clock."""
 
@@ -63,13 +72,13 @@ class Player(Node):
         self.paused = False
         self.publishers_: dict[str, Any] = {}
         for topic in topics:
-            schema = bag.topics[topic]
-            msg_type = message_class(schema.type_name)
-            if msg_type is None or schema.message_encoding != 'cdr':
-                self.get_logger().warning(f'{topic}: type {schema.type_name!r} is not installed here; not played')
+            publisher = recorded_publisher(self, topic, bag.topics[topic])
+            if publisher is None:
+                self.get_logger().warning(
+                    f'{topic}: type {bag.topics[topic].type_name!r} is not installed here; not played'
+                )
                 continue
-            qos = QosInfo.from_channel(schema.metadata.get('offered_qos_profiles', ''))
-            self.publishers_[topic] = self.create_publisher(msg_type, topic, profile_of(qos))
+            self.publishers_[topic] = publisher
         self.create_service(Trigger, '~/pause', self._pause)
         self.create_service(Trigger, '~/resume', self._resume)
         self.clock_pub = self.create_publisher(Clock, '/clock', 10)
@@ -162,6 +171,10 @@ class RecordedAgent:
     command_topic: str = ''
     commands: list[dict[str, Any]] = field(default_factory=list)  # in order, one per non-stop trace
 
+    def command_at(self) -> dict[tuple[int, int], dict[str, Any]]:
+        """The recorded command of each traced stamp (the k-th command answers the k-th step)."""
+        return dict(zip(sorted(self.traces), self.commands, strict=False))
+
 
 def recorded_agents(bag: Bag) -> list[RecordedAgent]:
     """Every agent of a deployment bag, with its inputs and traces by stamp; BagError if there is none."""
@@ -226,11 +239,10 @@ class AgentVerifier(Node):
             for messages in agent.inputs.values():
                 for m in messages:
                     if m.topic not in self.input_pubs:
-                        qos = QosInfo.from_channel(m.schema.metadata.get('offered_qos_profiles', ''))
-                        msg_type = message_class(m.type_name)
-                        if msg_type is None:
+                        publisher = recorded_publisher(self, m.topic, m.schema)
+                        if publisher is None:
                             raise BagError(f'{m.topic}: type {m.type_name} is not installed here')
-                        self.input_pubs[m.topic] = self.create_publisher(msg_type, m.topic, profile_of(qos))
+                        self.input_pubs[m.topic] = publisher
             trace_schema = bag.topics[f'{agent.namespace}/trace']
             self._listen(agent.namespace, f'{agent.namespace}/trace', trace_schema, self._on_trace)
             if agent.command_topic:
@@ -271,6 +283,7 @@ def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
             names = ', '.join(a.namespace for a in agents)
             return fail(PROG, f'no running agent for every one of {names} within {timeout:g} s', 1)
         frames = sorted(set().union(*(a.traces for a in agents)))
+        commands = {a.namespace: a.command_at() for a in agents}
         bar = tqdm(total=len(frames), desc='verifying', unit='frame', disable=None, leave=False, file=sys.stderr)
         for number, stamp in enumerate(frames, 1):
             before = {a.namespace: len(verifier.commands[a.namespace]) for a in agents}
@@ -297,8 +310,7 @@ def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
                 where = f'frame {number} (stamp {stamp[0]}.{stamp[1]:09d}), {agent.namespace}'
                 found = _difference(agent.traces[stamp], verifier.traces[agent.namespace][stamp], 'trace.')
                 if found is None and agent.command_topic:
-                    index = sorted(agent.traces).index(stamp)
-                    recorded = agent.commands[index] if index < len(agent.commands) else None
+                    recorded = commands[agent.namespace].get(stamp)
                     live = verifier.commands[agent.namespace][before[agent.namespace]]
                     found = _difference(recorded, live, 'command.')
                 if found:

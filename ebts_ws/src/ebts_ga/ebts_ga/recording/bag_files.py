@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from .cdr import CdrError, MessageCodec
+from .cdr import CdrError, compiled
 from .mcap_scan import ScannedFile, scan_mcap
 
 
@@ -48,6 +48,22 @@ class TopicSchema:
     def metadata(self) -> dict[str, str]:
         """The channel's metadata (offered_qos_profiles, topic_type_hash...)."""
         return dict(self.channel_metadata)
+
+    @cached_property
+    def decoder(self) -> Callable[[bytes], dict[str, Any]]:
+        """Bytes -> plain data, found once per schema object (every message of a channel shares it)."""
+        if self.message_encoding == 'cdr' and self.schema_encoding == 'ros2msg':
+            try:
+                return compiled(self.type_name, self.schema_data.decode('utf-8')).decode
+            except (CdrError, UnicodeDecodeError) as exc:
+                raise UndecodableError(f'the schema of {self.type_name} does not parse: {exc}') from None
+        if self.message_encoding == 'json':
+            return _json_message
+        what = self.schema_encoding or 'no schema'
+        raise UndecodableError(
+            f"{self.type_name or 'a topic'}: {self.message_encoding!r} messages with {what!r} schemas "
+            'cannot be decoded here (only CDR with ros2msg, and JSON)'
+        )
 
 
 @dataclass(slots=True)
@@ -166,29 +182,9 @@ def _topic_schema(scan: ScannedFile, channel_id: int) -> TopicSchema:
     )
 
 
-_CODECS: dict[TopicSchema, Callable[[bytes], dict[str, Any]]] = {}
-
-
 def codec_for(schema: TopicSchema) -> Callable[[bytes], dict[str, Any]]:
-    """The decoder of a topic's messages (compiled once per schema)."""
-    key = TopicSchema(schema.type_name, schema.schema_encoding, schema.schema_data, schema.message_encoding)
-    if key in _CODECS:
-        return _CODECS[key]
-    if schema.message_encoding == 'cdr' and schema.schema_encoding == 'ros2msg':
-        try:
-            decode = MessageCodec(schema.type_name, schema.schema_data.decode('utf-8')).decode
-        except (CdrError, UnicodeDecodeError) as exc:
-            raise UndecodableError(f'the schema of {schema.type_name} does not parse: {exc}') from None
-    elif schema.message_encoding == 'json':
-        decode = _json_message
-    else:
-        what = schema.schema_encoding or 'no schema'
-        raise UndecodableError(
-            f"{schema.type_name or 'a topic'}: {schema.message_encoding!r} messages with {what!r} schemas "
-            'cannot be decoded here (only CDR with ros2msg, and JSON)'
-        )
-    _CODECS[key] = decode
-    return decode
+    """The decoder of a topic's messages; UndecodableError when this tool cannot decode them."""
+    return schema.decoder
 
 
 def _json_message(data: bytes) -> dict[str, Any]:

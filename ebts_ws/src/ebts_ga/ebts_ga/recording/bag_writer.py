@@ -28,7 +28,7 @@ import yaml
 from mcap.writer import CompressionType, Writer
 
 from ..core.atomic_write import write_atomic
-from .cdr import CdrError, MessageCodec
+from .cdr import CdrError, MessageCodec, compiled
 from .msgdefs import message_definition, type_hash
 
 _Dumper: type[yaml.SafeDumper] = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)  # libyaml when available: fast
@@ -219,7 +219,7 @@ class BagWriter:
         codec = None
         if self.canonical and message_encoding == 'cdr' and schema_encoding == 'ros2msg':
             try:
-                codec = MessageCodec(type_name, data.decode('utf-8'))
+                codec = compiled(type_name, data.decode('utf-8'))
             except (CdrError, UnicodeDecodeError):
                 codec = None  # written as given
         self._codecs[topic] = codec

@@ -21,6 +21,7 @@ import re
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 SEPARATOR = re.compile(r'^={10,}\s*$', re.MULTILINE)
@@ -361,18 +362,10 @@ class _Compiler:
         return read
 
     def string(self) -> Reader:
-        unpack = struct.Struct(self.order + 'I').unpack_from
+        count_reader = self.primitive('uint32')
 
         def read(buf: bytes, pos: int, gaps: list[tuple[int, int]] | None) -> tuple[Any, int]:
-            rem = (pos - ORIGIN) % 4
-            if rem:
-                if gaps is not None:
-                    gaps.append((pos, pos + 4 - rem))
-                pos += 4 - rem
-            if pos + 4 > len(buf):
-                raise CdrError(f'the message ends inside a string length at byte {pos}')
-            length = unpack(buf, pos)[0]
-            pos += 4
+            length, pos = count_reader(buf, pos, gaps)
             end = pos + length
             if length == 0 or end > len(buf):
                 raise CdrError(f'a string of length {length} at byte {pos} does not fit the message')
@@ -447,3 +440,9 @@ class MessageCodec:
         for a, b in gaps:
             out[a:b] = bytes(b - a)
         return bytes(out)
+
+
+@lru_cache(maxsize=512)
+def compiled(type_name: str, definition: str) -> MessageCodec:
+    """The codec of a type and definition, compiled once per process (readers and writer share it)."""
+    return MessageCodec(type_name, definition)

@@ -84,7 +84,6 @@ class ScannedFile:
     statistics: Statistics | None = None
     chunks: int = 0
     chunks_lost: int = 0
-    orphans: int = 0  # messages on channels the file never defines
     is_mcap: bool = False  # starts with the magic bytes and a header
     has_summary: bool = False
     complete: bool = False  # a footer followed by the closing magic bytes
@@ -95,10 +94,6 @@ class ScannedFile:
     def lossless(self) -> bool:
         """Every message the file holds was read."""
         return self.is_mcap and self.complete and not any(d.lost for d in self.defects)
-
-    def topic_of(self, message: ScannedMessage) -> str:
-        """The topic of a message."""
-        return self.channels[message.channel_id].topic
 
     def type_of(self, channel_id: int) -> str:
         """The schema name of a channel ('' without schema)."""
@@ -234,7 +229,6 @@ class _Scanner:
             return
         channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(body)
         if channel_id not in self.out.channels:
-            self.out.orphans += 1
             self.defect(pos, f'a message on channel {channel_id}, never defined', lost=True)
             return
         self.out.messages.append(
