@@ -9,6 +9,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from ebts_ga.child_processes import die_with_parent
+
 
 class ProcessGroup:
     """The processes one test started; ``stop_all`` ends each by its PID."""
@@ -19,7 +21,10 @@ class ProcessGroup:
         self.procs: list[subprocess.Popen] = []
 
     def start(self, argv: Sequence[str], name: str, **kwargs) -> subprocess.Popen:
-        """Start ``argv`` with the test's environment; output goes to ``<name>.log``."""
+        """Start ``argv`` with the test's environment; output goes to ``<name>.log``.
+
+        The process dies with the test process, whatever kills it (PR_SET_PDEATHSIG, kept across exec).
+        """
         log = open(self.log_dir / f'{name}.log', 'wb')
         proc = subprocess.Popen(
             list(argv),
@@ -27,6 +32,7 @@ class ProcessGroup:
             stdout=log,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
+            preexec_fn=kwargs.pop('preexec_fn', die_with_parent),
             **kwargs,
         )
         proc.log_path = self.log_dir / f'{name}.log'  # type: ignore[attr-defined]
