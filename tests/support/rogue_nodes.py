@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import failed_result_msg, result_msg, unanswered_fitness_msg, worker_status_msg
-from ebts_msgs.msg import EpisodeResult, EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
+from ebts_msgs.msg import EpisodeResult, EvaluationRequest, EvaluationResult, Fitness, WorkerStatus
 
 from .probe_node import ProbeNode
 
@@ -21,27 +21,27 @@ ERROR_CYCLE = (
 )
 
 
-class FaultyWorker(ProbeNode):
-    """Heartbeats like a worker that holds every run it heard of, and answers every request with an error status.
+class ImpostorWorker(ProbeNode):
+    """Heartbeats like a worker holding every run that some real worker holds, with that worker's fingerprint.
 
-    The statuses cycle through FAILED, BAD_GENOME, UNKNOWN_TASK and UNKNOWN_RUN.
+    What it answers to the requests addressed to it is up to a subclass (:meth:`answer`).
     """
 
-    def __init__(self, domain_id: int, worker_id: str = 'faulty'):
-        super().__init__(domain_id, 'ebts_test_faulty_worker')
+    def __init__(self, domain_id: int, worker_id: str, name: str):
+        super().__init__(domain_id, name)
         self.worker_id = worker_id
-        self.runs: list[str] = []
+        self.fingerprints: dict[str, str] = {}  # run -> fingerprint copied from a real worker
         self.answered = 0
         self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
         self.pub_status = self.node.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
-        self.node.create_subscription(RunInfo, ifc.RUN_INFO.name, self._run_info, ifc.RUN_INFO.qos)
+        self.node.create_subscription(WorkerStatus, ifc.WORKERS.name, self._other_worker, ifc.WORKERS.qos)
         self.node.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos)
         self.node.create_timer(0.25, self._heartbeat)
         self.start()
 
-    def _run_info(self, msg: RunInfo) -> None:
-        if msg.run_id not in self.runs:
-            self.runs.append(msg.run_id)
+    def _other_worker(self, msg: WorkerStatus) -> None:
+        if msg.worker_id != self.worker_id:
+            self.fingerprints.update(zip(msg.runs, msg.fingerprints, strict=True))
 
     def _heartbeat(self) -> None:
         stamp = self.node.get_clock().now().to_msg()
@@ -52,7 +52,8 @@ class FaultyWorker(ProbeNode):
                 hostname='nowhere',
                 pid=os.getpid(),
                 tasks=['collective', 'hand'],
-                runs=self.runs,
+                runs=list(self.fingerprints),
+                fingerprints=list(self.fingerprints.values()),
                 state=WorkerStatus.STATE_IDLE,
                 queued=0,
                 evaluated=0,
@@ -62,13 +63,39 @@ class FaultyWorker(ProbeNode):
     def _request(self, msg: EvaluationRequest) -> None:
         if msg.worker_id != self.worker_id:
             return
-        status = ERROR_CYCLE[self.answered % len(ERROR_CYCLE)]
         self.answered += 1
-        answer = failed_result_msg(msg, self.worker_id, f'injected fault {self.answered}')
-        for f in answer.results:
-            f.status = status
+        answer = self.answer(msg)
         self.keep('answers', answer)
         self.pub_results.publish(answer)
+
+    def answer(self, request: EvaluationRequest) -> EvaluationResult:
+        """The answer it sends to a request addressed to it."""
+        raise NotImplementedError
+
+
+class FaultyWorker(ImpostorWorker):
+    """Answers every request addressed to it with an error status: FAILED, BAD_GENOME, UNKNOWN_TASK, UNKNOWN_RUN."""
+
+    def __init__(self, domain_id: int, worker_id: str = 'faulty'):
+        super().__init__(domain_id, worker_id, 'ebts_test_faulty_worker')
+
+    def answer(self, request: EvaluationRequest) -> EvaluationResult:
+        status = ERROR_CYCLE[(self.answered - 1) % len(ERROR_CYCLE)]
+        answer = failed_result_msg(request, self.worker_id, f'injected fault {self.answered}')
+        for f in answer.results:
+            f.status = status
+        return answer
+
+
+class LyingWorker(ImpostorWorker):
+    """Answers every request addressed to it with a well-formed, made-up evaluation (see plausible_result)."""
+
+    def __init__(self, domain_id: int, rows: int, usage_total: int, worker_id: str = 'liar'):
+        self.rows, self.usage_total = rows, usage_total
+        super().__init__(domain_id, worker_id, 'ebts_test_lying_worker')
+
+    def answer(self, request: EvaluationRequest) -> EvaluationResult:
+        return plausible_result(request, self.rows, self.usage_total)
 
 
 def plausible_result(request: EvaluationRequest, rows: int, usage_total: int, episodes: int = 8) -> EvaluationResult:
@@ -186,3 +213,69 @@ class Forger(ProbeNode):
         if self.duplicated is None and len(self.sent) == len(self.kinds) and honest:
             self.duplicated = copy.deepcopy(msg)
             self.pub_results.publish(self.duplicated)
+
+
+FORGED_FITNESS = 9999.0
+
+
+class KeylessForger(ProbeNode):
+    """Attacks a signed run from outside: it does not hold the run key.
+
+    * It answers every request first, as the assigned worker, with fitness
+      9999 (well-formed: 8 episodes of E1 = 1249.875), alternately unsigned and
+      signed with a key of its own.
+    * It moves the last genuine (signed) answer it heard onto each new
+      request, and republishes one genuine answer unchanged after its request
+      was answered (a replay).
+    """
+
+    def __init__(self, domain_id: int, rows: int, usage_total: int, own_key: bytes):
+        super().__init__(domain_id, 'ebts_test_keyless_forger')
+        from ebts_ga.ros.signing import Signer
+
+        self.rows, self.usage_total = rows, usage_total
+        self.own = Signer(own_key)
+        self.forged: list[EvaluationResult] = []  # made up or moved: each must be a FORGED event
+        self.replayed: EvaluationResult | None = None
+        self.genuine: EvaluationResult | None = None
+        self._own: set[tuple[int, bytes]] = set()  # what it sent, heard back on its own subscription
+        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.requests = self.node.create_subscription(
+            EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos
+        )
+        self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos)
+        self.start()
+
+    def hears_a_coordinator(self) -> bool:
+        """Whether a coordinator's requests reach it (requests are volatile: earlier ones are never seen)."""
+        return self.requests.get_publisher_count() > 0
+
+    def _send(self, answer: EvaluationResult, forged: bool = True) -> None:
+        with self.lock:
+            self._own.add((answer.request_id, bytes(answer.signature)))
+            if forged:
+                self.forged.append(answer)
+        self.pub_results.publish(answer)
+
+    def _request(self, msg: EvaluationRequest) -> None:
+        answer = plausible_result(msg, self.rows, self.usage_total)
+        for f in answer.results:
+            for e in f.episodes:
+                e.e1 = FORGED_FITNESS / len(f.episodes)
+            f.fitness = FORGED_FITNESS
+        if len(self.forged) % 2:
+            self.own.sign(answer)
+        self._send(answer)
+        if self.genuine is not None:
+            moved = copy.deepcopy(self.genuine)
+            moved.request_id = msg.request_id
+            moved.worker_id = msg.worker_id
+            self._send(moved)
+
+    def _result(self, msg: EvaluationResult) -> None:
+        if len(msg.signature) == 0 or (msg.request_id, bytes(msg.signature)) in self._own:
+            return  # unsigned, or one of its own
+        if self.genuine is not None and self.replayed is None:
+            self.replayed = copy.deepcopy(self.genuine)
+            self._send(self.replayed, forged=False)
+        self.genuine = copy.deepcopy(msg)

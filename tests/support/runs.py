@@ -40,8 +40,9 @@ def start_coordinator(procs: ProcessGroup, name: str, **params):
     return proc, run_dir
 
 
-def start_worker(procs: ProcessGroup, worker_id: str):
-    return procs.start(['ros2', 'run', 'ebts_sim', 'worker', *ros_args({'worker_id': worker_id})], worker_id)
+def start_worker(procs: ProcessGroup, worker_id: str, **params):
+    argv = ['ros2', 'run', 'ebts_sim', 'worker', *ros_args({'worker_id': worker_id, **params})]
+    return procs.start(argv, worker_id)
 
 
 def wait_done(procs: ProcessGroup, proc, timeout: float) -> str:

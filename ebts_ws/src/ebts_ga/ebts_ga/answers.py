@@ -16,6 +16,7 @@ episodes. An error status is well-formed too; the coordinator retries it.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -88,3 +89,25 @@ def _check_ok(result: Any, shape: AnswerShape, where: str) -> None:
 def status_name(status: int) -> str:
     """The name of a Fitness status, for messages."""
     return STATUS_NAMES.get(int(status), f'status {status}')
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return struct.pack('<d', a) == struct.pack('<d', b)  # bit for bit: NaN equals NaN, 0.0 is not -0.0
+    return bool(a == b)
+
+
+def result_difference(a: Any, b: Any) -> str:
+    """How two well-formed OK evaluations of one genome differ ('' if bit-identical): the first difference."""
+    if not _same(float(a.fitness), float(b.fitness)):
+        return f'fitness {a.fitness!r} against {b.fitness!r}'
+    for ea, eb in zip(a.episodes, b.episodes, strict=True):
+        for name in ea.get_fields_and_field_types():
+            va, vb = getattr(ea, name), getattr(eb, name)
+            if not _same(va, vb):
+                return f'episode {ea.episode} {name} {va!r} against {vb!r}'
+    ua, ub = list(a.row_usage), list(b.row_usage)
+    if ua != ub:
+        row = next(r for r, (x, y) in enumerate(zip(ua, ub, strict=True)) if x != y)
+        return f'row {row} used {ua[row]} against {ub[row]} times'
+    return ''

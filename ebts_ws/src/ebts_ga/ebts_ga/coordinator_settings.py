@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .run_config import RunConfig, SettingsError, resolve_run_config
+from .run_key import key_path
 
 PARAMETERS: dict[str, tuple[object, str]] = {
     'task': ('collective', 'task to evolve: collective or hand'),
@@ -36,9 +37,14 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'request_timeout': (600.0, 'seconds after which an unanswered request is re-assigned'),
     'max_batch': (64, 'most genomes in one request'),
     'max_attempts': (3, 'failed evaluations of one genome (error or malformed answers) before the run stops'),
-    'min_workers': (1, 'workers that must hold the run before work starts (local workers are always awaited)'),
+    'min_workers': (
+        1,
+        'workers that must hold the run before work starts (local ones are always awaited; 2 with verify_fraction)',
+    ),
     'worker_wait': (120.0, 'seconds to wait for a first worker before giving up (and for min_workers)'),
     'progress': (True, 'show a progress bar on stderr'),
+    'auth_key_file': ('', "run key signing the run's traffic ('' = $EBTS_AUTH_KEY_FILE; neither = unsigned)"),
+    'verify_fraction': (0.0, 'fraction of evaluations repeated on a second worker; any difference stops the run'),
 }
 
 
@@ -56,6 +62,8 @@ class CoordinatorOptions:
     min_workers: int
     worker_wait: float
     progress: bool
+    auth_key_file: str  # '' = no key
+    verify_fraction: float
 
 
 def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig | None, CoordinatorOptions]:
@@ -67,6 +75,9 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
     for name in ('max_batch', 'max_attempts', 'min_workers'):
         if int(v[name]) < 1:
             raise SettingsError(f'{name} must be >= 1, got {v[name]}')
+    verify_fraction = float(v['verify_fraction'])
+    if not 0.0 <= verify_fraction <= 1.0:
+        raise SettingsError(f'verify_fraction must be in [0, 1], got {v["verify_fraction"]}')
     workers = int(v['workers'])
     if workers < -1:
         raise SettingsError(f'workers must be -1 (one per core), 0 or a count, got {workers}')
@@ -78,9 +89,11 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
         request_timeout=float(v['request_timeout']),
         max_batch=int(v['max_batch']),
         max_attempts=int(v['max_attempts']),
-        min_workers=int(v['min_workers']),
+        min_workers=max(int(v['min_workers']), 2 if verify_fraction > 0 else 1),  # a check needs two workers
         worker_wait=float(v['worker_wait']),
         progress=bool(v['progress']),
+        auth_key_file=key_path(str(v['auth_key_file'])),
+        verify_fraction=verify_fraction,
     )
     if options.resume:
         return None, options

@@ -28,7 +28,7 @@ def worker_executable() -> str:
 class LocalWorkers:
     """Starts ``count`` workers, which die with the coordinator however it ends, and stops exactly those, by PID."""
 
-    def __init__(self, count: int, run_id: str, log_dir: Path, executable: str = ''):
+    def __init__(self, count: int, run_id: str, log_dir: Path, executable: str = '', auth_key_file: str = ''):
         self.procs: list[tuple[str, subprocess.Popen[bytes]]] = []
         if count <= 0:
             return
@@ -38,6 +38,8 @@ class LocalWorkers:
         for i in range(count):
             worker_id = f'{run_id}-{session}-local{i}'
             argv = [exe, '--ros-args', '-p', f'worker_id:={worker_id}', '-r', f'__node:=ebts_worker_local{i}']
+            if auth_key_file:  # the coordinator's key, however it was given
+                argv += ['-p', f'auth_key_file:={auth_key_file}']
             proc = start_child(argv, log_dir / f'worker{i}.log')  # dies with the coordinator, even on kill -9
             self.procs.append((worker_id, proc))
 

@@ -10,6 +10,8 @@
   rewritten atomically after the bag has been flushed for that generation;
 * ``history.jsonl``: one line of statistics per complete generation, appended
   (so the checkpoint stays small however long the run);
+* ``physics.json``: the physics fingerprint the run adopted from its first
+  worker (also a PHYSICS event in the bag); a resumed run keeps it;
 * at the end (or on Ctrl-C): ``best_table.json``, ``best_table.md``,
   ``fitness.png``, ``history.csv``; local workers' logs under ``workers/``.
 
@@ -33,6 +35,8 @@ from .recording.bag_files import BagError, BagMessage, codec_for, open_bag
 from .recording.bag_writer import BagWriter, FileInfo, QosInfo, TopicInfo
 from .recording.cdr import CdrError
 from .run_config import RunConfig, SettingsError
+
+PHYSICS_FILE = 'physics.json'
 
 
 class RunStoreError(RuntimeError):
@@ -170,6 +174,19 @@ class RunStore:
             f.write(json.dumps(record.to_dict()) + '\n')
         self.checkpoint = state
         _write_json(self.directory / 'checkpoint.json', state)
+
+    def physics(self) -> str | None:
+        """The physics fingerprint the run adopted, None before its first worker joined."""
+        try:
+            return str(json.loads((self.directory / PHYSICS_FILE).read_text())['fingerprint'])
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise RunStoreError(f'{self.directory / PHYSICS_FILE} is damaged: {exc}') from None
+
+    def adopt_physics(self, fingerprint: str, worker_id: str) -> None:
+        """Keep the run's physics fingerprint, learnt from ``worker_id``."""
+        _write_json(self.directory / PHYSICS_FILE, {'fingerprint': fingerprint, 'from_worker': worker_id})
 
     def history(self) -> list[GenerationRecord]:
         """The generation records saved so far, each generation once (the latest line wins)."""

@@ -14,7 +14,9 @@ asks it what to send. The scheduler
   (late after re-assignment, a duplicate, or from a worker it was not sent to);
 * keeps, per genome of the generation, the failed attempts (error answers,
   malformed answers): a failed genome goes back to the pool and is offered
-  to a worker that has not failed it, if one is alive.
+  to a worker that has not failed it, if one is alive;
+* puts a genome that is to be checked (``verify_fraction``) back in the pool
+  for any worker but the one that evaluated it first.
 
 Which worker evaluated a genome never matters: a fitness is a pure function
 of the genome, the task parameters and the episode.
@@ -95,6 +97,7 @@ class Scheduler:
         self._next_request = first_request_id
         self._retired: OrderedDict[int, str] = OrderedDict()  # request id -> how it ended
         self._failures: dict[int, list[Attempt]] = {}  # genome index -> failed attempts this generation
+        self._checking: dict[int, str] = {}  # genome index -> worker whose evaluation another must repeat
 
     # -- what the coordinator hears --------------------------------------------------
     def heartbeat(self, worker_id: str, holds_run: bool, now: float) -> str | None:
@@ -165,12 +168,17 @@ class Scheduler:
         """A genome of the current generation has its fitness."""
         self._pending.discard(index)
 
+    def check_elsewhere(self, index: int, worker_id: str) -> None:
+        """The genome stays in the pool until a worker other than ``worker_id`` has evaluated it too."""
+        self._checking[index] = worker_id
+
     # -- what the coordinator asks ---------------------------------------------------
     def start_generation(self, generation: int, indices: list[int]) -> None:
         """Begin distributing a generation's genomes (drops any older outstanding work)."""
         self.generation = generation
         self._pending = set(indices)
         self._failures = {}
+        self._checking = {}
         for request_id, a in list(self.outstanding.items()):
             if a.generation != generation:
                 del self.outstanding[request_id]
@@ -240,5 +248,7 @@ class Scheduler:
         return made
 
     def _may_take(self, index: int, worker_id: str, alive: set[str]) -> bool:
+        if self._checking.get(index) == worker_id:
+            return False  # a check by the same worker would prove nothing: it waits for another
         failed_on = {a.worker_id for a in self._failures.get(index, ())}
         return worker_id not in failed_on or alive <= failed_on

@@ -7,6 +7,9 @@ uint8 ERROR_RESULT = 4   # answered with an error status; the genome is retried
 uint8 SPAWNED = 5        # a local worker process started by the coordinator
 uint8 EXITED = 6         # a local worker process ended
 uint8 MALFORMED = 7      # an answer that does not fit its request (see detail); rejected, its genomes retried
+uint8 FORGED = 8         # a message unsigned or not signed with the run key (see detail); ignored
+uint8 PHYSICS = 9        # the run adopted this worker's physics fingerprint (detail: the fingerprint)
+uint8 REFUSED = 10       # a worker whose physics fingerprint differs from the run's (detail: both); no work
 
 builtin_interfaces/Time stamp  # when the coordinator noticed
 string run_id          # the run

@@ -15,7 +15,9 @@ Steps: with ``sync:=stamp`` (simulation, lockstep) one step per stamp at
 which every input has a reading; with ``sync:=latest`` (a real robot) one
 step every 1/``rate`` s on the newest readings. With no complete input for
 ``sensor_timeout`` seconds it commands a stop and says so once. A table that
-arrives on ``table_topic`` takes effect between two steps.
+arrives on ``table_topic`` takes effect between two steps; with a run key
+(``auth_key_file``) only a table signed with it does (tables from files are
+the user's own and need no signature).
 """
 
 from __future__ import annotations
@@ -42,11 +44,14 @@ from ..ros.convert import agent_step_msg, bits_from_msg
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..ros.sensor_codec import Codec, Decoded, UnusableReadingError, codec_for
+from ..ros.signing import Signer
 from ..run_config import SettingsError, parse_task_params
+from ..run_key import key_path, load_key
 
 PARAMETERS: dict[str, tuple[object, str]] = {
     'table': ('', 'table JSON file to run'),
     'table_topic': ('', 'or: follow this latched BehaviorTable topic, e.g. /ebts/best_table'),
+    'auth_key_file': ('', "run key: take tables from table_topic only when signed with it ('' = $EBTS_AUTH_KEY_FILE)"),
     'task': ('', "task of the table: collective or hand ('' = the table file's)"),
     'task_params': ('', "JSON object overriding the task's parameters (geometry, speeds, thresholds)"),
     'finger': (1, 'hand: which finger of the task layout this fingertip is (1-based)'),
@@ -101,6 +106,7 @@ class Agent(LifecycleNode):
         self.steps = 0
         self.rejected: Counter[str] = Counter()
         self.failure = ''
+        self.signer = Signer(None)
         ns = self.get_namespace()
         self.agent_name = ns
         self.frame_id = str(self.values['frame_id']) or f'{ns.strip("/") or "agent"}/base_link'
@@ -152,6 +158,7 @@ class Agent(LifecycleNode):
         for topic, msg_type in self.codec.inputs.items():
             self.create_subscription(msg_type, topic, functools.partial(self._on_reading, topic), sensor_qos)
         if table_topic:
+            self.signer = Signer(load_key(key_path(str(v['auth_key_file']))))
             self.create_subscription(BehaviorTableMsg, table_topic, self._on_table, ifc.LATCHED)
         if str(v['sync']) == 'latest':
             self.create_timer(1.0 / float(v['rate']), self._step_latest)
@@ -174,6 +181,10 @@ class Agent(LifecycleNode):
     # -- inputs ----------------------------------------------------------------------------
     def _on_table(self, msg: BehaviorTableMsg) -> None:
         assert self.task is not None
+        why = self.signer.refusal(msg)
+        if why:
+            self._reject('table', f'a table on {self.values["table_topic"]} is {why}; the table in use stays')
+            return
         try:
             table = _table_from_msg(msg, self.task.spec)
         except ValueError as exc:

@@ -15,6 +15,7 @@ Parameters (``--ros-args -p name:=value`` or ``--params-file``): see
 
 from __future__ import annotations
 
+import hashlib
 import secrets
 import sys
 import threading
@@ -37,18 +38,21 @@ from ebts_msgs.msg import (
     WorkerStatus,
 )
 
-from ..answers import AnswerShape, MalformedAnswerError, check_results, status_name
+from ..answers import AnswerShape, MalformedAnswerError, check_results, result_difference, status_name
 from ..cli import fail
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
 from ..evolution import CompletedGeneration, Evolution
 from ..local_workers import LocalWorkerError, LocalWorkers, worker_executable
 from ..recording.bag_writer import BagWriter
+from ..ros import dds_profile
 from ..ros import interfaces as ifc
 from ..ros.convert import individual_msg, request_msg, run_info_msg, stats_msg, table_msg, worker_event_msg
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..ros.recorded_qos import recorded_qos
+from ..ros.signing import Signer
 from ..run_config import SettingsError
+from ..run_key import RunKeyError, key_id, load_key
 from ..run_store import RunStore, RunStoreError
 from ..scheduler import Assignment, Scheduler
 
@@ -59,7 +63,9 @@ WARNED_EVENTS = (
     WorkerEvent.ERROR_RESULT,
     WorkerEvent.EXITED,
     WorkerEvent.MALFORMED,
+    WorkerEvent.REFUSED,
 )
+FORGED_RECORDED = 1000  # forged messages recorded as events per session; a flood is counted, not recorded
 FAILED_STATUS = 4  # exit status of a run stopped because a genome could not be evaluated
 
 
@@ -77,7 +83,16 @@ class Coordinator(Node):
         self.run_id = self.config.run_id
         self.evolution = Evolution(self.store)
         self.shape = AnswerShape.of(self.config)
-        self.failure = ''  # why the run stops before its end: a genome no worker could evaluate
+        self.failure = ''  # why the run stops: a genome no worker could evaluate, or two that disagree
+        key = load_key(o.auth_key_file)
+        self.signer = Signer(key)
+        self.forged = 0  # forged messages seen this session
+        self._told: set[tuple[str, str]] = set()  # (worker, why) already logged and recorded once
+        self._last_beat: dict[str, tuple[int, int]] = {}  # worker -> stamp of its newest signed heartbeat
+        self.physics = self.store.physics()  # the run's physics fingerprint, once a first worker brought one
+        self._first_answers: dict[int, tuple[Fitness, str]] = {}  # genome -> evaluation awaiting its check
+        self.checked = 0  # evaluations repeated on a second worker, all identical
+        self._waiting_for_checker = False
         self.bag: BagWriter = self.store.bag
         for topic in RECORDED:
             self.bag.add_topic(topic.name, topic.type_name, recorded_qos(topic.qos))
@@ -95,7 +110,7 @@ class Coordinator(Node):
         self.pub_events = self.create_publisher(WorkerEvent, ifc.WORKER_EVENTS.name, ifc.WORKER_EVENTS.qos)
         self.create_subscription(WorkerStatus, ifc.WORKERS.name, self._on_heartbeat, ifc.WORKERS.qos)
         self.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._on_result, ifc.RESULTS_TOPIC.qos)
-        run_info = run_info_msg(self.config, self._stamp())
+        run_info = self.signer.sign(run_info_msg(self.config, self._stamp()))
         self.pub_run.publish(run_info)
         self.bag.write(ifc.RUN_INFO.name, run_info)
         self.bag.flush()
@@ -111,14 +126,22 @@ class Coordinator(Node):
             disable=not o.progress,
             dynamic_ncols=True,
         )
-        self.local = LocalWorkers(o.local_workers, self.run_id, self.store.directory / 'workers', executable)
+        self.local = LocalWorkers(
+            o.local_workers, self.run_id, self.store.directory / 'workers', executable, o.auth_key_file
+        )
         for worker_id, proc in self.local.procs:
             self._event(worker_id, WorkerEvent.SPAWNED, f'pid {proc.pid}')
         self.get_logger().info(
             f'run {self.run_id} in {self.store.directory}: {self.config.task}, '
             f'{self.config.agents} agents, generations {ga.generation + 1}..'
-            f'{self.config.generations - 1}, {o.local_workers} local workers'
+            f'{self.config.generations - 1}, {o.local_workers} local workers, '
+            + (f'traffic signed with key {key_id(key)}' if key is not None else 'traffic unsigned')
         )
+        if key is None and not dds_profile.loopback_only():
+            self.get_logger().warning(
+                'the loopback-only DDS profile is off and no auth_key_file is set: any process that reaches '
+                'this ROS domain can forge results (make a key with `ros2 run ebts_ga keygen`)'
+            )
 
     def _stamp(self) -> Time:
         return self.get_clock().now().to_msg()
@@ -131,15 +154,70 @@ class Coordinator(Node):
         if kind in WARNED_EVENTS:
             self.get_logger().warning(f'worker {worker_id}: {detail}')
 
+    def _once(self, worker_id: str, kind: int, detail: str) -> None:
+        """Record (and log) an event about a worker's standing only the first time it happens."""
+        if (worker_id, detail) not in self._told:
+            self._told.add((worker_id, detail))
+            self._event(worker_id, kind, detail)
+            if kind == WorkerEvent.FORGED:
+                self.get_logger().warning(f'worker {worker_id}: {detail}')
+
+    def _forged(self, worker_id: str, detail: str) -> None:
+        self.forged += 1
+        if self.forged <= FORGED_RECORDED:
+            self._event(worker_id, WorkerEvent.FORGED, detail)
+        elif self.forged == FORGED_RECORDED + 1:
+            self._event(worker_id, WorkerEvent.FORGED, f'more than {FORGED_RECORDED} forged messages: no more recorded')
+        if (worker_id, 'forged') not in self._told:
+            self._told.add((worker_id, 'forged'))
+            self.get_logger().warning(f'messages claiming to be from worker {worker_id} are forged: {detail}')
+
     def _on_heartbeat(self, msg: WorkerStatus) -> None:
-        news = self.scheduler.heartbeat(msg.worker_id, self.run_id in msg.runs, time.monotonic())
+        why = self.signer.refusal(msg)
+        if why:
+            self._once(msg.worker_id, WorkerEvent.FORGED, f'its heartbeats are {why}; it gets no work')
+            return
+        if self.signer.enabled:  # a signed heartbeat replayed later must not keep a dead worker alive
+            stamp = (msg.stamp.sec, msg.stamp.nanosec)
+            if stamp <= self._last_beat.get(msg.worker_id, (-1, 0)):
+                return
+            self._last_beat[msg.worker_id] = stamp
+        holds = self.run_id in msg.runs and self._physics_fits(msg)
+        news = self.scheduler.heartbeat(msg.worker_id, holds, time.monotonic())
         if news == 'joined':
             self._event(msg.worker_id, WorkerEvent.JOINED, f'{msg.hostname} pid {msg.pid}')
         elif news == 'returned':
             self._event(msg.worker_id, WorkerEvent.RETURNED, 'heartbeats again')
 
+    def _physics_fits(self, msg: WorkerStatus) -> bool:
+        """Whether the worker's physics fingerprint for this run is the run's (the first one heard is adopted)."""
+        runs, prints = list(msg.runs), list(msg.fingerprints)
+        fingerprint = prints[runs.index(self.run_id)] if len(prints) == len(runs) else ''
+        if not fingerprint:
+            self._once(msg.worker_id, WorkerEvent.REFUSED, 'it sends no physics fingerprint; it gets no work')
+            return False
+        if self.physics is None:
+            self.physics = fingerprint
+            self.store.adopt_physics(fingerprint, msg.worker_id)
+            self._event(msg.worker_id, WorkerEvent.PHYSICS, fingerprint)
+            self.get_logger().info(f'physics fingerprint of the run: {fingerprint} (from worker {msg.worker_id})')
+        if fingerprint != self.physics:
+            self._once(
+                msg.worker_id,
+                WorkerEvent.REFUSED,
+                f'its physics fingerprint {fingerprint} differs from the run\'s {self.physics}; it gets no work',
+            )
+            return False
+        return True
+
     def _on_result(self, msg: EvaluationResult) -> None:
         if self.evolution.batch is None or self.failure:
+            return
+        if msg.run_id != self.run_id and msg.request_id not in self.scheduler.outstanding:
+            return  # another run's traffic
+        refusal = self.signer.refusal(msg)
+        if refusal:
+            self._forged(msg.worker_id, f'result for request {msg.request_id} {refusal}; ignored')
             return
         if msg.run_id != self.run_id:
             mine = self.scheduler.outstanding.get(msg.request_id)
@@ -167,6 +245,22 @@ class Coordinator(Node):
 
     def _accept(self, result: Fitness, worker_id: str) -> None:
         assert self.evolution.batch is not None
+        if self._to_check(result.index):
+            first = self._first_answers.pop(result.index, None)
+            if first is None:  # evaluated once: another worker repeats it before it counts
+                self._first_answers[result.index] = (result, worker_id)
+                self.scheduler.check_elsewhere(result.index, worker_id)
+                return
+            difference = result_difference(first[0], result)
+            if difference:
+                self.failure = (
+                    f'genome {result.index} of generation {self.scheduler.generation} evaluated differently: '
+                    f'worker {first[1]} gave fitness {first[0].fitness!r}, worker {worker_id} gave '
+                    f'{result.fitness!r} ({difference}); stopped after generation {self.evolution.ga.generation}'
+                )
+                return
+            self.checked += 1
+            result, worker_id = first
         fitness = float(result.fitness)  # NaN, inf or negative: the task's own verdict, "unusable"
         individual = individual_msg(self.run_id, result, self.evolution.batch[result.index], fitness, worker_id)
         self.scheduler.done(result.index)
@@ -216,8 +310,10 @@ class Coordinator(Node):
         )
         self.bag.write(ifc.GENERATIONS.name, stats)
         self.pub_stats.publish(stats)
-        table = table_msg(
-            self.run_id, self.config.spec, done.best, done.best_fitness, record.generation, self.config.ga.seed
+        table = self.signer.sign(
+            table_msg(
+                self.run_id, self.config.spec, done.best, done.best_fitness, record.generation, self.config.ga.seed
+            )
         )
         self.bag.write(ifc.BEST_TABLE.name, table)
         self.pub_best.publish(table)
@@ -231,17 +327,28 @@ class Coordinator(Node):
         )
         self.progress.update(1)
 
+    def _to_check(self, index: int) -> bool:
+        """Whether this genome of the current generation is evaluated twice (``verify_fraction`` of them).
+
+        The choice hashes run, generation and index, so it draws nothing from the GA's random stream.
+        """
+        fraction = self.options.verify_fraction
+        if fraction <= 0.0:
+            return False
+        digest = hashlib.sha256(f'{self.run_id}/{self.scheduler.generation}/{index}'.encode()).digest()
+        return int.from_bytes(digest[:8], 'big') < fraction * 2.0**64
+
     def _dispatch(self, now: float) -> None:
         """Start the next generation if none is in flight, and send work to idle workers."""
         indices = self.evolution.start_batch()
         if indices is not None:
             self.scheduler.start_generation(self.evolution.next_generation, indices)
+            self._first_answers = {}
         batch = self.evolution.batch
         assert batch is not None
         for a in self.scheduler.assign(now):
-            self.pub_requests.publish(
-                request_msg(self.run_id, a.worker_id, a.request_id, a.generation, a.indices, batch)
-            )
+            request = request_msg(self.run_id, a.worker_id, a.request_id, a.generation, a.indices, batch)
+            self.pub_requests.publish(self.signer.sign(request))
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -258,6 +365,10 @@ class Coordinator(Node):
             self._event(worker_id, WorkerEvent.EXITED, f'local worker exited with status {code}')
         if not self.evolution.done and self._ready(now):
             self._dispatch(now)
+        lone = bool(self._first_answers) and len(self.scheduler.alive_workers()) < 2
+        if lone and not self._waiting_for_checker:
+            self.get_logger().warning('evaluations to repeat wait for a second worker (verify_fraction)')
+        self._waiting_for_checker = lone
 
     def _ready(self, now: float) -> bool:
         """Work starts once min_workers and every local worker hold the run (after worker_wait: anyone)."""
@@ -301,6 +412,10 @@ class Coordinator(Node):
     def finish(self) -> None:
         """Write the outputs, close the bag, stop the local workers."""
         self.progress.close()
+        if self.options.verify_fraction > 0:
+            self.get_logger().info(f'{self.checked} evaluations repeated on a second worker: all identical')
+        if self.forged:
+            self.get_logger().warning(f'{self.forged} forged messages ignored')
         self.local.stop()
         self.evolution.write_outputs()
         self.bag.close()
@@ -327,7 +442,11 @@ def main(args: list[str] | None = None) -> int:
         PARAMETERS,
     )
     return node_main(
-        'coordinator', usage, args, _run, (SettingsError, RunStoreError, LocalWorkerError, ValueError, RuntimeError)
+        'coordinator',
+        usage,
+        args,
+        _run,
+        (SettingsError, RunKeyError, RunStoreError, LocalWorkerError, ValueError, RuntimeError),
     )
 
 

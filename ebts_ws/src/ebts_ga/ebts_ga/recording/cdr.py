@@ -434,12 +434,26 @@ class MessageCodec:
         gaps: list[tuple[int, int]] = []
         _, end = self._walk(data, gaps)
         gaps.append((end, len(data)))
-        if all(not any(data[a:b]) for a, b in gaps):
-            return data
-        out = bytearray(data)
-        for a, b in gaps:
-            out[a:b] = bytes(b - a)
-        return bytes(out)
+        return _zeroed(data, gaps)
+
+    def content(self, data: bytes) -> bytes:
+        """The bytes of the message's values alone: gaps zeroed, nothing after the last field.
+
+        Equal values give equal bytes whoever serialized them (signatures are
+        computed over these), however much slack the serializer appended.
+        """
+        gaps: list[tuple[int, int]] = []
+        _, end = self._walk(data, gaps)
+        return _zeroed(data[:end], gaps)
+
+
+def _zeroed(data: bytes, gaps: list[tuple[int, int]]) -> bytes:
+    if all(not any(data[a:b]) for a, b in gaps):
+        return data
+    out = bytearray(data)
+    for a, b in gaps:
+        out[a:b] = bytes(b - a)
+    return bytes(out)
 
 
 @lru_cache(maxsize=512)

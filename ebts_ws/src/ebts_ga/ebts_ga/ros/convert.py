@@ -197,6 +197,7 @@ def worker_status_msg(
     pid: int,
     tasks: Sequence[str],
     runs: Sequence[str],
+    fingerprints: Sequence[str] = (),
     state: int,
     queued: int,
     evaluated: int,
@@ -209,6 +210,7 @@ def worker_status_msg(
     msg.pid = pid
     msg.tasks = list(tasks)
     msg.runs = list(runs)
+    msg.fingerprints = list(fingerprints)
     msg.state = state
     msg.queued = queued
     msg.evaluated = evaluated

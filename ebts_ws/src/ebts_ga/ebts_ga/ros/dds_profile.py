@@ -160,3 +160,8 @@ def apply(environ: MutableMapping[str, str] = os.environ) -> Path | None:
         os.replace(partial, path)  # processes starting together never read half a file
     environ[PROFILE_VARIABLE] = str(path)
     return path
+
+
+def loopback_only(environ: MutableMapping[str, str] = os.environ) -> bool:
+    """Whether this process uses the workspace's loopback-only profile (no other host can reach it)."""
+    return environ.get(PROFILE_VARIABLE, '').endswith('/share/ebts_ga/config/fastdds_loopback.xml')

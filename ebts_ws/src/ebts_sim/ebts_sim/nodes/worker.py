@@ -12,6 +12,11 @@ no simulation; it never stops the worker. Every request gets an answer: one
 that fails for any other reason is answered STATUS_FAILED with the reason,
 so the coordinator can give it to another worker at once.
 
+With a run key (``auth_key_file``) it takes run parameters and requests only
+when signed with that key, and signs its heartbeats and answers. For each
+run it learns it computes the run's physics fingerprint (one canary
+evaluation) and sends it with its heartbeats.
+
 Everything runs on one thread (no lock, no GIL contention with the
 simulation): between requests the node spins; a large request is simulated
 in slices of ``slice_genomes`` genomes with the node spun in between, so
@@ -44,10 +49,13 @@ from ebts_ga.ros.convert import (
 )
 from ebts_ga.ros.node_main import node_main
 from ebts_ga.ros.parameters import declare_and_read, usage_text
+from ebts_ga.ros.signing import Signer
+from ebts_ga.run_key import key_path, load_key
 from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
 
 from ..batch_evaluator import BatchEvaluator
 from ..evaluators import available_tasks, make_evaluator
+from ..physics_fingerprint import physics_fingerprint
 
 MAX_EVALUATORS = 4  # evaluators (PyBullet worlds) kept for recent runs
 
@@ -55,6 +63,12 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'worker_id': ('', "unique id of this worker ('' = <host>-<pid>)"),
     'heartbeat_period': (0.25, 'seconds between heartbeats'),
     'slice_genomes': (10, 'genomes simulated between two spins of the node (heartbeats)'),
+    'auth_key_file': ('', "run key: accept only work signed with it ('' = $EBTS_AUTH_KEY_FILE; neither = any)"),
+    'task_params_override': (
+        '',
+        "JSON task parameters this worker applies over every run's: a deliberately different physics, "
+        'whose fingerprint coordinators refuse (to check that they do)',
+    ),
 }
 
 
@@ -66,6 +80,7 @@ class RunSetup:
     evaluator: BatchEvaluator | None
     status: int = Fitness.STATUS_OK
     error: str = ''
+    fingerprint: str = ''
 
 
 class Worker(Node):
@@ -83,6 +98,15 @@ class Worker(Node):
         self.slice = int(values['slice_genomes'])
         if self.slice < 1:
             raise ValueError(f'slice_genomes must be >= 1, got {self.slice}')
+        try:
+            self.override = json.loads(str(values['task_params_override']) or '{}')
+        except ValueError as exc:
+            raise ValueError(f'task_params_override is not JSON: {exc}') from None
+        if not isinstance(self.override, dict):
+            raise ValueError('task_params_override must be a JSON object')
+        self.signer = Signer(load_key(key_path(str(values['auth_key_file']))))
+        self._refused: set[str] = set()  # runs whose unsigned or wrongly signed traffic was logged once
+        self._fingerprints: dict[tuple[str, int, str], str] = {}
         self.hostname = host
         self.tasks = available_tasks()
         self.runs: dict[str, RunSetup] = {}
@@ -99,15 +123,24 @@ class Worker(Node):
         self.get_logger().info(f'worker {self.worker_id} ready: tasks {", ".join(self.tasks)}')
 
     # -- ROS callbacks --------------------------------------------------------------------
+    def _refuse(self, run_id: str, what: str, why: str) -> None:
+        if run_id not in self._refused:
+            self._refused.add(run_id)
+            self.get_logger().warning(f'run {run_id}: {what} {why} (this worker\'s key); ignored')
+
     def _on_run_info(self, msg: RunInfo) -> None:
         if msg.run_id in self.runs:
+            return
+        why = self.signer.refusal(msg)
+        if why:
+            self._refuse(msg.run_id, 'run parameters', why)
             return
         setup = RunSetup(msg, None)
         if msg.task not in self.tasks:
             setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'this worker cannot simulate task {msg.task!r}'
         else:
             try:
-                params = json.loads(msg.task_params_json or '{}')
+                params = {**json.loads(msg.task_params_json or '{}'), **self.override}
                 key = (msg.task, int(msg.agents), json.dumps(params, sort_keys=True))
                 evaluator = self._evaluators.get(key)
                 if evaluator is None:
@@ -119,27 +152,37 @@ class Worker(Node):
                         f'genome length {msg.genome_length} does not fit task {msg.task!r} '
                         f'({evaluator.spec.genome_length})'
                     )
-                setup.evaluator = evaluator
+                if key not in self._fingerprints:
+                    self._fingerprints[key] = physics_fingerprint(evaluator)
+                setup.evaluator, setup.fingerprint = evaluator, self._fingerprints[key]
             except (ValueError, TypeError) as exc:
                 setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'bad run parameters: {exc}'
         self.runs[msg.run_id] = setup
         if setup.evaluator is None:
             self.get_logger().warning(f'run {msg.run_id}: {setup.error}')
         else:
-            self.get_logger().info(f'run {msg.run_id}: {msg.task} with {msg.agents} agents')
+            self.get_logger().info(
+                f'run {msg.run_id}: {msg.task} with {msg.agents} agents, physics fingerprint {setup.fingerprint}'
+            )
 
     def _forget_old_evaluators(self, keep: tuple[str, int, str]) -> None:
         while len(self._evaluators) > MAX_EVALUATORS:
             oldest = next(k for k in self._evaluators if k != keep)
             self._evaluators.pop(oldest).close()
+            self._fingerprints.pop(oldest, None)
             for setup in self.runs.values():
                 if setup.evaluator is not None and setup.evaluator not in self._evaluators.values():
                     setup.evaluator = None
                     setup.status, setup.error = Fitness.STATUS_UNKNOWN_RUN, 'run parameters expired on this worker'
 
     def _on_request(self, msg: EvaluationRequest) -> None:
-        if msg.worker_id == self.worker_id:
-            self.jobs.append(msg)
+        if msg.worker_id != self.worker_id:
+            return
+        why = self.signer.refusal(msg)
+        if why:
+            self._refuse(msg.run_id, 'requests', why)
+            return
+        self.jobs.append(msg)
 
     def _heartbeat(self) -> None:
         state = (
@@ -147,20 +190,22 @@ class Worker(Node):
             if self._stop.is_set()
             else (WorkerStatus.STATE_BUSY if self.busy else WorkerStatus.STATE_IDLE)
         )
-        runs = [run for run, setup in self.runs.items() if setup.evaluator is not None]
-        self.pub_status.publish(
+        held = [(run, setup.fingerprint) for run, setup in self.runs.items() if setup.evaluator is not None]
+        status = self.signer.sign(
             worker_status_msg(
                 stamp=self.get_clock().now().to_msg(),
                 worker_id=self.worker_id,
                 hostname=self.hostname,
                 pid=os.getpid(),
                 tasks=self.tasks,
-                runs=runs,
+                runs=[run for run, _ in held],
+                fingerprints=[fingerprint for _, fingerprint in held],
                 state=state,
                 queued=len(self.jobs),
                 evaluated=self.evaluated,
             )
         )
+        self.pub_status.publish(status)
 
     # -- evaluation ---------------------------------------------------------------------
     def work_one(self) -> bool:
@@ -176,7 +221,7 @@ class Worker(Node):
             answer = failed_result_msg(request, self.worker_id, f'worker error: {exc!r}')
         finally:
             self.busy = False
-        self.pub_results.publish(answer)
+        self.pub_results.publish(self.signer.sign(answer))
         return True
 
     def evaluate(self, request: EvaluationRequest) -> EvaluationResult:
