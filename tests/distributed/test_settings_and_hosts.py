@@ -95,6 +95,8 @@ def test_a_coordinator_only_host_runs_with_workers_elsewhere(procs, ros_env, tmp
         (['-p', 'task_params:=\'{"goal_count": 2.5}\''], 'goal_count must be an integer'),
         (['-p', 'task_params:=\'{"wheel_speeds": [0, 1, "x", 3]}\''], 'wheel_speeds[2] must be a number'),
         (['-p', 'task:=hand', '-p', 'task_params:=\'{"link_lengths": [10.0, 10.0]}\''], 'out of reach'),
+        (['-p', 'verify_fraction:=1.5'], 'verify_fraction must be in [0, 1], got 1.5'),
+        (['-p', 'auth_key_file:=/nonexistent/run.key'], 'cannot read key file /nonexistent/run.key'),
     ],
 )
 def test_bad_task_settings_stop_the_coordinator_before_any_worker(ros_env, tmp_path, params, message):

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from ebts_ga.answers import AnswerShape, MalformedAnswerError, check_results
+from ebts_ga.answers import AnswerShape, MalformedAnswerError, check_results, result_difference
 from ebts_ga.run_config import resolve_run_config
 from ebts_msgs.msg import EpisodeResult, Fitness
 
@@ -51,3 +51,18 @@ def test_each_misfit_is_named(spoil, said):
     spoil(results)
     with pytest.raises(MalformedAnswerError, match=r'^.*' + said.replace('[', r'\[').replace(']', r'\]')):
         check_results(results, 2, [5, 6], SHAPE)
+
+
+def test_two_evaluations_differ_by_their_first_field_that_is_not_bit_identical():
+    a, b = entry(0), entry(0)
+    assert result_difference(a, b) == ''
+    b.episodes[2].e2 = 0.25000000000000006
+    b.fitness = a.fitness  # the fitness agrees; the episode does not
+    assert result_difference(a, b) == 'episode 2 e2 0.25 against 0.25000000000000006'
+    c = entry(0)
+    c.row_usage[7] += 1
+    assert result_difference(a, c) == 'row 7 used 135 against 136 times'
+    nan_a, nan_b = entry(0, e1=math.nan), entry(0, e1=math.nan)
+    assert result_difference(nan_a, nan_b) == ''  # NaN is NaN, bit for bit
+    d = entry(0, e1=2.0)
+    assert result_difference(a, d).startswith('fitness 14.0 against 18.0')

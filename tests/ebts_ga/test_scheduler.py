@@ -65,3 +65,19 @@ def test_every_answer_not_taken_says_why():
     s.rejected(rb)
     assert 'answered malformed first' in s.rejection(rb, 'b').detail
     assert 'not one this coordinator awaits' in s.rejection(12345, 'a').detail
+
+
+def test_a_genome_to_check_goes_only_to_another_worker_even_when_it_waits():
+    s = scheduler_with('a', 'b')
+    first = {a.worker_id: a for a in s.assign(0.0)}
+    s.answer(first['a'].request_id, 'a')
+    s.done(1)
+    s.check_elsewhere(0, 'a')  # genome 0 evaluated by a: b must repeat it
+    assert s.assign(0.0) == []  # a is idle, b busy: 0 waits for b
+    s.answer(first['b'].request_id, 'b')
+    s.done(2)
+    s.done(3)
+    [check] = s.assign(0.0)
+    assert (check.worker_id, check.indices) == ('b', [0])
+    s.start_generation(4, [0])  # a new generation forgets the checks
+    assert [a.worker_id for a in s.assign(0.0)] == ['a']

@@ -20,12 +20,17 @@ import numpy as np
 
 from .batch_evaluator import BatchEvaluator
 
-CANARY_SEED = 0x45425453  # 'EBTS': the canary genome is the same on every host and for every run
+CANARY_SEED = 0x45425453  # 'EBTS': the canaries are the same on every host and for every run
 
 
-def canary_genome(length: int) -> np.ndarray:
-    """The fixed genome whose evaluation fingerprints the physics."""
-    return np.random.default_rng(CANARY_SEED).integers(0, 2, length, dtype=np.uint8)
+def canary_genomes(length: int) -> list[np.ndarray]:
+    """The fixed genomes whose evaluations fingerprint the physics.
+
+    A random table, and the table whose every actuator bit is 1, which pushes
+    the object (most random tables never touch it, and an object left alone
+    would not show its dynamics).
+    """
+    return [np.random.default_rng(CANARY_SEED).integers(0, 2, length, dtype=np.uint8), np.ones(length, np.uint8)]
 
 
 def versions() -> str:
@@ -38,12 +43,22 @@ def versions() -> str:
 
 
 def physics_fingerprint(evaluator: BatchEvaluator) -> str:
-    """'<16 hex digits of the canary's hash> (pybullet X, numpy Y, python Z)' for the evaluator's run."""
-    batch = evaluator.evaluate([canary_genome(evaluator.spec.genome_length)])
-    evaluation = batch.evaluations[0]
-    h = hashlib.sha256(struct.pack('<d', evaluation.fitness))
-    for episode in evaluation.episodes:
-        for value in dataclasses.astuple(episode):
-            h.update(struct.pack('<d', value) if isinstance(value, float) else repr(value).encode() + b'\0')
-    h.update(np.ascontiguousarray(batch.row_usage[0], dtype='<i8').tobytes())
+    """'<16 hex digits> (pybullet X, numpy Y, python Z)' for the evaluator's run.
+
+    The digits hash, by their exact bits, every number of the canaries'
+    evaluations and every pose of every frame of their episodes.
+    """
+    batch = evaluator.evaluate(canary_genomes(evaluator.spec.genome_length), record=True)
+    h = hashlib.sha256()
+    for evaluation, usage in zip(batch.evaluations, batch.row_usage, strict=True):
+        h.update(struct.pack('<d', evaluation.fitness))
+        for episode in evaluation.episodes:
+            for value in dataclasses.astuple(episode):
+                h.update(struct.pack('<d', value) if isinstance(value, float) else repr(value).encode() + b'\0')
+        h.update(np.ascontiguousarray(usage, dtype='<i8').tobytes())
+    for trace in sorted(batch.traces, key=lambda t: (t.genome_index, t.episode)):
+        for frame in trace.frames:
+            for name in sorted(frame):
+                if frame[name] is not None:
+                    h.update(name.encode() + np.ascontiguousarray(frame[name], dtype='<f8').tobytes())
     return f'{h.hexdigest()[:16]} ({versions()})'

@@ -78,13 +78,13 @@ class Coordinator(Node):
         config, self.options = resolve_coordinator_settings(declare_and_read(self, PARAMETERS))
         o = self.options
         executable = worker_executable() if o.local_workers > 0 else ''  # before anything is written
+        key = load_key(o.auth_key_file)
         self.store = RunStore.resume(o.resume) if config is None else RunStore.create(o.output_dir, config)
         self.config = self.store.config
         self.run_id = self.config.run_id
         self.evolution = Evolution(self.store)
         self.shape = AnswerShape.of(self.config)
         self.failure = ''  # why the run stops: a genome no worker could evaluate, or two that disagree
-        key = load_key(o.auth_key_file)
         self.signer = Signer(key)
         self.forged = 0  # forged messages seen this session
         self._told: set[tuple[str, str]] = set()  # (worker, why) already logged and recorded once
