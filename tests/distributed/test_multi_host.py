@@ -4,7 +4,8 @@ The coordinator runs in one namespace and a worker in each of two others;
 they know each other only through ``EBTS_DDS_PEERS`` (unicast discovery):
 there is no multicast route, and no process joins a multicast group. The run
 must give the in-process history, and each process's sockets must be bound
-to its own host's address only.
+to its own host's address only. As README's recipe says, the run is signed
+(``EBTS_AUTH_KEY_FILE``).
 """
 
 from __future__ import annotations
@@ -88,6 +89,9 @@ def multicast_groups(pid: int) -> set[str]:
 def test_a_coordinator_and_two_workers_on_three_hosts_by_unicast_peers(ros_env, tmp_path, hosts):
     env = dict(ros_env)
     env['EBTS_DDS_PEERS'] = ','.join(hosts.address(i) for i in range(3))
+    keygen = subprocess.run(['ros2', 'run', 'ebts_ga', 'keygen', str(tmp_path / 'keys' / 'run.key')], env=env)
+    assert keygen.returncode == 0
+    env['EBTS_AUTH_KEY_FILE'] = str(tmp_path / 'keys' / 'run.key')  # README's recipe: peers and a key
     procs = ProcessGroup(env, tmp_path)
     try:
         workers = [
@@ -114,6 +118,10 @@ def test_a_coordinator_and_two_workers_on_three_hosts_by_unicast_peers(ros_env, 
             assert multicast_groups(proc.pid) == set(), i  # discovery by unicast only
         wait_done(procs, coordinator, timeout=run_budget(4))
         assert history(run_dir) == reference_history(3, 4)
-        assert {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']} == {'h1', 'h2'}
+        bag = read_bag(run_dir)
+        assert {i.worker_id for i in bag['/ebts/individuals']} == {'h1', 'h2'}
+        assert bag['/ebts/run_info'][0].signature.size == 32
+        assert 'traffic signed with key' in procs.output(coordinator)
+        assert 'no auth_key_file is set' not in procs.output(coordinator)
     finally:
         procs.stop_all()

@@ -56,6 +56,10 @@ def key_id(key: bytes) -> str:
 def write_new_key(path: Path, *, force: bool = False) -> bytes:
     """Write a fresh random key to ``path``, readable by its owner only; refuses to overwrite unless ``force``."""
     key = secrets.token_bytes(KEY_BYTES)
+    try:
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RunKeyError(f'cannot create {path.parent}: {exc.strerror}') from None
     flags = os.O_WRONLY | os.O_CREAT | (os.O_TRUNC if force else os.O_EXCL)
     try:
         fd = os.open(path, flags, stat.S_IRUSR | stat.S_IWUSR)
