@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import re
 
+from conftest import run_cmd
 from ebts_msgs.msg import WorkerEvent
 from support.processes import wait_for
 from support.rogue_nodes import LyingWorker
@@ -46,6 +47,9 @@ def test_a_worker_with_other_physics_is_refused_and_the_history_stays_identical(
     )
     assert named is not None and named[2] == run_print and named[1] != run_print
     assert f'worker odd: {refused[0].detail}' in out
+    shown = json.loads(run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir), '--json'], env=ros_env).stdout)
+    assert (shown['run']['physics'], shown['run']['signed']) == (run_print, False)
+    assert shown['run']['workers']['odd'] == {'REFUSED': 1}
 
 
 def test_verified_evaluations_are_identical_on_two_workers_and_the_history_is_unchanged(procs, ros_env, tmp_path):

@@ -60,6 +60,8 @@ def test_a_forger_without_the_key_changes_nothing_and_every_forgery_is_an_event(
     ]
     assert [(e.event, 'duplicate' in e.detail) for e in about] == [(WorkerEvent.LATE_RESULT, True)]
     assert bag['/ebts/run_info'][0].signature.size == 32  # the record shows the run was signed
+    info = run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir)], env=ros_env).stdout
+    assert 'Traffic:           signed with a run key' in info
     assert 'Traceback' not in out
 
 

@@ -79,8 +79,12 @@ def _run_view(bag: Bag) -> dict[str, Any]:
     events = list(bag.topic_messages(WORKER_EVENTS))
     names = _event_names(events[0] if events else None)
     workers: dict[str, Counter[str]] = defaultdict(Counter)
+    physics = None
     for event in _decoded(bag, WORKER_EVENTS):
-        workers[event['worker_id']][names.get(event['event'], str(event['event']))] += 1
+        name = names.get(event['event'], str(event['event']))
+        workers[event['worker_id']][name] += 1
+        if name == 'PHYSICS' and physics is None:
+            physics = event['detail']
     last = stats[-1] if stats else {}
     return {
         'run_id': info.get('run_id') or bag.custom_data.get('ebts_run_id', ''),
@@ -97,6 +101,8 @@ def _run_view(bag: Bag) -> dict[str, Any]:
         'best_generation': best['generation'] if best else None,
         'evaluations': last.get('evaluations'),
         'workers': {w: dict(sorted(c.items())) for w, c in sorted(workers.items())},
+        'physics': physics,  # the run's physics fingerprint (None in a bag that records none)
+        'signed': len(info.get('signature') or ()) > 0,
     }
 
 
@@ -237,6 +243,8 @@ def render(summary: dict[str, Any]) -> str:
         row('Evaluations', _fmt(run['evaluations']))
         row('GA', ', '.join(f'{k} {v}' for k, v in run['ga'].items()))
         row('Task parameters', json.dumps(run['task_params'], sort_keys=True))
+        row('Physics', run['physics'] or 'no fingerprint recorded')
+        row('Traffic', 'signed with a run key' if run['signed'] else 'unsigned')
         for i, (worker, events) in enumerate(run['workers'].items()):
             text = f"{worker}: " + ', '.join(f'{k.lower()} {v}x' for k, v in events.items())
             if i == 0:

@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import hashlib
 import hmac
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rclpy.serialization import serialize_message
 
-from ..recording.cdr import MessageCodec, compiled
-from ..recording.msgdefs import message_definition
+if TYPE_CHECKING:
+    from ..recording.cdr import MessageCodec
 
 TAG = b'EBTS-HMAC-SHA256-1\0'
 UNSIGNED = 'unsigned'
@@ -28,6 +28,10 @@ BAD_SIGNATURE = 'not signed with the run key'
 
 
 def _codec(msg: Any) -> tuple[str, MessageCodec]:
+    # imported here: a node without a key (an agent on a robot) loads none of the recording code
+    from ..recording.cdr import compiled
+    from ..recording.msgdefs import message_definition
+
     cls = type(msg)
     type_name = f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
     return type_name, compiled(type_name, message_definition(type_name))
