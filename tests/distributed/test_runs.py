@@ -23,6 +23,7 @@ from support.runs import (
     history,
     read_bag,
     reference_history,
+    reference_simulations,
     run_budget,
     start_coordinator,
     start_worker,
@@ -232,7 +233,7 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     start_worker(procs, 'r0')
     start_worker(procs, 'r1')
     first, run_dir = start_coordinator(
-        procs, 'first', generations=6, workers=0, seed=4, output_dir=tmp_path, run_id='resumed'
+        procs, 'first', generations=6, workers=0, seed=5, output_dir=tmp_path, run_id='resumed'
     )
     wait_for(lambda: checkpoint_generation(run_dir) >= 2, run_budget(3), what='generation 2')
     os.kill(first.pid, signal.SIGKILL)
@@ -250,9 +251,11 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     assert info['state']['complete'] is False and info['run']['last_generation'] >= cut
     second, _ = start_coordinator(procs, 'second', workers=0, resume=run_dir)
     wait_done(procs, second, timeout=run_budget(6))
-    assert history(run_dir) == reference(4)
+    assert history(run_dir) == reference(5)
     bag = read_bag(run_dir)
     assert [s.generation for s in bag['/ebts/generation_stats']] == list(range(6))  # each exactly once
+    # the resumed session refilled the skipping archive from the record: it skips exactly what one session would
+    assert [s.simulations for s in bag['/ebts/generation_stats']] == reference_simulations(5, 6)
     assert [(i.generation, i.index) for i in bag['/ebts/individuals']] == [(g, k) for g in range(6) for k in range(10)]
     assert len(list(run_dir.glob('*.mcap'))) == 2
     check = run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(run_dir)], env=procs.env)

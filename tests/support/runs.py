@@ -90,6 +90,23 @@ def reference_history(
     return [(r.generation, r.best, r.mean, r.worst, r.std, r.evaluations) for r in ga.history]
 
 
+def reference_simulations(seed: int, generations: int, agents: int = 2) -> list[int]:
+    """Simulations so far after each generation of the same run in this process, with evaluation skipping."""
+    from ebts_ga.core import evolve
+    from ebts_ga.run_config import resolve_run_config
+    from ebts_sim.evaluators import make_evaluator
+    from ebts_sim.local_evolution import SkippingFitness
+
+    config = resolve_run_config(task='collective', agents=agents, generations=generations, seed=seed)
+    fitness = SkippingFitness(make_evaluator(config.task, config.agents, config.task_params))
+    counts: list[int] = []
+    try:
+        evolve(fitness, config.ga, generations, lambda ga, record: counts.append(fitness.simulations))
+    finally:
+        fitness.evaluator.close()
+    return counts
+
+
 def read_bag(run_dir: Path) -> dict[str, list]:
     """Every message of a run's bag, by topic, decoded by rosbags (not by EBTS)."""
     out: dict[str, list] = {}

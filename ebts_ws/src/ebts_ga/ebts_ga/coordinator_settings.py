@@ -45,6 +45,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'progress': (True, 'show a progress bar on stderr'),
     'auth_key_file': ('', "run key signing the run's traffic ('' = $EBTS_AUTH_KEY_FILE; neither = unsigned)"),
     'verify_fraction': (0.0, 'fraction of evaluations repeated on a second worker; any difference stops the run'),
+    'skip_evaluations': (True, 'reuse the evaluation of a genome that agrees on every row it used (exact)'),
 }
 
 
@@ -64,6 +65,7 @@ class CoordinatorOptions:
     progress: bool
     auth_key_file: str  # '' = no key
     verify_fraction: float
+    skip_evaluations: bool
 
 
 def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig | None, CoordinatorOptions]:
@@ -94,6 +96,7 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
         progress=bool(v['progress']),
         auth_key_file=key_path(str(v['auth_key_file'])),
         verify_fraction=verify_fraction,
+        skip_evaluations=bool(v['skip_evaluations']),
     )
     if options.resume:
         return None, options

@@ -50,11 +50,19 @@ def _write_json(path: Path, data: Any) -> None:
 class RunStore:
     """Owns a run directory and the bag writer of this session."""
 
-    def __init__(self, directory: Path, config: RunConfig, checkpoint: dict[str, Any] | None, bag: BagWriter):
+    def __init__(
+        self,
+        directory: Path,
+        config: RunConfig,
+        checkpoint: dict[str, Any] | None,
+        bag: BagWriter,
+        earlier_files: list[Path] | None = None,
+    ):
         self.directory = directory
         self.config = config
         self.checkpoint = checkpoint
         self.bag = bag
+        self.earlier_files = earlier_files or []  # the complete MCAP files of earlier sessions (resume)
 
     @property
     def run_id(self) -> str:
@@ -128,7 +136,11 @@ class RunStore:
             previous_topics=topics,
             custom_data={'ebts_run_id': config.run_id},
         )
-        return cls(directory, config, checkpoint, bag)
+        return cls(directory, config, checkpoint, bag, [directory / f.path for f in files])
+
+    def recorded(self, topic: str) -> list[BagMessage]:
+        """The messages on ``topic`` that earlier sessions recorded (complete generations only), in order."""
+        return [m for path in self.earlier_files for m in _file_messages(path) if m.topic == topic]
 
     @staticmethod
     def _bag_inventory(directory: Path) -> tuple[list[FileInfo], dict[str, TopicInfo]]:

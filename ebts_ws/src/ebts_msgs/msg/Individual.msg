@@ -7,3 +7,6 @@ float64 fitness        # its fitness as reported (NaN, inf or negative = unusabl
 EpisodeResult[] episodes  # per-episode detail
 uint32[] row_usage     # visits per table row during its evaluation
 string worker_id       # the worker whose answer counted
+bool reused            # not simulated: it agrees on every used row with an evaluated genome, whose evaluation it has
+uint32 reused_generation  # when reused: the generation ...
+uint32 reused_index       # ... and index of that simulated genome

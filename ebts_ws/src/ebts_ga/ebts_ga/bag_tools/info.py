@@ -100,6 +100,7 @@ def _run_view(bag: Bag) -> dict[str, Any]:
         'best_fitness': best['best'] if best else None,
         'best_generation': best['generation'] if best else None,
         'evaluations': last.get('evaluations'),
+        'simulations': last.get('simulations', last.get('evaluations')),  # older records simulated every one
         'workers': {w: dict(sorted(c.items())) for w, c in sorted(workers.items())},
         'physics': physics,  # the run's physics fingerprint (None in a bag that records none)
         'signed': len(info.get('signature') or ()) > 0,
@@ -240,7 +241,9 @@ def render(summary: dict[str, Any]) -> str:
             row('Generations', f"none recorded (of {_fmt(run['generations_planned'])} planned)")
         if run['best_fitness'] is not None:
             row('Best fitness', f"{run['best_fitness']!r} (found in generation {run['best_generation']})")
-        row('Evaluations', _fmt(run['evaluations']))
+        evaluations, simulations = run['evaluations'], run['simulations']
+        reused = f' ({simulations} simulated, {evaluations - simulations} reused)' if evaluations is not None else ''
+        row('Evaluations', _fmt(evaluations) + reused)
         row('GA', ', '.join(f'{k} {v}' for k, v in run['ga'].items()))
         row('Task parameters', json.dumps(run['task_params'], sort_keys=True))
         row('Physics', run['physics'] or 'no fingerprint recorded')

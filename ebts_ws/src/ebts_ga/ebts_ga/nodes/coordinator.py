@@ -21,9 +21,11 @@ import sys
 import threading
 import time
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from tqdm import tqdm
 
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
@@ -41,12 +43,22 @@ from ebts_msgs.msg import (
 from ..answers import AnswerShape, MalformedAnswerError, check_results, result_difference, status_name
 from ..cli import fail
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
-from ..evolution import CompletedGeneration, Evolution
+from ..core.evaluation_archive import Match
+from ..evolution import CompletedGeneration, Evolution, Simulated
 from ..local_workers import LocalWorkerError, LocalWorkers, worker_executable
 from ..recording.bag_writer import BagWriter
 from ..ros import dds_profile
 from ..ros import interfaces as ifc
-from ..ros.convert import individual_msg, request_msg, run_info_msg, stats_msg, table_msg, worker_event_msg
+from ..ros.convert import (
+    bits_from_msg,
+    individual_msg,
+    request_msg,
+    reused_individual_msg,
+    run_info_msg,
+    stats_msg,
+    table_msg,
+    worker_event_msg,
+)
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..ros.recorded_qos import recorded_qos
@@ -82,7 +94,9 @@ class Coordinator(Node):
         self.store = RunStore.resume(o.resume) if config is None else RunStore.create(o.output_dir, config)
         self.config = self.store.config
         self.run_id = self.config.run_id
-        self.evolution = Evolution(self.store)
+        self.evolution = Evolution(
+            self.store, skip=o.skip_evaluations, recorded=_recorded_simulations(self.store) if o.resume else ()
+        )
         self.shape = AnswerShape.of(self.config)
         self.failure = ''  # why the run stops: a genome no worker could evaluate, or two that disagree
         self.signer = Signer(key)
@@ -294,9 +308,12 @@ class Coordinator(Node):
 
     # -- generations ----------------------------------------------------------------------
     def _generation_complete(self, done: CompletedGeneration) -> None:
+        later = self._dispatch(time.monotonic())  # workers start on the next generation while this one is written
+        for completed in [done, *later]:
+            self._record(completed)
+
+    def _record(self, done: CompletedGeneration) -> None:
         record = done.record
-        if not self.evolution.done:
-            self._dispatch(time.monotonic())  # workers start on the next generation while this one is written
         for index in sorted(done.answers):
             self.bag.write(ifc.INDIVIDUALS.name, done.answers[index])
             self.pub_individuals.publish(done.answers[index])
@@ -307,6 +324,7 @@ class Coordinator(Node):
             done.elapsed_s,
             done.evals_per_s,
             len(self.scheduler.alive_workers()),
+            done.simulations,
         )
         self.bag.write(ifc.GENERATIONS.name, stats)
         self.pub_stats.publish(stats)
@@ -318,7 +336,7 @@ class Coordinator(Node):
         self.bag.write(ifc.BEST_TABLE.name, table)
         self.pub_best.publish(table)
         self.bag.flush()
-        self.evolution.save(record)  # after the flush: the bag holds this generation
+        self.evolution.save(done)  # after the flush: the bag holds this generation
         self.progress.set_postfix(
             best=f'{record.best:.1f}',
             mean=f'{record.mean:.1f}',
@@ -338,17 +356,41 @@ class Coordinator(Node):
         digest = hashlib.sha256(f'{self.run_id}/{self.scheduler.generation}/{index}'.encode()).digest()
         return int.from_bytes(digest[:8], 'big') < fraction * 2.0**64
 
-    def _dispatch(self, now: float) -> None:
-        """Start the next generation if none is in flight, and send work to idle workers."""
-        indices = self.evolution.start_batch()
-        if indices is not None:
-            self.scheduler.start_generation(self.evolution.next_generation, indices)
+    def _dispatch(self, now: float) -> list[CompletedGeneration]:
+        """Start the next generation if none is in flight, and send work to idle workers.
+
+        A generation whose every child reuses an archived evaluation completes
+        here, and the next one starts: those completed are returned, to be recorded.
+        """
+        completed: list[CompletedGeneration] = []
+        while not self.evolution.done:
+            started = self.evolution.start_batch()
+            if started is None:
+                break  # a generation is in flight
+            generation = self.evolution.next_generation
+            self.scheduler.start_generation(generation, started.simulate)
             self._first_answers = {}
+            done = None
+            for index, match in sorted(started.reused.items()):
+                done = self._reuse(generation, index, match)
+            if done is None:
+                break  # some genomes must be simulated
+            completed.append(done)
         batch = self.evolution.batch
-        assert batch is not None
+        if batch is None:
+            return completed  # the run's last generation is complete
         for a in self.scheduler.assign(now):
             request = request_msg(self.run_id, a.worker_id, a.request_id, a.generation, a.indices, batch)
             self.pub_requests.publish(self.signer.sign(request))
+        return completed
+
+    def _reuse(self, generation: int, index: int, match: Match) -> CompletedGeneration | None:
+        """Give genome ``index`` the evaluation of the archived genome it agrees with on every used row."""
+        assert self.evolution.batch is not None
+        simulated: Individual = match.payload
+        individual = reused_individual_msg(simulated, generation, index, self.evolution.batch[index])
+        self.scheduler.done(index)
+        return self.evolution.report(index, float(simulated.fitness), list(simulated.row_usage), individual)
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -364,7 +406,8 @@ class Coordinator(Node):
         for worker_id, code in self.local.exited():
             self._event(worker_id, WorkerEvent.EXITED, f'local worker exited with status {code}')
         if not self.evolution.done and self._ready(now):
-            self._dispatch(now)
+            for done in self._dispatch(now):
+                self._record(done)
         lone = bool(self._first_answers) and len(self.scheduler.alive_workers()) < 2
         if lone and not self._waiting_for_checker:
             self.get_logger().warning('evaluations to repeat wait for a second worker (verify_fraction)')
@@ -419,6 +462,20 @@ class Coordinator(Node):
         self.local.stop()
         self.evolution.write_outputs()
         self.bag.close()
+
+
+def _recorded_simulations(store: RunStore) -> list[Simulated]:
+    """The simulated individuals earlier sessions of a resumed run recorded, to refill the skipping archive."""
+    out = []
+    for m in store.recorded(ifc.INDIVIDUALS.name):
+        try:
+            individual = deserialize_message(m.data, Individual)
+        except Exception:  # noqa: BLE001 -- a record of an older message layout: those are simulated again
+            continue
+        if not individual.reused:
+            bits = bits_from_msg(individual.bits).astype(np.uint8)
+            out.append(Simulated(individual.generation, individual.index, bits, list(individual.row_usage), individual))
+    return out
 
 
 def _run(stop: threading.Event) -> int:

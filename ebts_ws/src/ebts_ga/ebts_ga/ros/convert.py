@@ -7,6 +7,7 @@ message's meaning (what each field holds, NaN for an unknown fitness, -1 for
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from collections.abc import Iterable, Sequence
@@ -109,15 +110,34 @@ def individual_msg(run_id: str, result: Fitness, bits: npt.ArrayLike, fitness: f
     return individual
 
 
+def reused_individual_msg(simulated: Individual, generation: int, index: int, bits: npt.ArrayLike) -> Individual:
+    """A genome not simulated because it agrees with ``simulated`` on every row that evaluation used."""
+    individual = copy.deepcopy(simulated)
+    individual.generation = generation
+    individual.index = index
+    individual.bits = bits_to_msg(bits)
+    individual.reused = True
+    individual.reused_generation = simulated.generation
+    individual.reused_index = simulated.index
+    return individual
+
+
 def stats_msg(
-    run_id: str, record: GenerationRecord, genome_length: int, elapsed_s: float, evals_per_s: float, workers_alive: int
+    run_id: str,
+    record: GenerationRecord,
+    genome_length: int,
+    elapsed_s: float,
+    evals_per_s: float,
+    workers_alive: int,
+    simulations: int,
 ) -> GenerationStats:
-    """A completed generation as GenerationStats."""
+    """A completed generation as GenerationStats (``simulations``: evaluations simulated so far)."""
     msg = GenerationStats()
     msg.run_id = run_id
     msg.generation = record.generation
     msg.best, msg.mean, msg.worst, msg.std = record.best, record.mean, record.worst, record.std
     msg.evaluations = record.evaluations
+    msg.simulations = simulations
     msg.log2_search_space = float(genome_length)
     msg.elapsed_s = float(elapsed_s)
     msg.evals_per_s = float(evals_per_s)
