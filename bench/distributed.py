@@ -10,16 +10,23 @@ and elapsed time from the end of generation 0 to the end of the run, so
 process start-up and discovery are left out). In-process: SimpleGA and the
 evaluator in this process, timed the same way.
 
-Usage: bench/distributed.py [--generations 30] [--agents 2]
-The last line is one JSON object with keys evals_per_s_1_worker,
-evals_per_s_2_workers, evals_per_s_in_process; a copy goes to
-bench/results/distributed.json.
+Every configuration simulates every genome (``skip_evaluations:=false``),
+so the figures compare transport and scheduling, not skipping.
+
+Usage: bench/distributed.py [--generations 30] [--agents 2] [--rounds 3]
+Each round runs the three configurations one after the other and prints
+their rates and its ratios to in-process; the summary gives the median of
+the rounds' ratios (and rates). The last line is one JSON object with keys
+evals_per_s_1_worker, evals_per_s_2_workers, evals_per_s_in_process (medians),
+ratio_1_worker, ratio_2_workers (medians of the per-round ratios to
+in-process) and rounds; a copy goes to bench/results/distributed.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import tempfile
 import time
@@ -74,6 +81,8 @@ def ros_rate(workers: int, generations: int, agents: int, out_dir: Path) -> floa
                 f'run_id:={run_id}',
                 '-p',
                 'progress:=false',
+                '-p',
+                'skip_evaluations:=false',
             ],
             env=env,
             capture_output=True,
@@ -98,8 +107,8 @@ def main() -> None:
     parser.add_argument(
         '--rounds',
         type=int,
-        default=2,
-        help='interleaved repetitions; the best of each configuration counts (shared machines)',
+        default=3,
+        help='interleaved repetitions; medians count (shared, noisy machines)',
     )
     args = parser.parse_args()
     ones, twos, locals_ = [], [], []
@@ -110,21 +119,27 @@ def main() -> None:
         locals_.append(in_process_rate(args.generations, args.agents))
         print(
             f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f}, '
-            f'in-process {locals_[-1]:.2f} evaluations/s',
+            f'in-process {locals_[-1]:.2f} evaluations/s; '
+            f'ratios {ones[-1] / locals_[-1]:.2f}x and {twos[-1] / locals_[-1]:.2f}x in-process',
             flush=True,
         )
-    one, two, local = max(ones), max(twos), max(locals_)
+    one, two, local = statistics.median(ones), statistics.median(twos), statistics.median(locals_)
+    ratio_1 = statistics.median(o / m for o, m in zip(ones, locals_, strict=True))
+    ratio_2 = statistics.median(t / m for t, m in zip(twos, locals_, strict=True))
     print(
         f'collective, {args.agents} agents, N = 10, {args.generations} generations (seed {SEED}), '
-        f'best of {args.rounds} rounds:'
+        f'medians of {args.rounds} rounds:'
     )
     print(f'  in-process       {local:7.2f} evaluations/s')
-    print(f'  ROS, 1 worker    {one:7.2f} evaluations/s  ({one / local:.2f}x in-process)')
-    print(f'  ROS, 2 workers   {two:7.2f} evaluations/s  ({two / one:.2f}x one worker)')
+    print(f'  ROS, 1 worker    {one:7.2f} evaluations/s  ({ratio_1:.2f}x in-process)')
+    print(f'  ROS, 2 workers   {two:7.2f} evaluations/s  ({ratio_2:.2f}x in-process)')
     result = {
         'evals_per_s_1_worker': round(one, 3),
         'evals_per_s_2_workers': round(two, 3),
         'evals_per_s_in_process': round(local, 3),
+        'ratio_1_worker': round(ratio_1, 3),
+        'ratio_2_workers': round(ratio_2, 3),
+        'rounds': args.rounds,
     }
     write_result('distributed', result)
 

@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--task-params', default='', help='JSON object overriding task parameters')
     parser.add_argument('--output-dir', default='runs/local')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar (log lines instead)')
+    parser.add_argument('--no-skip', action='store_true', help='simulate every child (no evaluation skipping)')
     return parser
 
 
@@ -67,8 +68,8 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
     )
 
 
-def run(config: RunConfig, output_dir: Path, show_progress: bool) -> Path:
-    """Evolve and write the outputs; returns the output directory."""
+def run(config: RunConfig, output_dir: Path, show_progress: bool, skip: bool = True) -> Path:
+    """Evolve (``skip``: with evaluation skipping) and write the outputs; returns the output directory."""
     output_dir.mkdir(parents=True, exist_ok=True)
     bar = tqdm(
         total=config.generations,
@@ -95,7 +96,7 @@ def run(config: RunConfig, output_dir: Path, show_progress: bool) -> Path:
             )
 
     try:
-        ga, usage = evolve_locally(config, on_generation)
+        ga, usage = evolve_locally(config, on_generation, skip=skip)
     finally:
         bar.close()
     write_run_outputs(
@@ -117,7 +118,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SettingsError as exc:
         return fail('evolve', exc, 2)
     try:
-        out = run(config, Path(args.output_dir), not args.no_progress)
+        out = run(config, Path(args.output_dir), not args.no_progress, skip=not args.no_skip)
     except (ValueError, RuntimeError, OSError) as exc:
         return fail('evolve', exc, 1)
     except KeyboardInterrupt:

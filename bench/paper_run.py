@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""Benchmark: one paper-scale run over ROS, with evaluation skipping on and off.
+
+The collective task with 4 agents, 2,000 generations (N = 10, the paper's GA
+settings), 2 local workers, seed 1, by default; ``--task hand --generations
+1000`` for the hand task. Each run is a real ``ros2 run ebts_ga coordinator``
+on its own ROS domain (loopback only), timed from start to exit. The two runs
+must record bit-identical fitness for every individual of every generation
+(read back from their bags); the benchmark fails otherwise.
+
+Usage: bench/paper_run.py [--task collective] [--agents 4] [--generations 2000] [--workers 2] [--seed 1]
+The last line is one JSON object with paper_run_s, paper_run_s_no_skip,
+skipped_fraction, identical; a copy goes to bench/results/paper_run[_<task>].json.
+One round only: a run takes minutes, and the two runs follow each other on the same machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from rosbags.highlevel import AnyReader
+
+from bench_results import write_result
+from ebts_ga.ros.domains import reserved_domain_id
+
+
+def run(args: argparse.Namespace, skip: bool, out_dir: Path) -> tuple[float, list[tuple], int, int]:
+    """(wall seconds, (generation, index, fitness bits) of every individual, evaluations, simulations)."""
+    run_id = 'skip' if skip else 'noskip'
+    params = {
+        'task': args.task,
+        'agents': args.agents,
+        'generations': args.generations,
+        'workers': args.workers,
+        'seed': args.seed,
+        'output_dir': str(out_dir),
+        'run_id': run_id,
+        'skip_evaluations': 'true' if skip else 'false',
+        'progress': 'false',
+    }
+    argv = ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args']
+    for key, value in params.items():
+        argv += ['-p', f'{key}:={value}']
+    with reserved_domain_id() as domain:
+        started = time.perf_counter()
+        done = subprocess.run(argv, env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), capture_output=True, text=True)
+        wall = time.perf_counter() - started
+    if done.returncode != 0:
+        raise SystemExit(f'coordinator failed:\n{done.stderr[-3000:]}')
+    individuals, last = [], None
+    with AnyReader([out_dir / run_id]) as reader:
+        for connection, _, raw in reader.messages():
+            if connection.topic == '/ebts/individuals':
+                i = reader.deserialize(raw, connection.msgtype)
+                individuals.append((i.generation, i.index, float(i.fitness).hex()))
+            elif connection.topic == '/ebts/generation_stats':
+                last = reader.deserialize(raw, connection.msgtype)
+    assert last is not None
+    return wall, individuals, int(last.evaluations), int(last.simulations)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--task', default='collective')
+    parser.add_argument('--agents', type=int, default=4)
+    parser.add_argument('--generations', type=int, default=2000)
+    parser.add_argument('--workers', type=int, default=2)
+    parser.add_argument('--seed', type=int, default=1)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix='ebts-paper-') as tmp:
+        skip_s, skip_individuals, evaluations, simulations = run(args, True, Path(tmp))
+        print(f'skipping on:  {skip_s:8.1f} s, {simulations} of {evaluations} evaluations simulated', flush=True)
+        plain_s, plain_individuals, plain_evaluations, plain_simulations = run(args, False, Path(tmp))
+        print(f'skipping off: {plain_s:8.1f} s, {plain_simulations} of {plain_evaluations} simulated', flush=True)
+    identical = skip_individuals == plain_individuals
+    print(
+        f'{args.task}, {args.agents} agents, {args.generations} generations, {args.workers} workers, seed {args.seed}: '
+        f'{plain_s / skip_s:.2f}x faster with skipping; every fitness identical: {identical}'
+    )
+    name = 'paper_run' if args.task == 'collective' else f'paper_run_{args.task}'
+    write_result(
+        name,
+        {
+            'task': args.task,
+            'agents': args.agents,
+            'generations': args.generations,
+            'paper_run_s': round(skip_s, 1),
+            'paper_run_s_no_skip': round(plain_s, 1),
+            'skipped_fraction': round(1 - simulations / evaluations, 4),
+            'identical': identical,
+        },
+    )
+    if not identical:
+        raise SystemExit('skipping changed a fitness')
+
+
+if __name__ == '__main__':
+    main()
