@@ -6,8 +6,12 @@ asks it what to send. The scheduler
 * keeps each worker's last heartbeat; a worker silent for longer than
   ``heartbeat_timeout`` is *lost*, and the work it held goes back to the pool;
 * hands the pool's genomes to the idle workers that hold the run's
-  parameters, an equal share each (at most ``max_batch`` genomes per request),
-  so faster workers simply come back for more sooner;
+  parameters, an equal share each (at most ``max_batch`` genomes per request).
+  With a generation's genomes all handed out at its start (N = 10 is below
+  ``max_batch``), shares are fixed per generation: a worker that finishes
+  first gets more only from genomes that come back to the pool (retries,
+  a lost worker's work, checks), so the slowest worker sets the generation's
+  pace;
 * re-assigns a request that is still unanswered after ``request_timeout``;
 * accepts an answer only for a request it still waits for, from the worker
   it was sent to: :meth:`rejection` says why any other answer is not taken
