@@ -62,6 +62,30 @@ def test_a_genome_that_agrees_on_the_used_rows_of_another_evaluates_identically(
     )
 
 
+@pytest.mark.parametrize(('task', 'agents'), [('collective', 2), ('collective', 4), ('hand', 4)])
+def test_an_evaluation_is_bit_identical_in_any_arena_slot(task, agents):
+    """Skipping and "same result whatever the workers" rest on it.
+
+    With arena planes at z = 0, 4, 8, ... the all-ones collective table with
+    2 robots scored differently in the last bits at slots 0..7 and 40..47;
+    planes in one binade fixed it (ebts_sim.layered_world).
+    """
+    evaluator = make_evaluator(task, agents, {})
+    try:
+        length = evaluator.spec.genome_length
+        rng = np.random.default_rng(7)
+        genomes = [np.ones(length, np.uint8)] + [rng.integers(0, 2, length, dtype=np.uint8) for _ in range(3)]
+        others = rng.integers(0, 2, (5, length), dtype=np.uint8)
+        for genome in genomes:
+            alone = evaluator.evaluate([genome])
+            later = evaluator.evaluate(np.concatenate([others, genome[None]]))  # its episodes in slots 40..47
+            assert bits_of(later.evaluations[5], later.row_usage[5]) == bits_of(
+                alone.evaluations[0], alone.row_usage[0]
+            )
+    finally:
+        evaluator.close()
+
+
 class Recording(SkippingFitness):
     """Keeps the genomes it did not simulate and the fitness it gave them."""
 

@@ -1,13 +1,19 @@
 """What the tasks' PyBullet worlds share: one DIRECT client, arenas stacked along z.
 
-Every body of an arena lies in that arena's plane (z = arena x LAYER_SPACING_M);
-there is no gravity and no ground, velocities are planar, so nothing ever
-leaves its plane. Because all bodies of an arena share one z, the arithmetic
-PyBullet does for it (contact normals, impulses, joint dynamics, ray hits)
-sees the same x, y numbers in any layer: an episode computes bit-identically
-in any arena slot, next to any other arenas, after any other episodes (each
-starts from a reset whose start poses touch nothing). Bullet is asked for
-deterministic pair ordering; bodies never sleep.
+Every body of an arena lies in that arena's plane (z = LAYER_BASE_M + arena
+x LAYER_SPACING_M); there is no gravity and no ground, velocities are
+planar, so nothing ever leaves its plane. An episode must compute
+bit-identically in any arena slot, next to any other arenas, after any other
+episodes (each starts from a reset whose start poses touch nothing): the
+evaluation skipping, and "same result whatever the workers", rest on it.
+Bullet's arithmetic does not see x and y alone, though: some of it rounds
+sums with z. Those roundings are the same in every plane only if every z
+lies in one binade (one power of two up to the next, where doubles have one
+spacing), hence the base of 1,024 m and at most 256 planes 4 m apart. With
+planes at z = 0, 4, 8, ... the fitness of a 4-robot table differed in its
+last bits between slots 0, 1, 2-3 and 4 onwards (7 of 30 genomes of a
+generation); with one binade, none do. Bullet is asked for deterministic
+pair ordering; bodies never sleep.
 """
 
 from __future__ import annotations
@@ -16,6 +22,8 @@ import numpy as np
 import pybullet as pb
 
 LAYER_SPACING_M = 4.0  # vertical distance between arenas (bodies are < 1 m tall)
+LAYER_BASE_M = 1024.0  # z of arena 0: every plane in [1024, 2048), one binade (see above)
+MAX_ARENAS = 256  # planes that fit in that binade
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
 ZERO3 = (0.0, 0.0, 0.0)
 
@@ -39,7 +47,9 @@ class LayeredWorld:
     @staticmethod
     def layer_z(arena: int) -> float:
         """Z of an arena's plane [m]."""
-        return arena * LAYER_SPACING_M
+        if not 0 <= arena < MAX_ARENAS:
+            raise ValueError(f'arena {arena} is outside 0..{MAX_ARENAS - 1} (planes must share one binade)')
+        return LAYER_BASE_M + arena * LAYER_SPACING_M
 
     def place_object(self, arena: int, xy_m: tuple[float, float]) -> None:
         """Put an arena's object at (x, y) [m] in its plane, at rest."""
