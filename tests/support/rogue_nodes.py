@@ -170,7 +170,30 @@ MALFORMATIONS: dict[str, tuple[Callable[[EvaluationResult], None], str]] = {
 }
 
 
-class Forger(ProbeNode):
+class Interceptor(ProbeNode):
+    """A stranger that hears every request and every answer and may publish answers of its own."""
+
+    def listen(self) -> None:
+        """Create its endpoints (after the subclass's own state) and start spinning."""
+        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.requests = self.node.create_subscription(
+            EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos
+        )
+        self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos)
+        self.start()
+
+    def hears_a_coordinator(self) -> bool:
+        """Whether a coordinator's requests reach it (requests are volatile: earlier ones are never seen)."""
+        return self.requests.get_publisher_count() > 0
+
+    def _request(self, msg: EvaluationRequest) -> None:
+        raise NotImplementedError
+
+    def _result(self, msg: EvaluationResult) -> None:
+        raise NotImplementedError
+
+
+class Forger(Interceptor):
     """Answers the first request of generations 1, 2, ... first, each with the next kind of malformed answer.
 
     It signs as the assigned worker (except for the 'worker id' kind), so
@@ -185,16 +208,7 @@ class Forger(ProbeNode):
         self.sent: dict[str, EvaluationResult] = {}
         self.duplicated: EvaluationResult | None = None
         self._generations_hit: set[int] = set()
-        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
-        self.requests = self.node.create_subscription(
-            EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos
-        )
-        self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos)
-        self.start()
-
-    def hears_a_coordinator(self) -> bool:
-        """Whether a coordinator's requests reach it (requests are volatile: earlier ones are never seen)."""
-        return self.requests.get_publisher_count() > 0
+        self.listen()
 
     def _request(self, msg: EvaluationRequest) -> None:
         generation = msg.genomes[0].generation
@@ -218,7 +232,7 @@ class Forger(ProbeNode):
 FORGED_FITNESS = 9999.0
 
 
-class KeylessForger(ProbeNode):
+class KeylessForger(Interceptor):
     """Attacks a signed run from outside: it does not hold the run key.
 
     * It answers every request first, as the assigned worker, with fitness
@@ -239,16 +253,7 @@ class KeylessForger(ProbeNode):
         self.replayed: EvaluationResult | None = None
         self.genuine: EvaluationResult | None = None
         self._own: set[tuple[int, bytes]] = set()  # what it sent, heard back on its own subscription
-        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
-        self.requests = self.node.create_subscription(
-            EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos
-        )
-        self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos)
-        self.start()
-
-    def hears_a_coordinator(self) -> bool:
-        """Whether a coordinator's requests reach it (requests are volatile: earlier ones are never seen)."""
-        return self.requests.get_publisher_count() > 0
+        self.listen()
 
     def _send(self, answer: EvaluationResult, forged: bool = True) -> None:
         with self.lock:
