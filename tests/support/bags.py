@@ -91,7 +91,11 @@ def write_run_bag(
         record = GenerationRecord(
             g, float(values.max()), float(values.mean()), float(values.min()), float(values.std()), evaluations, 0
         )
-        bag.write(ifc.GENERATIONS.name, stats_msg(run_id, record, spec.genome_length, 1.0 + g, 40.0, 2), next(clock))
+        bag.write(
+            ifc.GENERATIONS.name,
+            stats_msg(run_id, record, spec.genome_length, 1.0 + g, 40.0, 2, evaluations),
+            next(clock),
+        )
         bag.write(ifc.BEST_TABLE.name, table_msg(run_id, spec, best_genome, best, g, seed), next(clock))
         bag.flush()
     if evaluator is not None:
