@@ -23,6 +23,9 @@ def test_a_forger_without_the_key_changes_nothing_and_every_forgery_is_an_event(
     generations = 5
     forger = KeylessForger(int(ros_env['ROS_DOMAIN_ID']), rows=32, usage_total=2 * 270 * 8, own_key=bytes(32))
     try:
+        # the forger must hear the honest answers (to move and replay them) from the first one on
+        start_worker(procs, 'honest', auth_key_file=key)
+        wait_for(forger.hears_a_worker, 30, what='the forger to match the worker')
         coordinator, run_dir = start_coordinator(
             procs,
             'coordinator',
@@ -32,10 +35,11 @@ def test_a_forger_without_the_key_changes_nothing_and_every_forgery_is_an_event(
             output_dir=tmp_path,
             run_id='signed',
             auth_key_file=key,
+            min_workers=2,  # no second worker comes: work starts after worker_wait, when the forger hears requests
+            worker_wait=3.0,
         )
         wait_for(forger.hears_a_coordinator, 30, what='the forger to match the coordinator')
-        start_worker(procs, 'honest', auth_key_file=key)
-        out = wait_done(procs, coordinator, timeout=run_budget(generations))
+        out = wait_done(procs, coordinator, timeout=run_budget(generations) + 3)
     finally:
         forger.close()
     assert history(run_dir) == reference_history(11, generations)
@@ -70,18 +74,28 @@ def test_a_worker_with_another_key_is_never_given_work_and_the_coordinator_says_
     other = make_key(ros_env, tmp_path / 'other.key')
     stranger = start_worker(procs, 'stranger', auth_key_file=other)
     start_worker(procs, 'member', auth_key_file=key)
+    # min_workers 2: the run waits (worker_wait) for a second worker, so the stranger surely hears it meanwhile
     coordinator, run_dir = start_coordinator(
-        procs, 'coordinator', generations=4, workers=0, seed=12, output_dir=tmp_path, run_id='k', auth_key_file=key
+        procs,
+        'coordinator',
+        generations=4,
+        workers=0,
+        seed=12,
+        output_dir=tmp_path,
+        run_id='k',
+        auth_key_file=key,
+        min_workers=2,
+        worker_wait=8.0,
     )
-    out = wait_done(procs, coordinator, timeout=run_budget(4))
+    said = "run k: run parameters not signed with the run key (this worker's key); ignored"
+    wait_for(lambda: said in procs.output(stranger), 30, what='the stranger to refuse the run')
+    out = wait_done(procs, coordinator, timeout=run_budget(4) + 8)
     assert history(run_dir) == reference_history(12, 4)
     bag = read_bag(run_dir)
     assert {i.worker_id for i in bag['/ebts/individuals']} == {'member'}
     about_stranger = [(e.event, e.detail) for e in bag['/ebts/worker_events'] if e.worker_id == 'stranger']
     assert about_stranger == [(WorkerEvent.FORGED, 'its heartbeats are not signed with the run key; it gets no work')]
     assert len(re.findall(r'worker stranger: its heartbeats are not signed with the run key', out)) == 1
-    stranger_log = procs.output(stranger)
-    assert "run k: run parameters not signed with the run key (this worker's key); ignored" in stranger_log
 
 
 def test_an_unsigned_worker_is_refused_by_a_signed_run_and_a_keyed_worker_ignores_an_unsigned_run(
@@ -93,15 +107,23 @@ def test_an_unsigned_worker_is_refused_by_a_signed_run_and_a_keyed_worker_ignore
     signed, signed_dir = start_coordinator(
         procs, 'signed', generations=3, workers=0, seed=13, output_dir=tmp_path, run_id='signed', auth_key_file=key
     )
-    unsigned, unsigned_dir = start_coordinator(
-        procs, 'unsigned', generations=3, workers=0, seed=13, output_dir=tmp_path, run_id='unsigned'
+    unsigned, unsigned_dir = start_coordinator(  # waits worker_wait for a second worker: the keyed one hears it
+        procs,
+        'unsigned',
+        generations=3,
+        workers=0,
+        seed=13,
+        output_dir=tmp_path,
+        run_id='unsigned',
+        min_workers=2,
+        worker_wait=8.0,
     )
+    wait_for(lambda: 'run unsigned: run parameters unsigned' in procs.output(keyed), 30, what='the keyed worker')
     wait_done(procs, signed, timeout=run_budget(3))
-    wait_done(procs, unsigned, timeout=run_budget(3))
+    wait_done(procs, unsigned, timeout=run_budget(3) + 8)
     assert history(signed_dir) == history(unsigned_dir) == reference_history(13, 3)
     assert {i.worker_id for i in read_bag(signed_dir)['/ebts/individuals']} == {'keyed'}
     assert {i.worker_id for i in read_bag(unsigned_dir)['/ebts/individuals']} == {'keyless'}
-    assert 'run unsigned: run parameters unsigned' in procs.output(keyed)
 
 
 def test_without_the_loopback_profile_a_coordinator_warns_unless_it_has_a_key(ros_env, tmp_path):

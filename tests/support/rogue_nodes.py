@@ -179,8 +179,14 @@ class Interceptor(ProbeNode):
         self.requests = self.node.create_subscription(
             EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos
         )
-        self.node.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos)
+        self.results = self.node.create_subscription(
+            EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos
+        )
         self.start()
+
+    def hears_a_worker(self) -> bool:
+        """Whether some worker's answers reach it (besides its own)."""
+        return self.results.get_publisher_count() > 1
 
     def hears_a_coordinator(self) -> bool:
         """Whether a coordinator's requests reach it (requests are volatile: earlier ones are never seen)."""
