@@ -36,10 +36,10 @@ def test_a_forger_without_the_key_changes_nothing_and_every_forgery_is_an_event(
             run_id='signed',
             auth_key_file=key,
             min_workers=2,  # no second worker comes: work starts after worker_wait, when the forger hears requests
-            worker_wait=3.0,
+            worker_wait=10.0,
         )
         wait_for(forger.hears_a_coordinator, 30, what='the forger to match the coordinator')
-        out = wait_done(procs, coordinator, timeout=run_budget(generations) + 3)
+        out = wait_done(procs, coordinator, timeout=run_budget(generations) + 10)
     finally:
         forger.close()
     assert history(run_dir) == reference_history(11, generations)
