@@ -31,7 +31,9 @@ def replay(run_dir, *args):
 class StatsProbe(ProbeNode):
     def __init__(self, domain_id: int):
         super().__init__(domain_id, 'ebts_test_play_probe')
-        self.node.create_subscription(GenerationStats, ifc.GENERATIONS.name, self.keeper('stats'), ifc.GENERATIONS.qos)
+        self.stats = self.node.create_subscription(
+            GenerationStats, ifc.GENERATIONS.name, self.keeper('stats'), ifc.GENERATIONS.qos
+        )
         self.node.create_subscription(Clock, '/clock', self.keeper('clock'), 10)
         self.resume = self.node.create_client(Trigger, '/ebts_bag_player/resume')
         self.start()
@@ -69,7 +71,14 @@ def test_play_from_an_offset_with_a_clock_and_a_loop(procs, ros_env, tmp_path):
     try:
         offset = 3 + 6 * 3  # in steps: past the run info, 2 worker events and generations 0..2
         argv = ['ros2', 'run', 'ebts_ga', 'bag', 'play', str(run_dir), '--start-offset', str(offset * STEP / 1e9)]
-        player = procs.start([*argv, '--rate', '0.5', '--clock', '50', '--loop', '--delay', '0.5'], 'play')
+        player = procs.start(
+            [*argv, '--rate', '0.5', '--clock', '50', '--loop', '--delay', '0.5', '--start-paused'], 'play'
+        )
+        # Volatile stats reach only matched subscribers: play once both ends have matched (a CI run missed the first).
+        wait_for(lambda: probe.stats.get_publisher_count() > 0, 20, what='the player matched')
+        wait_for(lambda: probe.resume.service_is_ready(), 20, what='~/resume')
+        resumed = probe.resume.call_async(Trigger.Request())
+        wait_for(lambda: resumed.done(), 20, what='the player resumed')
         wait_for(lambda: len(probe.messages('stats')) >= 2 * (GENERATIONS - 3), 60, what='two loops')
         generations = [m.generation for m in probe.messages('stats')]
         assert generations[: 2 * (GENERATIONS - 3)] == [3, 4, 5] * 2  # from the offset, then again
