@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ebts_ga.core import TableSpec, row_counts, row_indices, validate_genome
+from ebts_ga.core import TableSpec, validate_genome
 from ebts_ga.core.tasks import EpisodeOutcome, Evaluation, ScoringParams, score_episode, total
 
 if TYPE_CHECKING:  # ebts_sim.render imports this module
@@ -119,6 +119,14 @@ class BatchEvaluator(ABC):
         """Apply actuator bits (A, agents, m) and advance the world one frame."""
         self.apply(self.commands(actuators))
 
+    def row_commands(self, tables: np.ndarray) -> np.ndarray | None:
+        """Commands of every row of these tables (T, rows, c), where they depend on the actuator bits alone.
+
+        None (the default) where they depend on the state too; then each frame's
+        actuator bits go through :meth:`commands`.
+        """
+        return None
+
     @abstractmethod
     def _goal_distance(self) -> np.ndarray:
         """Object-to-goal distance of every active arena, (A,) [px]."""
@@ -179,24 +187,36 @@ class BatchEvaluator(ABC):
         traces: list[EpisodeTrace] | None,
     ) -> None:
         arena_genome = np.array([g for g, _ in chunk])
-        arena_tables = tables[arena_genome]  # (A, rows, m)
-        self._active = len(chunk)
+        a, n_rows = len(chunk), self.spec.rows
+        self._active = a
         self._begin([e for _, e in chunk])
-        arena_ix = np.arange(len(chunk))[:, None]
-        visits = np.zeros((len(chunk), self.spec.rows), dtype=np.int64)
+        # Per frame: row = sensor bits as a binary number; the arena's row r is entry arena * rows + r of
+        # the flattened tables. Rows are counted once, after the last frame.
+        weights = (1 << np.arange(self.spec.n - 1, -1, -1)).astype(np.int64)
+        first_row = (np.arange(a) * n_rows)[:, None]
+        row_commands = self.row_commands(tables)
+        if row_commands is not None:
+            lookup = row_commands[arena_genome].reshape(a * n_rows, *row_commands.shape[2:])
+        else:
+            lookup = tables[arena_genome].reshape(a * n_rows, self.spec.m)
+        visited = np.empty((self.scoring.frames, a, self.agents), dtype=np.int64)
         if traces is not None:
             run_traces = [EpisodeTrace(int(g), e) for g, e in chunk]
             for t, snap in zip(run_traces, self._snapshot(), strict=True):
                 t.frames.append(snap)
         book = GoalBook(self._goal_distance(), self.scoring, self.goal_radius)
         for frame in range(1, self.scoring.frames + 1):
-            rows = row_indices(self._sense())  # (A, agents)
-            visits += row_counts(rows, self.spec.rows)
-            self._act(arena_tables[arena_ix, rows])
+            flat = np.matmul(self._sense(), weights, out=visited[frame - 1])
+            flat += first_row
+            if row_commands is None:
+                self._act(lookup[flat])
+            else:
+                self.apply(lookup[flat])
             book.after_frame(frame, self._goal_distance())
             if traces is not None:
                 for t, snap in zip(run_traces, self._snapshot(), strict=True):
                     t.frames.append(snap)
+        visits = np.bincount(visited.ravel(), minlength=a * n_rows).reshape(a, n_rows)
         for (g, _), outcome in zip(chunk, book.outcomes([e for _, e in chunk]), strict=True):
             outcomes[g].append(outcome)
         np.add.at(usage, arena_genome, visits)

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pybullet as pb
 
+from ebts_ga.core import row_bits
 from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_speeds
 
 from ..batch_evaluator import BatchEvaluator
@@ -59,8 +60,29 @@ class CollectiveEvaluator(BatchEvaluator):
         self._photo_cos = math.cos(math.radians(p.photo_half_width_deg))
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
-        self.last_ir_range: np.ndarray = np.zeros(0)  # raw IR: free distance beyond the rim [px] (ir_range = none)
-        self.last_photo_distance: np.ndarray = np.zeros(0)  # raw photo: nearest source in the cone [px] (inf = none)
+        self._ir_start = p.robot_radius + 0.5
+        self._ir_end = p.robot_radius + p.ir_range
+        codes = np.array([row_bits(c, 4) for c in range(16)], dtype=np.uint8)  # every actuator field value
+        self._command_of_code = np.stack(wheel_speeds(codes, self._speeds), axis=-1)  # (16, 2)
+        # The last _sense's measurements, turned into raw readings only when asked for (not per frame).
+        self._fraction: np.ndarray = np.zeros(0)
+        self._photo_seen: np.ndarray = np.zeros(0)
+        self._photo_dist: np.ndarray = np.zeros(0)
+
+    @property
+    def last_ir_range(self) -> np.ndarray:
+        """Raw IR of the last ``_sense``: free distance beyond the rim [px] (``ir_range`` = nothing)."""
+        p = self.params
+        if not len(self._fraction):
+            return np.zeros(0)
+        return np.where(self._fraction <= 1.0, (p.ir_range - 0.5) * self._fraction + 0.5, p.ir_range)
+
+    @property
+    def last_photo_distance(self) -> np.ndarray:
+        """Raw photo of the last ``_sense``: nearest light source in each cone [px] (inf = none)."""
+        if not len(self._photo_seen):
+            return np.zeros(0)
+        return np.where(self._photo_seen, self._photo_dist, np.inf).min(axis=-1)
 
     # -- BatchEvaluator ---------------------------------------------------------------------
     # Positions are complex numbers x + iy [px] and directions unit complex
@@ -75,10 +97,10 @@ class CollectiveEvaluator(BatchEvaluator):
         self._heading: np.ndarray = np.repeat(starts[None, :, 2], a, axis=0).copy()
         self._obj: np.ndarray = np.zeros(a, dtype=np.complex128)
         self._goal = np.array([complex(*p.goal(e)) for e in episodes])
+        self._sources = np.stack([self._obj, self._goal], axis=1)  # (A, 2): the photo sensors' light sources
         for arena in range(a):
             w.reset_arena(arena, starts[:, :2], (0.0, 0.0))
-        self.last_ir_range = np.zeros(0)
-        self.last_photo_distance = np.zeros(0)
+        self._fraction = self._photo_seen = self._photo_dist = np.zeros(0)
         self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
         self._object_ids = [int(b) for b in w.objects[:a]]
         rays = a * self.agents * len(self._ir_angles)
@@ -95,10 +117,10 @@ class CollectiveEvaluator(BatchEvaluator):
         # IR rays of all robots of all arenas in one batch
         dirs = facing[:, :, None] * self._ir_rotations  # (A, k, 3)
         s = p.metres_per_px
-        start = ((self._pos[:, :, None] + (p.robot_radius + 0.5) * dirs) * s).ravel()
-        end = ((self._pos[:, :, None] + (p.robot_radius + p.ir_range) * dirs) * s).ravel()
-        self._ray_from[:, 0], self._ray_from[:, 1] = start.real, start.imag
-        self._ray_to[:, 0], self._ray_to[:, 1] = end.real, end.imag
+        start = ((self._pos[:, :, None] + self._ir_start * dirs) * s).ravel()
+        end = ((self._pos[:, :, None] + self._ir_end * dirs) * s).ravel()
+        self._ray_from[:, :2] = start.view(np.float64).reshape(-1, 2)  # (x, y) = (real, imag)
+        self._ray_to[:, :2] = end.view(np.float64).reshape(-1, 2)
         c = self.world.client
         if len(start) <= RAY_BATCH_LIMIT:
             hits = pb.rayTestBatch(self._ray_from, self._ray_to, numThreads=1, physicsClientId=c)
@@ -111,24 +133,29 @@ class CollectiveEvaluator(BatchEvaluator):
                     numThreads=1,
                     physicsClientId=c,
                 )
-        fraction = np.array([h[2] if h[0] >= 0 else 2.0 for h in hits]).reshape(a, k, -1)
-        ir_hit = fraction <= 1.0
-        self.last_ir_range = np.where(ir_hit, (p.ir_range - 0.5) * fraction + 0.5, p.ir_range)
+        self._fraction = np.array([h[2] if h[0] >= 0 else 2.0 for h in hits]).reshape(a, k, -1)
+        bits = np.empty((a, k, 5), dtype=np.uint8)
+        bits[:, :, :3] = self._fraction <= 1.0
         # photo sensors: the sources are the object and the goal
-        d = np.stack([self._obj, self._goal], axis=1)[:, None, :] - self._pos[:, :, None]  # (A, k, src)
-        dist = np.abs(d)
+        self._sources[:, 0] = self._obj
+        d = self._sources[:, None, :] - self._pos[:, :, None]  # (A, k, src)
         axes = facing[:, :, None] * self._photo_rotations  # (A, k, sensor)
         along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real  # (A, k, sensor, src)
-        dist4 = dist[:, :, None, :]
-        seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
-        self.last_photo_distance = np.where(seen, dist4, np.inf).min(axis=-1)
-        bits = np.concatenate([ir_hit, seen.any(axis=-1)], axis=-1)  # (A, k, 5)
-        return bits.astype(np.uint8)
+        dist4 = np.abs(d)[:, :, None, :]
+        self._photo_dist = dist4
+        self._photo_seen = seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
+        bits[:, :, 3:] = seen.any(axis=-1)
+        return bits
 
     def commands(self, actuators: np.ndarray) -> np.ndarray:
         """(left, right) wheel speeds [px/frame] of each robot, (A, k, 2)."""
-        left, right = wheel_speeds(actuators, self._speeds)
-        return np.stack([left, right], axis=-1)
+        codes = actuators[..., 0] * 8 + actuators[..., 1] * 4 + actuators[..., 2] * 2 + actuators[..., 3]
+        commands: np.ndarray = self._command_of_code[codes]
+        return commands
+
+    def row_commands(self, tables: np.ndarray) -> np.ndarray:
+        """Wheel speeds of every row of these tables (T, rows, 2): they depend on the actuator bits alone."""
+        return self.commands(tables)
 
     def apply(self, commands: np.ndarray) -> None:
         """Drive the robots at these wheel speeds for one frame, step, read the poses back."""
