@@ -209,3 +209,42 @@ def test_world_arenas_are_far_apart_in_z():
     world.ensure_arenas(3)
     assert world.arenas == 3 and world.layer_z(1) - world.layer_z(0) >= 2.0
     world.close()
+
+
+class EveryRay(CollectiveEvaluator):
+    """Casts every robot's rays, as if something were within reach of each."""
+
+    def _within_reach(self) -> np.ndarray:
+        return np.ones(self._pos.shape, dtype=bool)
+
+
+class CountingLeftOut(CollectiveEvaluator):
+    """Counts the robots whose rays the evaluator leaves out."""
+
+    left_out = 0
+    robots = 0
+
+    def _within_reach(self) -> np.ndarray:
+        near = super()._within_reach()
+        self.left_out += int((~near).sum())
+        self.robots += near.size
+        return near
+
+
+@pytest.mark.parametrize('agents', [2, 4])
+def test_rays_left_out_for_robots_with_nothing_in_reach_change_no_bit(agents):
+    """The evaluator casts IR rays only for robots that something could be within reach of."""
+    rng = np.random.default_rng(agents)
+    genomes = np.concatenate(
+        [rng.integers(0, 2, size=(6, 128)), (rng.random((4, 128)) < 0.8), [FAST, braitenberg()]]
+    ).astype(np.uint8)
+    culled, every_ray = CountingLeftOut(agents), EveryRay(agents)
+    try:
+        a, b = culled.evaluate(genomes), every_ray.evaluate(genomes)
+    finally:
+        culled.close()
+        every_ray.close()
+    assert culled.left_out > 0.2 * culled.robots  # many robot-frames cast no ray
+    for x, y in zip(a.evaluations, b.evaluations, strict=True):
+        assert x.fitness == y.fitness and x.episodes == y.episodes
+    assert np.array_equal(a.row_usage, b.row_usage)

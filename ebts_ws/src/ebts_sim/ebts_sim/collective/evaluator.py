@@ -37,6 +37,7 @@ if TYPE_CHECKING:  # drawing is imported only when a picture is asked for
     from ..render import DrawFrame, View
 
 RAY_BATCH_LIMIT = 16384  # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
+REACH_MARGIN_PX = 5.0  # beyond the IR reach: a body this much farther is surely not hit (Bullet margins are 4 px)
 
 
 class CollectiveEvaluator(BatchEvaluator):
@@ -61,6 +62,7 @@ class CollectiveEvaluator(BatchEvaluator):
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
         self._ir_start = p.robot_radius + 0.5
+        self._diagonal = np.arange(agents)
         self._ir_end = p.robot_radius + p.ir_range
         codes = np.array([row_bits(c, 4) for c in range(16)], dtype=np.uint8)  # every actuator field value
         self._command_of_code = np.stack(wheel_speeds(codes, self._speeds), axis=-1)  # (16, 2)
@@ -121,19 +123,11 @@ class CollectiveEvaluator(BatchEvaluator):
         end = ((self._pos[:, :, None] + self._ir_end * dirs) * s).ravel()
         self._ray_from[:, :2] = start.view(np.float64).reshape(-1, 2)  # (x, y) = (real, imag)
         self._ray_to[:, :2] = end.view(np.float64).reshape(-1, 2)
-        c = self.world.client
-        if len(start) <= RAY_BATCH_LIMIT:
-            hits = pb.rayTestBatch(self._ray_from, self._ray_to, numThreads=1, physicsClientId=c)
-        else:
-            hits = []
-            for i in range(0, len(start), RAY_BATCH_LIMIT):
-                hits += pb.rayTestBatch(
-                    self._ray_from[i : i + RAY_BATCH_LIMIT],
-                    self._ray_to[i : i + RAY_BATCH_LIMIT],
-                    numThreads=1,
-                    physicsClientId=c,
-                )
-        self._fraction = np.array([h[2] if h[0] >= 0 else 2.0 for h in hits]).reshape(a, k, -1)
+        fraction = np.full(len(start), 2.0)  # 2: no hit
+        cast = np.repeat(self._within_reach().ravel(), len(self._ir_angles))
+        if cast.any():
+            fraction[cast] = self._ray_fractions(self._ray_from[cast], self._ray_to[cast])
+        self._fraction = fraction.reshape(a, k, -1)
         bits = np.empty((a, k, 5), dtype=np.uint8)
         bits[:, :, :3] = self._fraction <= 1.0
         # photo sensors: the sources are the object and the goal
@@ -146,6 +140,37 @@ class CollectiveEvaluator(BatchEvaluator):
         self._photo_seen = seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
         bits[:, :, 3:] = seen.any(axis=-1)
         return bits
+
+    def _within_reach(self) -> np.ndarray:
+        """(A, k) bool: robots that something could be within IR reach of (the others' rays all miss).
+
+        A ray lies within ``robot_radius + ir_range`` of its robot's centre, so
+        it can only hit a wall that near, or a robot or the object whose sphere
+        comes that near; ``REACH_MARGIN_PX`` more keeps the test conservative.
+        A ray is a pure query, each one on its own, so leaving out rays that
+        cannot hit changes no bit of the others.
+        """
+        p = self.params
+        reach = p.robot_radius + p.ir_range + REACH_MARGIN_PX
+        pos = self._pos
+        inner = p.field_half_size - reach
+        near = (np.abs(pos.real) > inner) | (np.abs(pos.imag) > inner)
+        near |= np.abs(pos - self._obj[:, None]) < reach + p.object_radius
+        if self.agents > 1:
+            apart = np.abs(pos[:, :, None] - pos[:, None, :])  # (A, k, k)
+            apart[:, self._diagonal, self._diagonal] = np.inf
+            near |= (apart < reach + p.robot_radius).any(axis=-1)
+        return near
+
+    def _ray_fractions(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
+        """Hit fraction of each ray (2.0: no hit), in batches PyBullet accepts."""
+        c = self.world.client
+        hits: list[Any] = []
+        for i in range(0, len(ray_from), RAY_BATCH_LIMIT):
+            hits += pb.rayTestBatch(
+                ray_from[i : i + RAY_BATCH_LIMIT], ray_to[i : i + RAY_BATCH_LIMIT], numThreads=1, physicsClientId=c
+            )
+        return np.array([h[2] if h[0] >= 0 else 2.0 for h in hits])
 
     def commands(self, actuators: np.ndarray) -> np.ndarray:
         """(left, right) wheel speeds [px/frame] of each robot, (A, k, 2)."""
