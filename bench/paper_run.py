@@ -10,7 +10,8 @@ must record bit-identical fitness for every individual of every generation
 
 Usage: bench/paper_run.py [--task collective] [--agents 4] [--generations 2000] [--workers 2] [--seed 1]
 The last line is one JSON object with paper_run_s, paper_run_s_no_skip,
-skipped_fraction, identical; a copy goes to bench/results/paper_run[_<task>].json.
+skipped_fraction (of the episodes), skipped_evaluations_fraction, identical; a copy goes to
+bench/results/paper_run[_<task>].json.
 One round only: a run takes minutes, and the two runs follow each other on the same machine.
 """
 
@@ -29,8 +30,11 @@ from bench_results import write_result
 from ebts_ga.ros.domains import reserved_domain_id
 
 
-def run(args: argparse.Namespace, skip: bool, out_dir: Path) -> tuple[float, list[tuple], int, int]:
-    """(wall seconds, (generation, index, fitness bits) of every individual, evaluations, simulations)."""
+def run(args: argparse.Namespace, skip: bool, out_dir: Path) -> tuple[float, list[tuple], int, int, int]:
+    """(wall seconds, (generation, index, fitness bits) of every individual, evaluations, simulations, episodes).
+
+    ``simulations``: evaluations with at least one episode simulated; ``episodes``: episodes simulated.
+    """
     run_id = 'skip' if skip else 'noskip'
     params = {
         'task': args.task,
@@ -61,7 +65,7 @@ def run(args: argparse.Namespace, skip: bool, out_dir: Path) -> tuple[float, lis
             elif connection.topic == '/ebts/generation_stats':
                 last = reader.deserialize(raw, connection.msgtype)
     assert last is not None
-    return wall, individuals, int(last.evaluations), int(last.simulations)
+    return wall, individuals, int(last.evaluations), int(last.simulations), int(last.simulated_episodes)
 
 
 def main() -> None:
@@ -73,10 +77,18 @@ def main() -> None:
     parser.add_argument('--seed', type=int, default=1)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix='ebts-paper-') as tmp:
-        skip_s, skip_individuals, evaluations, simulations = run(args, True, Path(tmp))
-        print(f'skipping on:  {skip_s:8.1f} s, {simulations} of {evaluations} evaluations simulated', flush=True)
-        plain_s, plain_individuals, plain_evaluations, plain_simulations = run(args, False, Path(tmp))
-        print(f'skipping off: {plain_s:8.1f} s, {plain_simulations} of {plain_evaluations} simulated', flush=True)
+        skip_s, skip_individuals, evaluations, simulations, episodes = run(args, True, Path(tmp))
+        print(
+            f'skipping on:  {skip_s:8.1f} s, {simulations} of {evaluations} evaluations simulated '
+            f'({episodes} of {8 * evaluations} episodes)',
+            flush=True,
+        )
+        plain_s, plain_individuals, plain_evaluations, plain_simulations, plain_episodes = run(args, False, Path(tmp))
+        print(
+            f'skipping off: {plain_s:8.1f} s, {plain_simulations} of {plain_evaluations} simulated '
+            f'({plain_episodes} episodes)',
+            flush=True,
+        )
     identical = skip_individuals == plain_individuals
     print(
         f'{args.task}, {args.agents} agents, {args.generations} generations, {args.workers} workers, seed {args.seed}: '
@@ -91,7 +103,8 @@ def main() -> None:
             'generations': args.generations,
             'paper_run_s': round(skip_s, 1),
             'paper_run_s_no_skip': round(plain_s, 1),
-            'skipped_fraction': round(1 - simulations / evaluations, 4),
+            'skipped_fraction': round(1 - episodes / (8 * evaluations), 4),  # of the episodes (the work)
+            'skipped_evaluations_fraction': round(1 - simulations / evaluations, 4),
             'identical': identical,
         },
     )

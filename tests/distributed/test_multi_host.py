@@ -119,7 +119,7 @@ def test_a_coordinator_and_two_workers_on_three_hosts_by_unicast_peers(ros_env, 
         wait_done(procs, coordinator, timeout=run_budget(4))
         assert history(run_dir) == reference_history(3, 4)
         bag = read_bag(run_dir)
-        assert {i.worker_id for i in bag['/ebts/individuals']} == {'h1', 'h2'}
+        assert {w for i in bag['/ebts/individuals'] for w in i.worker_id.split(',')} == {'h1', 'h2'}
         assert bag['/ebts/run_info'][0].signature.size == 32
         assert 'traffic signed with key' in procs.output(coordinator)
         assert 'no auth_key_file is set' not in procs.output(coordinator)

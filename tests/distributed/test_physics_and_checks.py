@@ -60,9 +60,11 @@ def test_verified_evaluations_are_identical_on_two_workers_and_the_history_is_un
     )
     out = wait_done(procs, coordinator, timeout=2 * run_budget(4))
     assert history(run_dir) == reference_history(22, 4)
-    assert len(read_bag(run_dir)['/ebts/individuals']) == 40  # each genome recorded once, checked or not
+    bag = read_bag(run_dir)
+    assert len(bag['/ebts/individuals']) == 40  # each genome recorded once, checked or not
     checked = int(re.search(r'(\d+) evaluations repeated on a second worker: all identical', out)[1])
-    assert 10 <= checked <= 30  # about half of the 40
+    simulated = bag['/ebts/generation_stats'][-1].simulated_episodes
+    assert 0.3 * simulated <= checked <= 0.7 * simulated  # about half of the episodes simulated
 
 
 def test_a_worker_that_makes_up_results_stops_a_verified_run_with_both_results_shown(procs, ros_env, tmp_path):
@@ -79,8 +81,8 @@ def test_a_worker_that_makes_up_results_stops_a_verified_run_with_both_results_s
     assert coordinator.returncode == FAILED_STATUS, out[-2000:]
     assert liar.answered >= 1
     line = next(x for x in out.splitlines() if 'evaluated differently' in x)
-    shown = re.search(r'worker (\w+) gave fitness (\S+), worker (\w+) gave (\S+) \(', line)
+    shown = re.search(r'worker (\w+) gave E1 \+ E2 = (\S+), worker (\w+) gave (\S+) \(', line)
     assert shown is not None and {shown[1], shown[3]} == {'honest', 'liar'}, line
     made_up = shown[2] if shown[1] == 'liar' else shown[4]
-    assert float(made_up) == 8.0  # plausible_result's fitness
-    assert 'liar' not in {i.worker_id for i in read_bag(run_dir).get('/ebts/individuals', [])}
+    assert float(made_up) == 1.0  # plausible_result's episode
+    assert 'liar' not in {w for i in read_bag(run_dir).get('/ebts/individuals', []) for w in i.worker_id.split(',')}

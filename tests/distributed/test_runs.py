@@ -102,7 +102,7 @@ def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, work
     )
     wait_done(procs, coordinator, timeout=run_budget(6))
     assert history(run_dir) == reference(4)
-    used = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
+    used = {w for i in read_bag(run_dir)['/ebts/individuals'] for w in i.worker_id.split(',')}
     assert used == {f'w{i}' for i in range(workers)}
 
 

@@ -62,6 +62,36 @@ def test_a_genome_that_agrees_on_the_used_rows_of_another_evaluates_identically(
     )
 
 
+def episode_bits(e) -> tuple:
+    return (
+        e.episode,
+        struct.pack('<d', e.e1),
+        struct.pack('<d', e.e2),
+        e.delivery_frame,
+        struct.pack('<d', e.final_distance),
+    )
+
+
+@settings(max_examples=6)
+@given(task=st.sampled_from(sorted(TASKS)), seed=st.integers(0, 2**32 - 1), episode=st.integers(0, 7))
+def test_a_genome_that_agrees_on_the_rows_one_episode_used_has_that_episode_identically(
+    evaluators, task, seed, episode
+):
+    evaluator = evaluators[task]
+    spec = evaluator.spec
+    rng = np.random.default_rng(seed)
+    a = rng.integers(0, 2, spec.genome_length, dtype=np.uint8)
+    first = evaluator.evaluate_episodes([a], [[episode]])
+    used = first.episode_usage[0][0] > 0
+    b = rng.integers(0, 2, spec.genome_length, dtype=np.uint8).reshape(spec.rows, spec.m)
+    b[used] = a.reshape(spec.rows, spec.m)[used]  # a random genome, given the rows a's episode used
+    assert not used.all()
+    others = rng.integers(0, 2, (2, spec.genome_length), dtype=np.uint8)
+    whole = evaluator.evaluate(np.concatenate([others, b.reshape(1, -1)]))  # every episode, another slot
+    assert episode_bits(whole.evaluations[2].episodes[episode]) == episode_bits(first.evaluations[0].episodes[0])
+    assert np.array_equal(whole.episode_usage[2][episode], first.episode_usage[0][0])
+
+
 @pytest.mark.parametrize(('task', 'agents'), [('collective', 2), ('collective', 4), ('hand', 4)])
 def test_an_evaluation_is_bit_identical_in_any_arena_slot(task, agents):
     """Skipping and "same result whatever the workers" rest on it.
@@ -87,18 +117,20 @@ def test_an_evaluation_is_bit_identical_in_any_arena_slot(task, agents):
 
 
 class Recording(SkippingFitness):
-    """Keeps the genomes it did not simulate and the fitness it gave them."""
+    """Keeps the genomes it did not simulate on every episode and the fitness it gave them."""
 
     def __init__(self, evaluator):
         super().__init__(evaluator, skip=True)
         self.reused: list[tuple[np.ndarray, float]] = []
+        self.partly = 0  # genomes simulated on some of their episodes only
 
     def __call__(self, genomes):
-        simulated_before = self.simulations
-        matched = [self.archive.match(g) is not None for g in genomes]
+        episodes_before = self.simulated_episodes
+        plan = self.archives.plan(genomes, range(len(genomes)))
         fitness = super().__call__(genomes)
-        assert self.simulations - simulated_before == len(genomes) - sum(matched)
-        self.reused += [(g, f) for g, f, m in zip(genomes, fitness, matched, strict=True) if m]
+        assert self.simulated_episodes - episodes_before == sum(len(e) for e in plan.simulate.values())
+        self.reused += [(genomes[i], fitness[i]) for i in plan.reused]
+        self.partly += len(set(plan.reused) & set(plan.simulate))
         return fitness
 
 
@@ -113,7 +145,7 @@ def test_every_fitness_of_every_generation_is_the_simulated_one_for_three_seeds(
         config = resolve_run_config(task=task, agents=TASKS[task], generations=generations, population=6, seed=seed)
         skipping = Recording(evaluator)
         evolve(skipping, config.ga, generations)
-        assert skipping.reused, (task, seed)  # skipping happened
+        assert skipping.reused and skipping.partly, (task, seed)  # skipping happened, of whole genomes and episodes
         genomes = np.array([g for g, _ in skipping.reused])
         given_fitness = np.array([f for _, f in skipping.reused])
         simulated = np.array([e.fitness for e in evaluator.evaluate(genomes).evaluations])

@@ -22,7 +22,7 @@ from ebts_ga.ros.convert import episode_msgs, individual_msg, run_info_msg, stat
 from ebts_ga.ros.recorded_qos import recorded_qos
 from ebts_ga.run_config import resolve_run_config
 from ebts_ga.run_store import RunStore
-from ebts_msgs.msg import EpisodeResult, Fitness, WorkerEvent
+from ebts_msgs.msg import EpisodeResult, WorkerEvent
 
 RECORDED = (ifc.RUN_INFO, ifc.INDIVIDUALS, ifc.GENERATIONS, ifc.BEST_TABLE, ifc.WORKER_EVENTS)
 T0 = 1_800_000_000 * 10**9  # log time of the first message
@@ -68,21 +68,26 @@ def write_run_bag(
         genomes = rng.integers(0, 2, size=(population, spec.genome_length), dtype=np.uint8)
         if evaluator is not None:
             batch = evaluator.evaluate(list(genomes))
-            scored = [
-                (e.fitness, episode_msgs(e.episodes), batch.row_usage[k].tolist())
-                for k, e in enumerate(batch.evaluations)
-            ]
+            scored = [episode_msgs(e.episodes, batch.episode_usage[k]) for k, e in enumerate(batch.evaluations)]
         else:
-            scored = []
-            for _ in range(population):
-                episodes = [
-                    EpisodeResult(episode=e, e1=float(rng.random() * 100), e2=0.0, delivery_frame=-1) for e in range(8)
+            scored = [
+                [
+                    EpisodeResult(
+                        episode=e,
+                        e1=float(rng.random() * 100),
+                        e2=0.0,
+                        delivery_frame=-1,
+                        row_usage=rng.integers(0, 60, spec.rows).tolist(),
+                    )
+                    for e in range(8)
                 ]
-                scored.append((float(sum(x.e1 for x in episodes)), episodes, rng.integers(0, 500, spec.rows).tolist()))
+                for _ in range(population)
+            ]
         fitness = []
-        for k, (value, episodes, usage) in enumerate(scored):
-            result = Fitness(run_id=run_id, generation=g, index=k, fitness=value, episodes=episodes, row_usage=usage)
-            bag.write(ifc.INDIVIDUALS.name, individual_msg(run_id, result, genomes[k], value, f'w{k % 2}'), next(clock))
+        for k, episodes in enumerate(scored):
+            individual = individual_msg(run_id, g, k, genomes[k], episodes, f'w{k % 2}')
+            bag.write(ifc.INDIVIDUALS.name, individual, next(clock))
+            value = individual.fitness
             fitness.append(value)
             if value > best:
                 best, best_genome = value, genomes[k]
@@ -93,7 +98,7 @@ def write_run_bag(
         )
         bag.write(
             ifc.GENERATIONS.name,
-            stats_msg(run_id, record, spec.genome_length, 1.0 + g, 40.0, 2, evaluations),
+            stats_msg(run_id, record, spec.genome_length, 1.0 + g, 40.0, 2, evaluations, 8 * evaluations),
             next(clock),
         )
         bag.write(ifc.BEST_TABLE.name, table_msg(run_id, spec, best_genome, best, g, seed), next(clock))

@@ -99,14 +99,21 @@ class LyingWorker(ImpostorWorker):
 
 
 def plausible_result(request: EvaluationRequest, rows: int, usage_total: int, episodes: int = 8) -> EvaluationResult:
-    """A well-formed answer to ``request`` with made-up values: what a forger would have to send."""
+    """A well-formed answer to ``request`` with made-up values: what a forger would have to send.
+
+    ``usage_total``: row lookups of a whole evaluation (all ``episodes``).
+    """
+    per_episode = usage_total // episodes
+    usage = [per_episode // rows] * rows
+    usage[0] += per_episode - sum(usage)
     results = []
     for genome in request.genomes:
+        asked = list(genome.episodes) or list(range(episodes))
         f = unanswered_fitness_msg(request.run_id, genome)
         f.status = Fitness.STATUS_OK
-        f.episodes = [EpisodeResult(episode=e, e1=1.0, e2=0.0, delivery_frame=-1) for e in range(episodes)]
-        f.fitness = float(episodes)
-        f.row_usage = [usage_total // rows] * rows
+        f.episodes = [EpisodeResult(episode=e, e1=1.0, e2=0.0, delivery_frame=-1, row_usage=usage) for e in asked]
+        f.fitness = float(len(asked))
+        f.row_usage = [u * len(asked) for u in usage]
         results.append(f)
     return result_msg(request, request.worker_id, results, FORGED_SECONDS)
 
@@ -122,7 +129,7 @@ def _empty_detail(a: EvaluationResult) -> None:  # the answer that used to end a
 
 def _short_usage(a: EvaluationResult) -> None:
     for f in a.results:
-        f.row_usage = f.row_usage[:-1]
+        f.episodes[0].row_usage = f.episodes[0].row_usage[:-1]
 
 
 def _unknown_status(a: EvaluationResult) -> None:
@@ -152,7 +159,7 @@ def _fitness_not_the_sum(a: EvaluationResult) -> None:
 
 
 def _wrong_usage_total(a: EvaluationResult) -> None:
-    a.results[0].row_usage[0] += 1
+    a.results[0].episodes[0].row_usage[0] += 1
 
 
 # kind -> (how the plausible answer is spoiled, what the coordinator's event says)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ebts_ga.core.evaluation_archive import EvaluationArchive
+from ebts_ga.core.evaluation_archive import EpisodeArchives, EvaluationArchive, plan_everything
 
 ROWS, M = 8, 2
 
@@ -66,3 +66,21 @@ def test_matching_agrees_with_a_plain_loop(seed):
     )
     hit = archive.match(child)
     assert (hit.payload if hit else None) == expected
+
+
+def test_episodes_are_matched_one_by_one_and_a_genome_is_simulated_on_the_others_only():
+    archives = EpisodeArchives(3, ROWS, M)
+    assert archives.plan(BASE[None], [0]) == plan_everything([0], 3)  # nothing archived: everything simulated
+    archives.add(BASE, 0, [1, 0, 0, 0, 0, 0, 0, 0], 4, 2, 'episode 0')  # episode 0 used row 0
+    archives.add(BASE, 1, [0, 0, 2, 0, 0, 0, 0, 0], 4, 2, 'episode 1')  # episode 1 used row 2
+    child = BASE.reshape(ROWS, M).copy()
+    child[2] ^= 1  # a row only episode 1 used
+    plan = archives.plan(np.stack([BASE, child.reshape(-1)]), [0, 1])
+    assert plan.simulate == {0: [2], 1: [1, 2]}  # episode 2 was never simulated
+    assert {i: {e: m.payload for e, m in r.items()} for i, r in plan.reused.items()} == {
+        0: {0: 'episode 0', 1: 'episode 1'},
+        1: {0: 'episode 0'},
+    }
+    assert not plan.complete_without_simulation(1)
+    archives.add(BASE, 2, [0] * ROWS, 4, 2, 'episode 2')  # an episode that used no row at all: anything matches
+    assert archives.plan(child.reshape(1, -1), [0]).simulate == {0: [1]}

@@ -7,10 +7,11 @@ is rejected whole (:class:`MalformedAnswerError`, one line saying what is
 wrong) and its genomes go back to the pool.
 
 What is accepted is only a fitness that the task itself computed: status
-OK, the task's number of episodes in order, a fitness equal to their sum of
-E1 + E2 (NaN, inf and negative values are then the task's own "unusable"),
-and one row-usage count per table row adding up to agents x frames x
-episodes. An error status is well-formed too; the coordinator retries it.
+OK, exactly the episodes the request asked for, in order, each with one
+row-usage count per table row adding up to agents x frames, a fitness equal
+to their sum of E1 + E2 (NaN, inf and negative values are then the task's
+own "unusable") and a row usage equal to the sum of theirs. An error status
+is well-formed too; the coordinator retries it.
 """
 
 from __future__ import annotations
@@ -41,21 +42,30 @@ class AnswerShape:
 
     episodes: int
     rows: int
-    usage_total: int  # row lookups per evaluation: agents x frames x episodes
+    episode_usage: int  # row lookups per episode: agents x frames
 
     @classmethod
     def of(cls, config: RunConfig) -> AnswerShape:
         """The shape of a run's answers, from its task parameters."""
         params = config.params()
-        episodes = params.episodes
-        return cls(episodes, config.spec.rows, config.agents * params.scoring.frames * episodes)
+        return cls(params.episodes, config.spec.rows, config.agents * params.scoring.frames)
 
 
-def check_results(results: Sequence[Any], generation: int, indices: Sequence[int], shape: AnswerShape) -> None:
-    """Raise MalformedAnswerError unless ``results`` (Fitness entries) answer exactly these genomes, in order."""
-    if len(results) != len(indices):
-        raise MalformedAnswerError(f'{len(results)} results for {len(indices)} genomes')
-    for k, (result, index) in enumerate(zip(results, indices, strict=True)):
+def episode_sum(episodes: Sequence[Any]) -> float:
+    """An evaluation's fitness from its episodes (in episode order): the sum of E1 + E2, as a worker adds it."""
+    return sum(float(e.e1) + float(e.e2) for e in episodes)
+
+
+def check_results(
+    results: Sequence[Any], generation: int, work: Sequence[tuple[int, Sequence[int]]], shape: AnswerShape
+) -> None:
+    """Raise MalformedAnswerError unless ``results`` (Fitness entries) answer exactly ``work``, in order.
+
+    ``work``: (genome index, the episodes asked for) of each genome of the request.
+    """
+    if len(results) != len(work):
+        raise MalformedAnswerError(f'{len(results)} results for {len(work)} genomes')
+    for k, (result, (index, episodes)) in enumerate(zip(results, work, strict=True)):
         where = f'result {k}'
         if int(result.generation) != generation or int(result.index) != index:
             raise MalformedAnswerError(
@@ -65,25 +75,34 @@ def check_results(results: Sequence[Any], generation: int, indices: Sequence[int
         if int(result.status) not in STATUS_NAMES:
             raise MalformedAnswerError(f'{where} has unknown status {result.status}')
         if int(result.status) == Fitness.STATUS_OK:
-            _check_ok(result, shape, f'{where} (genome {index})')
+            _check_ok(result, shape, list(episodes), f'{where} (genome {index})')
 
 
-def _check_ok(result: Any, shape: AnswerShape, where: str) -> None:
+def _check_ok(result: Any, shape: AnswerShape, asked: list[int], where: str) -> None:
     episodes = list(result.episodes)
     numbers = [int(e.episode) for e in episodes]
-    if numbers != list(range(shape.episodes)):
-        raise MalformedAnswerError(f'{where} has episodes {numbers}, the task has 0..{shape.episodes - 1}')
+    if numbers != asked:
+        raise MalformedAnswerError(f'{where} has episodes {numbers}, the request asked for {asked}')
     fitness = result.fitness
     if not isinstance(fitness, float):
         raise MalformedAnswerError(f'{where} has fitness {fitness!r}, not a float')
-    summed = sum(float(e.e1) + float(e.e2) for e in episodes)
+    summed = episode_sum(episodes)
     if not (fitness == summed or (math.isnan(fitness) and math.isnan(summed))):
         raise MalformedAnswerError(f'{where} has fitness {fitness!r}, its episodes sum to {summed!r}')
-    usage = [int(u) for u in result.row_usage]
-    if len(usage) != shape.rows:
-        raise MalformedAnswerError(f'{where} has {len(usage)} row-usage counts, the table has {shape.rows} rows')
-    if sum(usage) != shape.usage_total:
-        raise MalformedAnswerError(f'{where} counts {sum(usage)} row lookups, an evaluation makes {shape.usage_total}')
+    total = [0] * shape.rows
+    for e in episodes:
+        usage = [int(u) for u in e.row_usage]
+        if len(usage) != shape.rows:
+            raise MalformedAnswerError(
+                f'{where} episode {e.episode} has {len(usage)} row-usage counts, the table has {shape.rows} rows'
+            )
+        if sum(usage) != shape.episode_usage:
+            raise MalformedAnswerError(
+                f'{where} episode {e.episode} counts {sum(usage)} row lookups, an episode makes {shape.episode_usage}'
+            )
+        total = [a + b for a, b in zip(total, usage, strict=True)]
+    if [int(u) for u in result.row_usage] != total:
+        raise MalformedAnswerError(f'{where} has a row usage that is not the sum of its episodes\' row usage')
 
 
 def status_name(status: int) -> str:
@@ -97,17 +116,14 @@ def _same(a: Any, b: Any) -> bool:
     return bool(a == b)
 
 
-def result_difference(a: Any, b: Any) -> str:
-    """How two well-formed OK evaluations of one genome differ ('' if bit-identical): the first difference."""
-    if not _same(float(a.fitness), float(b.fitness)):
-        return f'fitness {a.fitness!r} against {b.fitness!r}'
-    for ea, eb in zip(a.episodes, b.episodes, strict=True):
-        for name in ea.get_fields_and_field_types():
-            va, vb = getattr(ea, name), getattr(eb, name)
-            if not _same(va, vb):
-                return f'episode {ea.episode} {name} {va!r} against {vb!r}'
+def episode_difference(a: Any, b: Any) -> str:
+    """How two well-formed evaluations of one episode differ ('' if bit-identical): the first difference."""
+    for name in ('e1', 'e2', 'delivery_frame', 'final_distance'):
+        va, vb = getattr(a, name), getattr(b, name)
+        if not _same(va, vb):
+            return f'episode {a.episode} {name} {va!r} against {vb!r}'
     ua, ub = list(a.row_usage), list(b.row_usage)
     if ua != ub:
         row = next(r for r, (x, y) in enumerate(zip(ua, ub, strict=True)) if x != y)
-        return f'row {row} used {ua[row]} against {ub[row]} times'
+        return f'episode {a.episode} row {row} used {ua[row]} against {ub[row]} times'
     return ''

@@ -35,8 +35,8 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'task_params': ('', 'JSON object overriding task parameters, e.g. {"robot_radius": 25}'),
     'heartbeat_timeout': (3.0, 'seconds of silence after which a worker is lost and its work re-assigned'),
     'request_timeout': (600.0, 'seconds after which an unanswered request is re-assigned'),
-    'max_batch': (64, 'most genomes in one request'),
-    'max_attempts': (3, 'failed evaluations of one genome (error or malformed answers) before the run stops'),
+    'max_batch': (64, "most genomes' worth of episodes in one request"),
+    'max_attempts': (3, 'failed evaluations of one episode (error or malformed answers) before the run stops'),
     'min_workers': (
         1,
         'workers that must hold the run before work starts (local ones are always awaited; 2 with verify_fraction)',
@@ -44,8 +44,11 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'worker_wait': (120.0, 'seconds to wait for a first worker before giving up (and for min_workers)'),
     'progress': (True, 'show a progress bar on stderr'),
     'auth_key_file': ('', "run key signing the run's traffic ('' = $EBTS_AUTH_KEY_FILE; neither = unsigned)"),
-    'verify_fraction': (0.0, 'fraction of evaluations repeated on a second worker; any difference stops the run'),
-    'skip_evaluations': (True, 'reuse the evaluation of a genome that agrees on every row it used (exact)'),
+    'verify_fraction': (
+        0.0,
+        'fraction of simulated episodes repeated on a second worker; any difference stops the run',
+    ),
+    'skip_evaluations': (True, 'reuse every episode that agrees with a simulated one on every row it used (exact)'),
 }
 
 

@@ -5,15 +5,15 @@ next batch; this class owns the bookkeeping a generation needs (the answers
 of the generation in flight, the row usage of the current population for the
 best table's file, the elapsed time across sessions) and composes the
 checkpoint that makes a run resumable. With skipping on it keeps the
-archive of simulated genomes (ebts_ga.core.evaluation_archive): a child that
-agrees with one of them on every row its evaluation used is not simulated
-but given that evaluation.
+archives of simulated episodes (ebts_ga.core.evaluation_archive): an episode
+of a child that agrees with an archived simulation of that episode on every
+row it used is not simulated but given that outcome.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .core import GenerationRecord, SimpleGA
-from .core.evaluation_archive import EvaluationArchive, Match
+from .core.evaluation_archive import BatchPlan, EpisodeArchives, plan_everything
 from .run_outputs import write_run_outputs
 from .run_store import RunStore
 
@@ -36,24 +36,18 @@ class CompletedGeneration:
     elapsed_s: float
     best: npt.NDArray[np.uint8]
     best_fitness: float
-    simulations: int  # evaluations simulated in the run so far (the others were reused)
+    simulations: int  # evaluations simulated (on at least one episode) in the run so far
+    simulated_episodes: int  # episodes simulated in the run so far (the others were reused)
     state: dict[str, Any]  # the checkpoint after this generation
 
 
 @dataclass(frozen=True)
-class Started:
-    """A generation's genomes to evaluate: those to simulate, and those that reuse an archived evaluation."""
-
-    simulate: list[int]
-    reused: dict[int, Match]
-
-
-@dataclass(frozen=True)
 class Simulated:
-    """A genome simulated earlier in the run, as the record holds it (to refill the archive on resume)."""
+    """An episode simulated earlier in the run, as the record holds it (to refill the archives on resume)."""
 
     generation: int
     index: int
+    episode: int
     bits: npt.NDArray[np.uint8]
     row_usage: list[int]
     payload: Any
@@ -70,7 +64,7 @@ class Evolution:
         skip: bool = False,
         recorded: Iterable[Simulated] = (),
     ):
-        """``skip``: evaluation skipping on; ``recorded`` (resume): the simulated genomes of the record, in order."""
+        """``skip``: evaluation skipping on; ``recorded`` (resume): the simulated episodes of the record, in order."""
         self.store = store
         self.config = store.config
         self.clock = clock
@@ -85,12 +79,13 @@ class Evolution:
         # row usage of the genomes in the population, by genome bytes: the best table's file shows it
         self.usage: dict[bytes, list[int]] = {bytes.fromhex(k): v for k, v in saved_usage.items()}
         self.simulations = int((checkpoint or {}).get('simulations', self.ga.evaluations))
+        self.episodes = self.config.params().episodes
+        self.simulated_episodes = int((checkpoint or {}).get('simulated_episodes', self.simulations * self.episodes))
         spec = self.config.spec
-        self.archive = EvaluationArchive(spec.rows, spec.m) if skip else None
-        self.reused: set[int] = set()  # genomes of the generation in flight that were not simulated
-        if self.archive is not None:
+        self.archives = EpisodeArchives(self.episodes, spec.rows, spec.m) if skip else None
+        if self.archives is not None:
             for r in recorded:
-                self.archive.add(r.bits, r.row_usage, r.generation, r.index, r.payload)
+                self.archives.add(r.bits, r.episode, r.row_usage, r.generation, r.index, r.payload)
 
     @property
     def done(self) -> bool:
@@ -102,28 +97,33 @@ class Evolution:
         """The generation being (or about to be) evaluated."""
         return self.ga.generation + 1
 
-    def start_batch(self) -> Started | None:
-        """Ask the GA for the next generation if none is in flight: which genomes to simulate, which reuse.
+    def start_batch(self) -> BatchPlan | None:
+        """Ask the GA for the next generation if none is in flight: which episodes to simulate, which reuse.
 
-        The caller reports the reused ones (with their match's evaluation) and has the others simulated.
+        The caller reports each genome once all its episodes are known, simulated or reused.
         """
         if self.batch is not None:
             return None
         self.batch = self.ga.ask()
         self.generation_started = self.clock()
-        simulate, reused = [], {}
-        for i in self.ga.missing:
-            match = None if self.archive is None else self.archive.match(self.batch[i])
-            if match is None:
-                simulate.append(int(i))
-            else:
-                reused[int(i)] = match
-        self.reused = set(reused)
-        return Started(simulate, reused)
+        missing = [int(i) for i in self.ga.missing]
+        if self.archives is None:
+            return plan_everything(missing, self.episodes)
+        return self.archives.plan(self.batch, missing)
 
-    def report(self, index: int, fitness: float, row_usage: list[int], answer: Any) -> CompletedGeneration | None:
-        """The fitness of genome ``index`` (``answer`` is kept for the record); completes the generation if last."""
-        self.answers[index] = (answer, row_usage)
+    def report(
+        self,
+        index: int,
+        fitness: float,
+        row_usage: list[int],
+        answer: Any,
+        simulated: Sequence[tuple[int, list[int], Any]] = (),
+    ) -> CompletedGeneration | None:
+        """The fitness of genome ``index`` (``answer`` is kept for the record); completes the generation if last.
+
+        ``simulated``: (episode, its row usage, its outcome) of each episode that was simulated, in order.
+        """
+        self.answers[index] = (answer, row_usage, list(simulated))
         generation = self.next_generation
         record = self.ga.report(index, fitness)
         return None if record is None else self._complete(record, generation)
@@ -132,16 +132,17 @@ class Evolution:
         now = self.clock()
         finished, self.answers = self.answers, {}
         assert self.batch is not None and self.ga.population is not None  # a generation was just completed
-        simulated = sorted(i for i in finished if i not in self.reused)
-        self.simulations += len(simulated)
-        if self.archive is not None:  # in index order, so a resumed run refills it identically from the record
-            for index in simulated:
-                answer, usage = finished[index]
-                self.archive.add(self.batch[index], usage, generation, index, answer)
+        for index in sorted(finished):  # in index order, so a resumed run refills them identically from the record
+            episodes = finished[index][2]
+            self.simulations += bool(episodes)
+            self.simulated_episodes += len(episodes)
+            if self.archives is not None:
+                for episode, usage, outcome in episodes:
+                    self.archives.add(self.batch[index], episode, usage, generation, index, outcome)
         rate = len(finished) / max(now - self.generation_started, 1e-9)
         population_keys = {g.tobytes() for g in self.ga.population}
         self.usage = {k: v for k, v in self.usage.items() if k in population_keys}
-        for index, (_, usage) in finished.items():
+        for index, (_, usage, _) in finished.items():
             key = self.batch[index].tobytes()
             if key in population_keys:
                 self.usage[key] = list(usage)
@@ -151,12 +152,14 @@ class Evolution:
             'elapsed_s': elapsed,
             'usage': {k.hex(): v for k, v in self.usage.items()},
             'simulations': self.simulations,
+            'simulated_episodes': self.simulated_episodes,
         }
         self.batch = None
-        self.reused = set()
         best, best_fitness = self.ga.best()
-        answers = {i: a for i, (a, _) in finished.items()}
-        return CompletedGeneration(record, answers, rate, elapsed, best, best_fitness, self.simulations, state)
+        answers = {i: a for i, (a, _, _) in finished.items()}
+        return CompletedGeneration(
+            record, answers, rate, elapsed, best, best_fitness, self.simulations, self.simulated_episodes, state
+        )
 
     def save(self, done: CompletedGeneration) -> None:
         """Checkpoint a completed generation (call once its messages are flushed to the bag)."""

@@ -1,25 +1,29 @@
 """Spreading a generation's evaluations over workers (ROS-free, clock passed in).
 
+The scheduler deals in *units*, plain integers: the coordinator makes each
+episode to simulate of each genome one unit, so a generation is shared out
+episode by episode.
+
 The coordinator tells the scheduler what it hears (heartbeats, results) and
 asks it what to send. The scheduler
 
 * keeps each worker's last heartbeat; a worker silent for longer than
   ``heartbeat_timeout`` is *lost*, and the work it held goes back to the pool;
-* hands the pool's genomes to the idle workers that hold the run's
-  parameters, an equal share each (at most ``max_batch`` genomes per request).
-  With a generation's genomes all handed out at its start (N = 10 is below
-  ``max_batch``), shares are fixed per generation: a worker that finishes
-  first gets more only from genomes that come back to the pool (retries,
-  a lost worker's work, checks), so the slowest worker sets the generation's
-  pace;
+* hands the pool's units to the idle workers that hold the run's
+  parameters, an equal share each (at most ``max_batch`` units per request).
+  With a generation's units all handed out at its start, shares are fixed
+  per generation: a worker that finishes first gets more only from units
+  that come back to the pool (retries, a lost worker's work, checks), so the
+  slowest worker sets the generation's pace (equal shares of episodes keep
+  that close to the mean);
 * re-assigns a request that is still unanswered after ``request_timeout``;
 * accepts an answer only for a request it still waits for, from the worker
   it was sent to: :meth:`rejection` says why any other answer is not taken
   (late after re-assignment, a duplicate, or from a worker it was not sent to);
-* keeps, per genome of the generation, the failed attempts (error answers,
-  malformed answers): a failed genome goes back to the pool and is offered
+* keeps, per unit of the generation, the failed attempts (error answers,
+  malformed answers): a failed unit goes back to the pool and is offered
   to a worker that has not failed it, if one is alive;
-* puts a genome that is to be checked (``verify_fraction``) back in the pool
+* puts a unit that is to be checked (``verify_fraction``) back in the pool
   for any worker but the one that evaluated it first.
 
 Which worker evaluated a genome never matters: a fitness is a pure function

@@ -6,7 +6,7 @@ uint8[] bits           # the genome, rows in index order
 float64 fitness        # its fitness as reported (NaN, inf or negative = unusable)
 EpisodeResult[] episodes  # per-episode detail
 uint32[] row_usage     # visits per table row during its evaluation
-string worker_id       # the worker whose answer counted
-bool reused            # not simulated: it agrees on every used row with an evaluated genome, whose evaluation it has
+string worker_id       # the worker whose answer counted (several, comma-separated, when episodes were shared out)
+bool reused            # not simulated at all: every episode reused an archived one (each episode names its source)
 uint32 reused_generation  # when reused: the generation ...
-uint32 reused_index       # ... and index of that simulated genome
+uint32 reused_index       # ... and index of the genome episode 0 came from

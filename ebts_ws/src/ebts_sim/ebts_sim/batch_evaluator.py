@@ -46,6 +46,7 @@ class BatchResult:
     evaluations: list[Evaluation]
     row_usage: np.ndarray  # (K, 2^n) frames x agents per row
     traces: list[EpisodeTrace]  # empty unless record=True
+    episode_usage: list[np.ndarray]  # per genome (its episodes, 2^n): the row usage of each episode, in order
 
 
 class GoalBook:
@@ -161,31 +162,51 @@ class BatchEvaluator(ABC):
         Raises ValueError for a genome of the wrong length or with values other
         than 0/1, before anything is simulated.
         """
-        checked = [validate_genome(g, self.spec.genome_length) for g in genomes]
         episodes = list(range(self.episodes_per_evaluation) if episodes is None else episodes)
-        for e in episodes:
-            if not 0 <= int(e) < self.episodes_per_evaluation:
-                raise ValueError(f'episode {e} is outside 0..{self.episodes_per_evaluation - 1}')
+        return self.evaluate_episodes(genomes, [episodes] * len(genomes), record)
+
+    def evaluate_episodes(
+        self,
+        genomes: np.ndarray | Sequence[np.ndarray | Sequence[int]],
+        episodes: Sequence[Sequence[int]],
+        record: bool = False,
+    ) -> BatchResult:
+        """Evaluate genome i on ``episodes[i]`` only (ascending): what skipping leaves to simulate.
+
+        An evaluation's fitness is then the sum over those episodes. Raises
+        ValueError for a bad genome or episode, before anything is simulated.
+        """
+        checked = [validate_genome(g, self.spec.genome_length) for g in genomes]
+        if len(episodes) != len(checked):
+            raise ValueError(f'{len(episodes)} episode lists for {len(checked)} genomes')
+        for listed in episodes:
+            for e in listed:
+                if not 0 <= int(e) < self.episodes_per_evaluation:
+                    raise ValueError(f'episode {e} is outside 0..{self.episodes_per_evaluation - 1}')
         tables = np.array([g.reshape(self.spec.rows, self.spec.m) for g in checked], dtype=np.uint8).reshape(
             -1, self.spec.rows, self.spec.m
         )
-        jobs = [(g, int(e)) for g in range(len(checked)) for e in episodes]
+        jobs = [(g, int(e)) for g, listed in enumerate(episodes) for e in listed]
         outcomes: list[list[EpisodeOutcome]] = [[] for _ in checked]
-        usage = np.zeros((len(checked), self.spec.rows), dtype=np.int64)
+        job_usage = np.zeros((len(jobs), self.spec.rows), dtype=np.int64)
         traces: list[EpisodeTrace] = []
         for start in range(0, len(jobs), self.max_arenas):
             chunk = jobs[start : start + self.max_arenas]
-            self._run_chunk(chunk, tables, outcomes, usage, traces if record else None)
-        return BatchResult([total(o) for o in outcomes], usage, traces)
+            job_usage[start : start + len(chunk)] = self._run_chunk(chunk, tables, outcomes, traces if record else None)
+        job_genome = np.array([g for g, _ in jobs], dtype=np.int64)
+        usage = np.zeros((len(checked), self.spec.rows), dtype=np.int64)
+        np.add.at(usage, job_genome, job_usage)
+        per_genome = [job_usage[job_genome == g] for g in range(len(checked))]
+        return BatchResult([total(o) for o in outcomes], usage, traces, per_genome)
 
     def _run_chunk(
         self,
         chunk: list[tuple[int, int]],
         tables: np.ndarray,
         outcomes: list[list[EpisodeOutcome]],
-        usage: np.ndarray,
         traces: list[EpisodeTrace] | None,
-    ) -> None:
+    ) -> np.ndarray:
+        """Simulate one chunk of (genome, episode) jobs side by side; returns each one's row usage (A, rows)."""
         arena_genome = np.array([g for g, _ in chunk])
         a, n_rows = len(chunk), self.spec.rows
         self._active = a
@@ -219,6 +240,6 @@ class BatchEvaluator(ABC):
         visits = np.bincount(visited.ravel(), minlength=a * n_rows).reshape(a, n_rows)
         for (g, _), outcome in zip(chunk, book.outcomes([e for _, e in chunk]), strict=True):
             outcomes[g].append(outcome)
-        np.add.at(usage, arena_genome, visits)
         if traces is not None:
             traces.extend(run_traces)
+        return visits

@@ -13,7 +13,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ebts_ga.core import GenerationRecord, SimpleGA, evolve
-from ebts_ga.core.evaluation_archive import EvaluationArchive
+from ebts_ga.core.evaluation_archive import EpisodeArchives, plan_everything
+from ebts_ga.core.tasks import EpisodeOutcome, total
 from ebts_ga.run_config import RunConfig
 
 from .batch_evaluator import BatchEvaluator
@@ -23,37 +24,42 @@ from .evaluators import make_evaluator
 class SkippingFitness:
     """The evaluator as the core's ``evolve`` wants it (a batch of genomes -> fitness), with exact skipping.
 
-    With ``skip`` a genome that agrees with an archived one on every row that
-    one's evaluation used gets that fitness without being simulated (see
-    ebts_ga.core.evaluation_archive), as in a distributed run.
+    With ``skip`` an episode of a genome that agrees with an archived
+    simulation of that episode on every row it used takes that outcome
+    without being simulated (see ebts_ga.core.evaluation_archive), as in a
+    distributed run; only the other episodes are simulated.
     """
 
     def __init__(self, evaluator: BatchEvaluator, skip: bool = True):
         self.evaluator = evaluator
-        spec = evaluator.spec
-        self.archive = EvaluationArchive(spec.rows, spec.m) if skip else None
+        spec, self.episodes = evaluator.spec, evaluator.episodes_per_evaluation
+        self.archives = EpisodeArchives(self.episodes, spec.rows, spec.m) if skip else None
         self.generation = 0
-        self.simulations = 0
+        self.simulations = 0  # genomes with at least one episode simulated
+        self.simulated_episodes = 0
         self.evaluations = 0
 
     def __call__(self, genomes: npt.NDArray[np.uint8]) -> npt.NDArray[np.float64]:
         """The fitness of each genome of one generation's batch."""
-        fitness = np.full(len(genomes), np.nan)
-        matches = [None if self.archive is None else self.archive.match(g) for g in genomes]
-        simulate = [i for i, m in enumerate(matches) if m is None]
+        indices = range(len(genomes))
+        archives = self.archives
+        plan = plan_everything(indices, self.episodes) if archives is None else archives.plan(genomes, indices)
+        outcomes: dict[int, list[EpisodeOutcome]] = {
+            i: [m.payload for m in reused.values()] for i, reused in plan.reused.items()
+        }
+        simulate = sorted(plan.simulate)
         if simulate:
-            batch = self.evaluator.evaluate(genomes[simulate])
-            for i, evaluation, usage in zip(simulate, batch.evaluations, batch.row_usage, strict=True):
-                fitness[i] = evaluation.fitness
-                if self.archive is not None:
-                    self.archive.add(genomes[i], usage, self.generation, i, evaluation.fitness)
-        for i, match in enumerate(matches):
-            if match is not None:
-                fitness[i] = match.payload
+            batch = self.evaluator.evaluate_episodes(genomes[simulate], [plan.simulate[i] for i in simulate])
+            for i, evaluation, usage in zip(simulate, batch.evaluations, batch.episode_usage, strict=True):
+                outcomes.setdefault(i, []).extend(evaluation.episodes)
+                if self.archives is not None:
+                    for outcome, episode_usage in zip(evaluation.episodes, usage, strict=True):
+                        self.archives.add(genomes[i], outcome.episode, episode_usage, self.generation, i, outcome)
         self.generation += 1
         self.simulations += len(simulate)
+        self.simulated_episodes += sum(len(e) for e in plan.simulate.values())
         self.evaluations += len(genomes)
-        return fitness
+        return np.array([total(outcomes[i]).fitness for i in indices], dtype=np.float64)
 
 
 def evolve_locally(

@@ -101,6 +101,7 @@ def _run_view(bag: Bag) -> dict[str, Any]:
         'best_generation': best['generation'] if best else None,
         'evaluations': last.get('evaluations'),
         'simulations': last.get('simulations', last.get('evaluations')),  # older records simulated every one
+        'simulated_episodes': last.get('simulated_episodes'),  # None in records older than episode skipping
         'workers': {w: dict(sorted(c.items())) for w, c in sorted(workers.items())},
         'physics': physics,  # the run's physics fingerprint (None in a bag that records none)
         'signed': len(info.get('signature') or ()) > 0,
@@ -242,7 +243,10 @@ def render(summary: dict[str, Any]) -> str:
         if run['best_fitness'] is not None:
             row('Best fitness', f"{run['best_fitness']!r} (found in generation {run['best_generation']})")
         evaluations, simulations = run['evaluations'], run['simulations']
-        reused = f' ({simulations} simulated, {evaluations - simulations} reused)' if evaluations is not None else ''
+        reused = f' ({simulations} simulated, {evaluations - simulations} reused' if evaluations is not None else ''
+        if reused:
+            episodes = run['simulated_episodes']
+            reused += ')' if episodes is None else f'; {episodes} episodes simulated)'
         row('Evaluations', _fmt(evaluations) + reused)
         row('GA', ', '.join(f'{k} {v}' for k, v in run['ga'].items()))
         row('Task parameters', json.dumps(run['task_params'], sort_keys=True))

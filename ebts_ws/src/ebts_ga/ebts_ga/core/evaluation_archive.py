@@ -1,16 +1,23 @@
-"""Exact evaluation skipping: genomes already evaluated, with the table rows their evaluation used.
+"""Exact evaluation skipping: episodes already simulated, with the table rows they used.
 
-A behavior table acts only through the rows it looks up, and an evaluation
-is deterministic. A genome that agrees with an evaluated one on every row
-that evaluation used (over all agents, episodes and frames) therefore makes
-the same lookups at every frame, takes the identical trajectory and has the
-identical fitness, episodes and row usage: it need not be simulated. An
-exact copy is the special case. The archive keeps the last ``capacity``
-evaluated genomes; a match costs a few numpy operations over all of them.
+A behavior table acts only through the rows it looks up, and an episode is
+deterministic and starts from a reset. A genome that agrees with a simulated
+one on every row that genome's episode e used (over all agents and frames)
+therefore makes the same lookups at every frame of episode e, takes the
+identical trajectory and has the identical outcome and row usage there:
+that episode need not be simulated. A genome whose every episode has such a
+match is not simulated at all; an exact copy is the special case. Episodes
+are matched one by one, so a child whose change touches rows that only some
+episodes of its parent used is simulated on those episodes only.
+
+:class:`EvaluationArchive` keeps the last ``capacity`` simulations of one
+episode; a match costs a few numpy operations over all of them.
+:class:`EpisodeArchives` holds one per episode and plans a batch.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -67,3 +74,47 @@ class EvaluationArchive:
             return None
         age_order = (fits - self._next) % self.capacity  # the next slot to be filled holds the oldest entry
         return self._entries[int(fits[np.argmin(age_order)])]
+
+
+@dataclass(frozen=True)
+class BatchPlan:
+    """What a batch needs: per genome index, the episodes to simulate and the archived episodes to reuse."""
+
+    simulate: dict[int, list[int]]  # index -> episodes to simulate (ascending; absent: none)
+    reused: dict[int, dict[int, Match]]  # index -> episode -> the archived simulation it agrees with
+
+    def complete_without_simulation(self, index: int) -> bool:
+        """Whether every episode of genome ``index`` is reused."""
+        return index not in self.simulate
+
+
+class EpisodeArchives:
+    """One :class:`EvaluationArchive` per episode: the skipping of a run."""
+
+    def __init__(self, episodes: int, rows: int, actuator_bits: int, capacity: int = DEFAULT_CAPACITY):
+        self.episodes = episodes
+        self._archives = [EvaluationArchive(rows, actuator_bits, capacity) for _ in range(episodes)]
+
+    def add(
+        self, genome: npt.ArrayLike, episode: int, row_usage: npt.ArrayLike, generation: int, index: int, payload: Any
+    ) -> None:
+        """Keep a simulated episode of a genome: the rows it used (usage > 0) and ``payload`` (its outcome)."""
+        self._archives[episode].add(genome, row_usage, generation, index, payload)
+
+    def plan(self, genomes: npt.NDArray[np.uint8], indices: Iterable[int]) -> BatchPlan:
+        """Match every episode of each genome ``indices`` of ``genomes`` (the others are not asked for)."""
+        simulate: dict[int, list[int]] = {}
+        reused: dict[int, dict[int, Match]] = {}
+        for index in indices:
+            for episode, archive in enumerate(self._archives):
+                match = archive.match(genomes[index])
+                if match is None:
+                    simulate.setdefault(int(index), []).append(episode)
+                else:
+                    reused.setdefault(int(index), {})[episode] = match
+        return BatchPlan(simulate, reused)
+
+
+def plan_everything(indices: Iterable[int], episodes: int) -> BatchPlan:
+    """The plan without skipping: every episode of every genome is simulated."""
+    return BatchPlan({int(i): list(range(episodes)) for i in indices}, {})

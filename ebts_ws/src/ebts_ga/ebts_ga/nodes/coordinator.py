@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ebts_msgs.msg import (
+    EpisodeResult,
     EvaluationRequest,
     EvaluationResult,
     Fitness,
@@ -40,10 +41,10 @@ from ebts_msgs.msg import (
     WorkerStatus,
 )
 
-from ..answers import AnswerShape, MalformedAnswerError, check_results, result_difference, status_name
+from ..answers import AnswerShape, MalformedAnswerError, check_results, episode_difference, status_name
 from ..cli import fail
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
-from ..core.evaluation_archive import Match
+from ..core.evaluation_archive import BatchPlan
 from ..evolution import CompletedGeneration, Evolution, Simulated
 from ..local_workers import LocalWorkerError, LocalWorkers, worker_executable
 from ..recording.bag_writer import BagWriter
@@ -53,7 +54,7 @@ from ..ros.convert import (
     bits_from_msg,
     individual_msg,
     request_msg,
-    reused_individual_msg,
+    reused_episode_msg,
     run_info_msg,
     stats_msg,
     table_msg,
@@ -98,13 +99,16 @@ class Coordinator(Node):
             self.store, skip=o.skip_evaluations, recorded=_recorded_simulations(self.store) if o.resume else ()
         )
         self.shape = AnswerShape.of(self.config)
+        self.episodes = self.shape.episodes
         self.failure = ''  # why the run stops: a genome no worker could evaluate, or two that disagree
         self.signer = Signer(key)
         self.forged = 0  # forged messages seen this session
         self._told: set[tuple[str, str]] = set()  # (worker, why) already logged and recorded once
         self._last_beat: dict[str, tuple[int, int]] = {}  # worker -> stamp of its newest signed heartbeat
         self.physics = self.store.physics()  # the run's physics fingerprint, once a first worker brought one
-        self._first_answers: dict[int, tuple[Fitness, str]] = {}  # genome -> evaluation awaiting its check
+        # Work is shared out by episode: unit u is episode u % episodes of genome u // episodes.
+        self._known: dict[int, dict[int, tuple[EpisodeResult, str]]] = {}  # genome -> episode -> (outcome, workers)
+        self._first_answers: dict[int, tuple[EpisodeResult, str]] = {}  # unit -> its evaluation awaiting a check
         self.checked = 0  # evaluations repeated on a second worker, all identical
         self._waiting_for_checker = False
         self.bag: BagWriter = self.store.bag
@@ -113,7 +117,7 @@ class Coordinator(Node):
         self.scheduler = Scheduler(
             heartbeat_timeout=o.heartbeat_timeout,
             request_timeout=o.request_timeout,
-            max_batch=o.max_batch,
+            max_batch=o.max_batch * self.episodes,  # units are episodes; max_batch counts genomes
             first_request_id=secrets.randbelow(1 << 40) + 1,
         )
         self.pub_run = self.create_publisher(RunInfo, ifc.RUN_INFO.name, ifc.RUN_INFO.qos)
@@ -244,51 +248,77 @@ class Coordinator(Node):
             why = self.scheduler.rejection(msg.request_id, msg.worker_id)
             self._event(msg.worker_id, WorkerEvent.MALFORMED if why.malformed else WorkerEvent.LATE_RESULT, why.detail)
             return
+        work = self._work(assignment.indices)
         try:  # every field, before anything reaches the GA or the record
-            check_results(msg.results, assignment.generation, assignment.indices, self.shape)
+            check_results(msg.results, assignment.generation, work, self.shape)
         except MalformedAnswerError as exc:
             self._malformed(assignment, msg.worker_id, f'request {msg.request_id}: {exc}; rejected')
             return
-        for result in msg.results:
-            if assignment.generation != self.scheduler.generation or self.failure:
-                break  # that generation is complete (its last answer came in this message), or the run stops
-            if result.status == Fitness.STATUS_OK:
-                self._accept(result, msg.worker_id)
-            else:
-                self._retry(result, msg.worker_id)
+        for result, (index, episodes) in zip(msg.results, work, strict=True):
+            if result.status != Fitness.STATUS_OK:
+                if assignment.generation == self.scheduler.generation and not self.failure:
+                    self._retry(result, episodes, msg.worker_id)
+                continue
+            for episode in result.episodes:
+                if assignment.generation != self.scheduler.generation or self.failure:
+                    return  # that generation is complete (its last answer came in this message), or the run stops
+                self._accept(index, episode, msg.worker_id)
 
-    def _accept(self, result: Fitness, worker_id: str) -> None:
+    def _work(self, units: list[int]) -> list[tuple[int, list[int]]]:
+        """Units as (genome index, its episodes), genome by genome, in order."""
+        work: dict[int, list[int]] = {}
+        for unit in sorted(units):
+            work.setdefault(unit // self.episodes, []).append(unit % self.episodes)
+        return list(work.items())
+
+    def _accept(self, index: int, episode: EpisodeResult, worker_id: str) -> None:
         assert self.evolution.batch is not None
-        if self._to_check(result.index):
-            first = self._first_answers.pop(result.index, None)
+        unit = index * self.episodes + int(episode.episode)
+        if self._to_check(unit):
+            first = self._first_answers.pop(unit, None)
             if first is None:  # evaluated once: another worker repeats it before it counts
-                self._first_answers[result.index] = (result, worker_id)
-                self.scheduler.check_elsewhere(result.index, worker_id)
+                self._first_answers[unit] = (episode, worker_id)
+                self.scheduler.check_elsewhere(unit, worker_id)
                 return
-            difference = result_difference(first[0], result)
+            difference = episode_difference(first[0], episode)
             if difference:
                 self.failure = (
-                    f'genome {result.index} of generation {self.scheduler.generation} evaluated differently: '
-                    f'worker {first[1]} gave fitness {first[0].fitness!r}, worker {worker_id} gave '
-                    f'{result.fitness!r} ({difference}); stopped after generation {self.evolution.ga.generation}'
+                    f'genome {index} episode {episode.episode} of generation {self.scheduler.generation} evaluated '
+                    f'differently: worker {first[1]} gave E1 + E2 = {first[0].e1 + first[0].e2!r}, worker {worker_id} '
+                    f'gave {episode.e1 + episode.e2!r} ({difference}); stopped after generation '
+                    f'{self.evolution.ga.generation}'
                 )
                 return
             self.checked += 1
-            result, worker_id = first
-        fitness = float(result.fitness)  # NaN, inf or negative: the task's own verdict, "unusable"
-        individual = individual_msg(self.run_id, result, self.evolution.batch[result.index], fitness, worker_id)
-        self.scheduler.done(result.index)
-        completed = self.evolution.report(result.index, fitness, list(result.row_usage), individual)
-        if completed is not None:
-            self._generation_complete(completed)
+            episode, worker_id = first
+        self.scheduler.done(unit)
+        self._known.setdefault(index, {})[int(episode.episode)] = (episode, worker_id)
+        if len(self._known[index]) == self.episodes:
+            completed = self._genome_complete(index)
+            if completed is not None:
+                self._generation_complete(completed)
 
-    def _retry(self, result: Fitness, worker_id: str) -> None:
+    def _genome_complete(self, index: int) -> CompletedGeneration | None:
+        """Every episode of genome ``index`` is known: record it and give the GA its fitness."""
+        assert self.evolution.batch is not None
+        known = self._known.pop(index)
+        episodes = [known[e][0] for e in range(self.episodes)]
+        # who simulated them (a reused episode: who simulated its source), in episode order
+        workers = list(dict.fromkeys(w for e in range(self.episodes) for w in known[e][1].split(',')))
+        individual = individual_msg(
+            self.run_id, self.scheduler.generation, index, self.evolution.batch[index], episodes, ','.join(workers)
+        )
+        simulated = [(e, list(known[e][0].row_usage), known[e]) for e in range(self.episodes) if not known[e][0].reused]
+        return self.evolution.report(index, individual.fitness, list(individual.row_usage), individual, simulated)
+
+    def _retry(self, result: Fitness, episodes: list[int], worker_id: str) -> None:
         """An error answer is the worker's problem, not the genome's: evaluate it again elsewhere."""
         reason = f'{status_name(result.status)}: {result.error}'
         self._event(worker_id, WorkerEvent.ERROR_RESULT, f'genome {result.index}: {reason}; retried')
         if result.status == Fitness.STATUS_UNKNOWN_RUN:  # no more work for it until it holds the run
             self.scheduler.lacks_run(worker_id)
-        self._failed(result.index, worker_id, reason)
+        for episode in episodes:
+            self._failed(int(result.index) * self.episodes + episode, worker_id, reason)
 
     def _malformed(self, assignment: Assignment, worker_id: str, detail: str) -> None:
         self._event(worker_id, WorkerEvent.MALFORMED, detail)
@@ -296,14 +326,15 @@ class Coordinator(Node):
         for index in assignment.indices:
             self._failed(index, worker_id, 'malformed answer')
 
-    def _failed(self, index: int, worker_id: str, reason: str) -> None:
-        attempts = self.scheduler.failed(index, worker_id, reason)
+    def _failed(self, unit: int, worker_id: str, reason: str) -> None:
+        attempts = self.scheduler.failed(unit, worker_id, reason)
         if len(attempts) >= self.options.max_attempts and not self.failure:
             tries = '; '.join(f'{a.worker_id}: {a.reason}' for a in attempts)
+            index, episode = divmod(unit, self.episodes)
             self.failure = (
                 f'genome {index} of generation {self.scheduler.generation} failed {len(attempts)} times '
-                f'(max_attempts) [{tries}]; stopped after generation {self.evolution.ga.generation}, '
-                f'resume with -p resume:={self.store.directory}'
+                f'(max_attempts, episode {episode}) [{tries}]; stopped after generation '
+                f'{self.evolution.ga.generation}, resume with -p resume:={self.store.directory}'
             )
 
     # -- generations ----------------------------------------------------------------------
@@ -325,6 +356,7 @@ class Coordinator(Node):
             done.evals_per_s,
             len(self.scheduler.alive_workers()),
             done.simulations,
+            done.simulated_episodes,
         )
         self.bag.write(ifc.GENERATIONS.name, stats)
         self.pub_stats.publish(stats)
@@ -345,52 +377,57 @@ class Coordinator(Node):
         )
         self.progress.update(1)
 
-    def _to_check(self, index: int) -> bool:
-        """Whether this genome of the current generation is evaluated twice (``verify_fraction`` of them).
+    def _to_check(self, unit: int) -> bool:
+        """Whether this episode of the current generation is evaluated twice (``verify_fraction`` of them).
 
-        The choice hashes run, generation and index, so it draws nothing from the GA's random stream.
+        The choice hashes run, generation and unit, so it draws nothing from the GA's random stream.
         """
         fraction = self.options.verify_fraction
         if fraction <= 0.0:
             return False
-        digest = hashlib.sha256(f'{self.run_id}/{self.scheduler.generation}/{index}'.encode()).digest()
+        digest = hashlib.sha256(f'{self.run_id}/{self.scheduler.generation}/{unit}'.encode()).digest()
         return int.from_bytes(digest[:8], 'big') < fraction * 2.0**64
 
     def _dispatch(self, now: float) -> list[CompletedGeneration]:
         """Start the next generation if none is in flight, and send work to idle workers.
 
-        A generation whose every child reuses an archived evaluation completes
-        here, and the next one starts: those completed are returned, to be recorded.
+        A generation whose every episode reuses an archived one completes here,
+        and the next one starts: those completed are returned, to be recorded.
         """
         completed: list[CompletedGeneration] = []
         while not self.evolution.done:
-            started = self.evolution.start_batch()
-            if started is None:
+            plan = self.evolution.start_batch()
+            if plan is None:
                 break  # a generation is in flight
-            generation = self.evolution.next_generation
-            self.scheduler.start_generation(generation, started.simulate)
-            self._first_answers = {}
-            done = None
-            for index, match in sorted(started.reused.items()):
-                done = self._reuse(generation, index, match)
+            done = self._start_generation(self.evolution.next_generation, plan)
             if done is None:
-                break  # some genomes must be simulated
+                break  # some episodes must be simulated
             completed.append(done)
         batch = self.evolution.batch
         if batch is None:
             return completed  # the run's last generation is complete
         for a in self.scheduler.assign(now):
-            request = request_msg(self.run_id, a.worker_id, a.request_id, a.generation, a.indices, batch)
+            request = request_msg(self.run_id, a.worker_id, a.request_id, a.generation, self._work(a.indices), batch)
             self.pub_requests.publish(self.signer.sign(request))
         return completed
 
-    def _reuse(self, generation: int, index: int, match: Match) -> CompletedGeneration | None:
-        """Give genome ``index`` the evaluation of the archived genome it agrees with on every used row."""
-        assert self.evolution.batch is not None
-        simulated: Individual = match.payload
-        individual = reused_individual_msg(simulated, generation, index, self.evolution.batch[index])
-        self.scheduler.done(index)
-        return self.evolution.report(index, float(simulated.fitness), list(simulated.row_usage), individual)
+    def _start_generation(self, generation: int, plan: BatchPlan) -> CompletedGeneration | None:
+        """Hand the generation's episodes to simulate to the scheduler, and fill in those it reuses.
+
+        Returns the completed generation when nothing is left to simulate.
+        """
+        units = [i * self.episodes + e for i, episodes in sorted(plan.simulate.items()) for e in episodes]
+        self.scheduler.start_generation(generation, units)
+        self._first_answers = {}
+        self._known = {}
+        done = None
+        for index, matches in sorted(plan.reused.items()):
+            self._known[index] = {  # a payload is (the simulated episode, who simulated it)
+                e: (reused_episode_msg(m.payload[0], m.generation, m.index), m.payload[1]) for e, m in matches.items()
+            }
+            if plan.complete_without_simulation(index):
+                done = self._genome_complete(index)
+        return done
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -465,16 +502,21 @@ class Coordinator(Node):
 
 
 def _recorded_simulations(store: RunStore) -> list[Simulated]:
-    """The simulated individuals earlier sessions of a resumed run recorded, to refill the skipping archive."""
+    """The simulated episodes earlier sessions of a resumed run recorded, to refill the skipping archives."""
     out = []
+    rows = store.config.spec.rows
     for m in store.recorded(ifc.INDIVIDUALS.name):
         try:
             individual = deserialize_message(m.data, Individual)
         except Exception:  # noqa: BLE001 -- a record of an older message layout: those are simulated again
             continue
-        if not individual.reused:
-            bits = bits_from_msg(individual.bits).astype(np.uint8)
-            out.append(Simulated(individual.generation, individual.index, bits, list(individual.row_usage), individual))
+        bits = bits_from_msg(individual.bits).astype(np.uint8)
+        for e in individual.episodes:
+            if not e.reused and len(e.row_usage) == rows:  # older records lack an episode's row usage
+                payload = (e, individual.worker_id)
+                out.append(
+                    Simulated(individual.generation, individual.index, e.episode, bits, list(e.row_usage), payload)
+                )
     return out
 
 

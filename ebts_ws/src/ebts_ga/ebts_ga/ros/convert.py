@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import json
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,7 @@ from ebts_msgs.msg import (
 )
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 
+from ..answers import episode_sum
 from ..core import GenerationRecord, TableSpec
 from ..core.tasks import EpisodeOutcome
 from ..run_config import RunConfig
@@ -68,19 +69,25 @@ def run_info_msg(config: RunConfig, stamp: Time) -> RunInfo:
 
 
 def request_msg(
-    run_id: str, worker_id: str, request_id: int, generation: int, indices: Sequence[int], batch: npt.NDArray[np.uint8]
+    run_id: str,
+    worker_id: str,
+    request_id: int,
+    generation: int,
+    work: Sequence[tuple[int, Sequence[int]]],
+    batch: npt.NDArray[np.uint8],
 ) -> EvaluationRequest:
-    """A request for one worker: the genomes ``indices`` of ``generation`` (rows of ``batch``)."""
+    """A request for one worker: (genome index, its episodes to simulate) of ``generation`` (rows of ``batch``)."""
     request = EvaluationRequest()
     request.run_id = run_id
     request.worker_id = worker_id
     request.request_id = request_id
-    for index in indices:
+    for index, episodes in work:
         genome = Genome()
         genome.run_id = run_id
         genome.generation = generation
         genome.index = index
         genome.bits = bits_to_msg(batch[index])
+        genome.episodes = [int(e) for e in episodes]
         request.genomes.append(genome)
     return request
 
@@ -96,30 +103,37 @@ def worker_event_msg(run_id: str, worker_id: str, kind: int, detail: str, stamp:
     return msg
 
 
-def individual_msg(run_id: str, result: Fitness, bits: npt.ArrayLike, fitness: float, worker_id: str) -> Individual:
-    """An evaluated genome as recorded: the worker's answer for it, with the fitness that counted."""
+def individual_msg(
+    run_id: str, generation: int, index: int, bits: npt.ArrayLike, episodes: Sequence[EpisodeResult], worker_ids: str
+) -> Individual:
+    """An evaluated genome as recorded, from its episodes in order (simulated or reused).
+
+    Its fitness is their sum of E1 + E2 and its row usage the sum of theirs:
+    what one worker simulating every episode reports, to the bit.
+    """
     individual = Individual()
     individual.run_id = run_id
-    individual.generation = result.generation
-    individual.index = result.index
-    individual.bits = bits_to_msg(bits)
-    individual.fitness = fitness
-    individual.episodes = list(result.episodes)
-    individual.row_usage = list(result.row_usage)
-    individual.worker_id = worker_id
-    return individual
-
-
-def reused_individual_msg(simulated: Individual, generation: int, index: int, bits: npt.ArrayLike) -> Individual:
-    """A genome not simulated because it agrees with ``simulated`` on every row that evaluation used."""
-    individual = copy.deepcopy(simulated)
     individual.generation = generation
     individual.index = index
     individual.bits = bits_to_msg(bits)
-    individual.reused = True
-    individual.reused_generation = simulated.generation
-    individual.reused_index = simulated.index
+    individual.fitness = episode_sum(episodes)
+    individual.episodes = list(episodes)
+    individual.row_usage = [int(u) for u in np.sum([list(e.row_usage) for e in episodes], axis=0)]
+    individual.worker_id = worker_ids
+    if all(e.reused for e in episodes):
+        individual.reused = True
+        individual.reused_generation = episodes[0].reused_generation
+        individual.reused_index = episodes[0].reused_index
     return individual
+
+
+def reused_episode_msg(simulated: EpisodeResult, generation: int, index: int) -> EpisodeResult:
+    """An episode not simulated: the outcome of ``simulated`` (episode of genome ``index`` of ``generation``)."""
+    episode = copy.deepcopy(simulated)
+    episode.reused = True
+    episode.reused_generation = generation
+    episode.reused_index = index
+    return episode
 
 
 def stats_msg(
@@ -130,14 +144,16 @@ def stats_msg(
     evals_per_s: float,
     workers_alive: int,
     simulations: int,
+    simulated_episodes: int,
 ) -> GenerationStats:
-    """A completed generation as GenerationStats (``simulations``: evaluations simulated so far)."""
+    """A completed generation as GenerationStats (so far: evaluations simulated at all, episodes simulated)."""
     msg = GenerationStats()
     msg.run_id = run_id
     msg.generation = record.generation
     msg.best, msg.mean, msg.worst, msg.std = record.best, record.mean, record.worst, record.std
     msg.evaluations = record.evaluations
     msg.simulations = simulations
+    msg.simulated_episodes = simulated_episodes
     msg.log2_search_space = float(genome_length)
     msg.elapsed_s = float(elapsed_s)
     msg.evals_per_s = float(evals_per_s)
@@ -162,16 +178,20 @@ def table_msg(
 
 
 # -- worker -> coordinator ------------------------------------------------------------------
-def episode_msgs(episodes: Iterable[EpisodeOutcome]) -> list[EpisodeResult]:
-    """Per-episode outcomes as messages."""
+def episode_msgs(
+    episodes: Sequence[EpisodeOutcome], row_usage: Sequence[npt.ArrayLike] | npt.NDArray[np.int64] | None = None
+) -> list[EpisodeResult]:
+    """Per-episode outcomes as messages, each with the row usage of its episode (if given)."""
     out = []
-    for e in episodes:
+    usages = row_usage if row_usage is not None else [()] * len(episodes)
+    for e, usage in zip(episodes, usages, strict=True):
         msg = EpisodeResult()
         msg.episode = int(e.episode)
         msg.e1 = float(e.e1)
         msg.e2 = float(e.e2)
         msg.delivery_frame = -1 if e.delivery_frame is None else int(e.delivery_frame)
         msg.final_distance = float(e.final_distance)
+        msg.row_usage = [int(u) for u in np.asarray(usage)]
         out.append(msg)
     return out
 

@@ -225,11 +225,11 @@ class Worker(Node):
         return True
 
     def evaluate(self, request: EvaluationRequest) -> EvaluationResult:
-        """Answer one request: evaluate its valid genomes in one batch, flag the others."""
+        """Answer one request: evaluate its valid genomes on their episodes in one batch, flag the others."""
         started = time.perf_counter()
         setup = self.runs.get(request.run_id)
         results: list[Fitness] = []
-        valid: list[tuple[Fitness, np.ndarray]] = []
+        valid: list[tuple[Fitness, np.ndarray, list[int]]] = []
         for genome in request.genomes:
             f = unanswered_fitness_msg(request.run_id, genome)
             results.append(f)
@@ -241,6 +241,8 @@ class Worker(Node):
                 continue
             bits = bits_from_msg(genome.bits)
             length = setup.evaluator.spec.genome_length
+            count = setup.evaluator.episodes_per_evaluation
+            episodes = [int(e) for e in genome.episodes] or list(range(count))
             if bits.shape != (length,) or not np.all((bits == 0) | (bits == 1)):
                 f.status = Fitness.STATUS_BAD_GENOME
                 f.error = (
@@ -249,22 +251,28 @@ class Worker(Node):
                     else 'genome bits must be 0 or 1'
                 )
                 continue
-            valid.append((f, bits.astype(np.uint8)))
+            if episodes != sorted(set(episodes)) or not all(0 <= e < count for e in episodes):
+                f.status = Fitness.STATUS_BAD_GENOME
+                f.error = f'episodes {episodes} are not ascending distinct episodes of 0..{count - 1}'
+                continue
+            valid.append((f, bits.astype(np.uint8), episodes))
         if valid:
             assert setup is not None and setup.evaluator is not None  # genomes are valid only then
             try:
                 for start in range(0, len(valid), self.slice):
                     part = valid[start : start + self.slice]
-                    batch = setup.evaluator.evaluate([bits for _, bits in part])
-                    for (f, _), evaluation, usage in zip(part, batch.evaluations, batch.row_usage, strict=True):
+                    batch = setup.evaluator.evaluate_episodes([bits for _, bits, _ in part], [e for _, _, e in part])
+                    for (f, _, _), evaluation, usage, episode_usage in zip(
+                        part, batch.evaluations, batch.row_usage, batch.episode_usage, strict=True
+                    ):
                         f.status = Fitness.STATUS_OK
                         f.fitness = float(evaluation.fitness)
-                        f.episodes = episode_msgs(evaluation.episodes)
+                        f.episodes = episode_msgs(evaluation.episodes, episode_usage)
                         f.row_usage = [int(u) for u in usage]
                     self.evaluated += len(part)
                     self.pump()  # heartbeats (and new requests) between slices
             except Exception as exc:  # a simulation failure is reported, not fatal
-                for f, _ in valid:
+                for f, _, _ in valid:
                     f.status, f.error = Fitness.STATUS_FAILED, f'simulation failed: {exc!r}'
         return result_msg(request, self.worker_id, results, time.perf_counter() - started)
 
