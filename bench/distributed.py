@@ -13,7 +13,7 @@ evaluator in this process, timed the same way.
 Every configuration simulates every genome (``skip_evaluations:=false``),
 so the figures compare transport and scheduling, not skipping.
 
-Usage: bench/distributed.py [--generations 30] [--agents 2] [--rounds 3]
+Usage: bench/distributed.py [--generations 30] [--agents 2] [--population 10] [--rounds 3]
 Each round runs the three configurations one after the other and prints
 their rates and its ratios to in-process; the summary gives the median of
 the rounds' ratios (and rates). The last line is one JSON object with keys
@@ -43,9 +43,9 @@ from ebts_sim.collective import CollectiveEvaluator
 SEED = 11
 
 
-def in_process_rate(generations: int, agents: int) -> float:
+def in_process_rate(generations: int, agents: int, population: int) -> float:
     evaluator = CollectiveEvaluator(agents)
-    ga = SimpleGA(GAConfig(genome_length=128, population=10, elites=2, mutation_rate=0.01, seed=SEED))
+    ga = SimpleGA(GAConfig(genome_length=128, population=population, elites=2, mutation_rate=0.01, seed=SEED))
     ga.tell(np.array([e.fitness for e in evaluator.evaluate(ga.ask()).evaluations]))
     start = time.perf_counter()
     while ga.generation + 1 < generations:
@@ -53,10 +53,10 @@ def in_process_rate(generations: int, agents: int) -> float:
         ga.tell(np.array([e.fitness for e in evaluator.evaluate(batch).evaluations]))
     elapsed = time.perf_counter() - start
     evaluator.close()
-    return (ga.evaluations - 10) / elapsed
+    return (ga.evaluations - population) / elapsed
 
 
-def ros_rate(workers: int, generations: int, agents: int, out_dir: Path) -> float:
+def ros_rate(workers: int, generations: int, agents: int, population: int, out_dir: Path) -> float:
     with reserved_domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         run_id = f'bench-{workers}w'
@@ -75,6 +75,8 @@ def ros_rate(workers: int, generations: int, agents: int, out_dir: Path) -> floa
                 f'agents:={agents}',
                 '-p',
                 f'seed:={SEED}',
+                '-p',
+                f'population:={population}',
                 '-p',
                 f'output_dir:={out_dir}',
                 '-p',
@@ -104,6 +106,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--generations', type=int, default=30)
     parser.add_argument('--agents', type=int, default=2)
+    parser.add_argument('--population', type=int, default=10, help='N (the paper: 10)')
     parser.add_argument(
         '--rounds',
         type=int,
@@ -114,9 +117,9 @@ def main() -> None:
     ones, twos, locals_ = [], [], []
     for round_no in range(args.rounds):
         with tempfile.TemporaryDirectory(prefix='ebts-bench-') as tmp:
-            ones.append(ros_rate(1, args.generations, args.agents, Path(tmp)))
-            twos.append(ros_rate(2, args.generations, args.agents, Path(tmp)))
-        locals_.append(in_process_rate(args.generations, args.agents))
+            ones.append(ros_rate(1, args.generations, args.agents, args.population, Path(tmp)))
+            twos.append(ros_rate(2, args.generations, args.agents, args.population, Path(tmp)))
+        locals_.append(in_process_rate(args.generations, args.agents, args.population))
         print(
             f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f}, '
             f'in-process {locals_[-1]:.2f} evaluations/s; '
@@ -127,7 +130,7 @@ def main() -> None:
     ratio_1 = statistics.median(o / m for o, m in zip(ones, locals_, strict=True))
     ratio_2 = statistics.median(t / m for t, m in zip(twos, locals_, strict=True))
     print(
-        f'collective, {args.agents} agents, N = 10, {args.generations} generations (seed {SEED}), '
+        f'collective, {args.agents} agents, N = {args.population}, {args.generations} generations (seed {SEED}), '
         f'medians of {args.rounds} rounds:'
     )
     print(f'  in-process       {local:7.2f} evaluations/s')
@@ -140,8 +143,10 @@ def main() -> None:
         'ratio_1_worker': round(ratio_1, 3),
         'ratio_2_workers': round(ratio_2, 3),
         'rounds': args.rounds,
+        'population': args.population,
+        'every_round': {'1_worker': ones, '2_workers': twos, 'in_process': locals_},
     }
-    write_result('distributed', result)
+    write_result('distributed' if args.population == 10 else f'distributed_n{args.population}', result)
 
 
 if __name__ == '__main__':

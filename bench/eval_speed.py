@@ -1,27 +1,35 @@
 #!/usr/bin/env python3
-"""Benchmark: evaluation speed of a task against the raw PyBullet floor and a naive loop.
+"""Benchmark: evaluation speed of a task against two PyBullet floors and a naive loop.
 
-Measured in one run, on the same machine state:
+Measured in one run, in interleaved rounds (every round printed, medians
+reported), in microseconds per arena-frame:
 
 * evaluator: the task's batched evaluator on ``--genomes`` random genomes x all
-  episodes (arenas side by side in one world), in microseconds per
-  arena-frame;
-* floor: only the PyBullet calls the same arenas need per frame, in the
-  evaluator's own world -- one step, a pose read per body, a velocity write
-  per agent and the sensor rays -- nothing else;
+  episodes (arenas side by side in one world);
+* replayed calls: only the PyBullet calls the same evaluation made, replayed
+  in the evaluator's own world -- its step, pose reads, velocity or motor
+  writes and sensor queries -- nothing else. It shows the evaluator's own
+  overhead, but not a wasteful call pattern;
+* minimum: the least PyBullet work the task needs, written independently
+  (bench/pybullet_floor.py): one step for all arenas, one ray batch for the
+  robots that something is within reach of, one pose read per body (hand:
+  one motor write, joint read and contact query per arena);
 * naive: a straightforward loop, one episode at a time in a world of its own,
-  one ray call per sensor, per-agent table lookups and Python arithmetic.
+  one ray call per sensor, per-agent table lookups and Python arithmetic;
+  also timed over its frames alone, without building its worlds.
 
-Usage: bench/eval_speed.py --task collective --agents 2 [--genomes 10]
+Usage: bench/eval_speed.py --task collective --agents 2 [--genomes 10] [--rounds 3]
 The last line of output is one JSON object with keys us_per_arena_frame,
-floor_us_per_arena_frame and naive_us_per_arena_frame; a copy goes to
-bench/results/eval_speed_<task>_<agents>.json.
+floor_us_per_arena_frame (replayed calls), minimum_us_per_arena_frame,
+naive_us_per_arena_frame, naive_frames_us_per_arena_frame (medians) and
+rounds; a copy goes to bench/results/eval_speed_<task>_<agents>.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -32,6 +40,7 @@ import pybullet as pb
 from bench_results import write_result
 from ebts_ga.core import BehaviorTable
 from ebts_sim.evaluators import make_evaluator
+from pybullet_floor import MINIMUM
 
 
 def evaluator_us(evaluator, genomes: np.ndarray) -> float:
@@ -93,12 +102,16 @@ def floor_us(evaluator, genomes: np.ndarray, calls: list[tuple]) -> float:
     return (time.perf_counter() - start) / (evaluator.scoring.frames * len(episodes)) * 1e6
 
 
-def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
-    """One episode at a time, one world per episode, per-ray and per-agent Python."""
+def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> tuple[float, float]:
+    """One episode at a time, one world per episode, per-ray and per-agent Python.
+
+    Returns (us per arena-frame, the same for the frames alone, without building the worlds).
+    """
     p = params
     s = p.metres_per_px
     start = time.perf_counter()
     arena_frames = 0
+    looping = 0.0  # the frames alone, without building the worlds
     for genome in genomes:
         table = BehaviorTable(spec, genome)
         for episode in range(p.goal_count):
@@ -125,6 +138,7 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
             obj = pb.createMultiBody(p.object_mass, obj_shape, -1, [0, 0, 0], physicsClientId=c)
             pb.changeDynamics(obj, -1, lateralFriction=0, linearDamping=p.object_damping, physicsClientId=c)
             goal = p.goal(episode)
+            frames_started = time.perf_counter()
             for _ in range(p.scoring.frames):
                 ox, oy, _ = pb.getBasePositionAndOrientation(obj, physicsClientId=c)[0]
                 for i, body in enumerate(robots):
@@ -162,12 +176,16 @@ def collective_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float
                     headings[i] = h + w
                 pb.stepSimulation(physicsClientId=c)
                 arena_frames += 1
+            looping += time.perf_counter() - frames_started
             pb.disconnect(c)
-    return (time.perf_counter() - start) / arena_frames * 1e6
+    return (time.perf_counter() - start) / arena_frames * 1e6, looping / arena_frames * 1e6
 
 
-def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
-    """One episode at a time, one world per episode, per-finger calls and Python arithmetic."""
+def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> tuple[float, float]:
+    """One episode at a time, one world per episode, per-finger calls and Python arithmetic.
+
+    Returns (us per arena-frame, the same for the frames alone, without building the worlds).
+    """
     import tempfile
 
     from ebts_ga.core.tasks.finger_kinematics import inverse
@@ -186,6 +204,7 @@ def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
     lo1, hi1 = (math.radians(a) for a in p.base_joint_limits_deg)
     start = time.perf_counter()
     arena_frames = 0
+    looping = 0.0
     for genome in genomes:
         table = BehaviorTable(spec, genome)
         for episode in range(p.start_count):
@@ -214,6 +233,7 @@ def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
             pb.changeDynamics(
                 obj, -1, lateralFriction=p.contact_friction, linearDamping=p.object_damping, physicsClientId=c
             )
+            frames_started = time.perf_counter()
             for _ in range(p.scoring.frames):
                 for body, mount, lo2, hi2 in fingers:
                     q1, q2 = (st[0] for st in pb.getJointStates(body, [0, 1], physicsClientId=c))
@@ -254,9 +274,10 @@ def hand_naive_us(agents: int, genomes: np.ndarray, params, spec) -> float:
                 pb.stepSimulation(physicsClientId=c)
                 pb.getBasePositionAndOrientation(obj, physicsClientId=c)
                 arena_frames += 1
+            looping += time.perf_counter() - frames_started
             pb.disconnect(c)
     tmp.cleanup()
-    return (time.perf_counter() - start) / arena_frames * 1e6
+    return (time.perf_counter() - start) / arena_frames * 1e6, looping / arena_frames * 1e6
 
 
 NAIVE_LOOPS = {'collective': collective_naive_us, 'hand': hand_naive_us}
@@ -267,7 +288,7 @@ def main() -> None:
     parser.add_argument('--task', default='collective', choices=('collective', 'hand'))
     parser.add_argument('--agents', type=int, default=2)
     parser.add_argument('--genomes', type=int, default=10, help='genomes per batch (arenas = genomes x 8)')
-    parser.add_argument('--repeats', type=int, default=3, help='interleaved repetitions (best of each counts)')
+    parser.add_argument('--rounds', type=int, default=3, help='interleaved rounds; medians count, every one printed')
     parser.add_argument('--naive-genomes', type=int, default=1)
     args = parser.parse_args()
     evaluator = make_evaluator(args.task, args.agents)
@@ -275,22 +296,41 @@ def main() -> None:
     genomes = rng.integers(0, 2, (args.genomes, evaluator.spec.genome_length), dtype=np.uint8)
     arenas = args.genomes * evaluator.episodes_per_evaluation
     frames = evaluator.scoring.frames
-    naive_loop = NAIVE_LOOPS[args.task]
+    naive_loop, minimum = NAIVE_LOOPS[args.task], MINIMUM[args.task]
     calls = record_calls(evaluator, genomes)
-    # interleaved, best of each: a shared machine's noise hits both alike
-    ours, floor, naive = math.inf, math.inf, math.inf
-    for _ in range(args.repeats):
-        ours = min(ours, evaluator_us(evaluator, genomes))
-        floor = min(floor, floor_us(evaluator, genomes, calls))
-        naive = min(naive, naive_loop(args.agents, genomes[: args.naive_genomes], evaluator.params, evaluator.spec))
-    print(f'{args.task}, {args.agents} agents, {arenas} arenas x {frames} frames:')
-    print(f'  evaluator {ours:8.2f} us/arena-frame  ({ours / floor:.2f}x the floor)')
-    print(f'  floor     {floor:8.2f} us/arena-frame  (PyBullet calls only)')
-    print(f'  naive     {naive:8.2f} us/arena-frame  ({naive / ours:.1f}x the evaluator)')
+    names = ('evaluator', 'replayed', 'minimum', 'naive', 'naive_frames')
+    rounds: dict[str, list[float]] = {name: [] for name in names}
+    print(f'{args.task}, {args.agents} agents, {arenas} arenas x {frames} frames, us per arena-frame:')
+    for r in range(args.rounds):  # interleaved: a shared machine's noise hits them alike
+        rounds['evaluator'].append(evaluator_us(evaluator, genomes))
+        rounds['replayed'].append(floor_us(evaluator, genomes, calls))
+        least, per_frame = minimum(args.agents, arenas, evaluator.params, seed=r)
+        rounds['minimum'].append(least)
+        naive, naive_frames = naive_loop(args.agents, genomes[: args.naive_genomes], evaluator.params, evaluator.spec)
+        rounds['naive'].append(naive)
+        rounds['naive_frames'].append(naive_frames)
+        unit = 'rays' if args.task == 'collective' else 'contact points'
+        print(
+            f'  round {r + 1}: evaluator {rounds["evaluator"][-1]:.2f}, replayed calls {rounds["replayed"][-1]:.2f}, '
+            f'minimum {least:.2f} ({per_frame:.2f} {unit} per arena-frame), naive {naive:.2f} '
+            f'(frames alone {naive_frames:.2f})',
+            flush=True,
+        )
+    median = {name: statistics.median(values) for name, values in rounds.items()}
+    ours = median['evaluator']
+    print(f'medians of {args.rounds} rounds:')
+    print(f'  evaluator        {ours:8.2f}')
+    print(f'  replayed calls   {median["replayed"]:8.2f}  (the evaluator is {ours / median["replayed"]:.2f}x)')
+    print(f'  minimum          {median["minimum"]:8.2f}  (the evaluator is {ours / median["minimum"]:.2f}x)')
+    print(f'  naive            {median["naive"]:8.2f}  ({median["naive"] / ours:.1f}x the evaluator)')
+    print(f'  naive, frames    {median["naive_frames"]:8.2f}  ({median["naive_frames"] / ours:.1f}x the evaluator)')
     result = {
         'us_per_arena_frame': round(ours, 3),
-        'floor_us_per_arena_frame': round(floor, 3),
-        'naive_us_per_arena_frame': round(naive, 3),
+        'floor_us_per_arena_frame': round(median['replayed'], 3),
+        'minimum_us_per_arena_frame': round(median['minimum'], 3),
+        'naive_us_per_arena_frame': round(median['naive'], 3),
+        'naive_frames_us_per_arena_frame': round(median['naive_frames'], 3),
+        'rounds': {name: [round(v, 3) for v in values] for name, values in rounds.items()},
     }
     write_result(f'eval_speed_{args.task}_{args.agents}', result)
 

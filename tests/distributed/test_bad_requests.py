@@ -12,7 +12,7 @@ from support.ros_probe import Probe
 from support.runs import start_worker
 
 
-def request(run_id, request_id, genomes):
+def request(run_id, request_id, genomes, episodes=()):
     msg = EvaluationRequest()
     msg.run_id = run_id
     msg.worker_id = 'target'
@@ -20,6 +20,7 @@ def request(run_id, request_id, genomes):
     for i, bits in enumerate(genomes):
         g = Genome()
         g.run_id, g.generation, g.index, g.bits = run_id, 0, i, [int(b) for b in bits]
+        g.episodes = list(episodes)
         msg.genomes.append(g)
     return msg
 
@@ -51,9 +52,12 @@ def test_malformed_genomes_get_error_statuses_and_no_crash(procs, ros_env):
             4: ('juggle', [good]),  # unknown task
             5: ('broken', [good]),  # bad task parameters
             6: ('fake', [good, np.zeros(3, dtype=int)]),  # one good, one bad
+            7: ('fake', [good], [5, 2]),  # episodes out of order
+            8: ('fake', [good], [8]),  # no such episode
+            9: ('fake', [good], [2, 5]),  # two episodes only
         }
-        for rid, (run, genomes) in cases.items():
-            probe.pub_request.publish(request(run, rid, genomes))
+        for rid, (run, genomes, *episodes) in cases.items():
+            probe.pub_request.publish(request(run, rid, genomes, *episodes))
         wait_for(
             lambda: {r.request_id for r in probe.messages('results')} >= set(cases), 60, what='answers to every request'
         )
@@ -68,15 +72,28 @@ def test_malformed_genomes_get_error_statuses_and_no_crash(procs, ros_env):
         4: [Fitness.STATUS_UNKNOWN_TASK],
         5: [Fitness.STATUS_UNKNOWN_TASK],
         6: [Fitness.STATUS_OK, Fitness.STATUS_BAD_GENOME],
+        7: [Fitness.STATUS_BAD_GENOME],
+        8: [Fitness.STATUS_BAD_GENOME],
+        9: [Fitness.STATUS_OK],
     }
+    assert answers[7].results[0].error == 'episodes [5, 2] are not ascending distinct episodes of 0..7'
+    assert 'episodes [8]' in answers[8].results[0].error
     assert '64 bits' in answers[1].results[0].error and 'juggling' in answers[4].results[0].error
-    assert all(math.isnan(f.fitness) for rid in (1, 2, 3, 4, 5) for f in answers[rid].results)
+    assert all(math.isnan(f.fitness) for rid in (1, 2, 3, 4, 5, 7, 8) for f in answers[rid].results)
     from ebts_sim.collective import CollectiveEvaluator
 
     want = CollectiveEvaluator(2).evaluate([good]).evaluations[0]
     got = answers[6].results[0]
     assert got.fitness == want.fitness and [e.e1 for e in got.episodes] == [e.e1 for e in want.episodes]
     assert len(got.row_usage) == 32 and sum(got.row_usage) == 2 * 270 * 8
+    assert [sum(e.row_usage) for e in got.episodes] == [2 * 270] * 8
+    part = answers[9].results[0]  # the same episodes as in the whole evaluation, and only those
+    assert [e.episode for e in part.episodes] == [2, 5]
+    assert [(e.e1, e.e2, list(e.row_usage)) for e in part.episodes] == [
+        (e.e1, e.e2, list(e.row_usage)) for e in (got.episodes[2], got.episodes[5])
+    ]
+    two, five = got.episodes[2], got.episodes[5]
+    assert part.fitness == (two.e1 + two.e2) + (five.e1 + five.e2)  # a worker adds E1 + E2 episode by episode
     assert worker.poll() is None
 
 

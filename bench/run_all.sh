@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Every benchmark PERFORMANCE.md reports, one after the other, on a quiet machine (they take both cores;
+# about 45 minutes on this workplace's 2-core machines, most of it the two paper-scale runs).
+# Each prints every round; the JSON results land in bench/results/. Usage: bash bench/run_all.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+set +u
+# shellcheck disable=SC1091
+source ebts_ws/install/setup.bash
+set -u
+py=.venv/bin/python
+for task_agents in "collective 2" "collective 4" "hand 2" "hand 4"; do
+  read -r task agents <<<"$task_agents"
+  $py bench/eval_speed.py --task "$task" --agents "$agents" --rounds 3
+done
+$py bench/scaling.py --rounds 3
+$py bench/distributed.py --rounds 3
+$py bench/distributed.py --rounds 3 --population 40 --generations 10
+$py bench/paper_run.py
+$py bench/paper_run.py --task hand --generations 1000
