@@ -116,30 +116,6 @@ def test_an_evaluation_is_bit_identical_in_any_arena_slot(task, agents):
         evaluator.close()
 
 
-@pytest.mark.parametrize(('task', 'agents'), [('collective', 4), ('hand', 4)])
-def test_a_small_batch_after_a_large_one_runs_in_a_world_its_size_and_evaluates_as_alone(task, agents):
-    """A world steps every body it holds, so a small batch must not run among a large batch's idle arenas."""
-    used, alone = make_evaluator(task, agents, {}), make_evaluator(task, agents, {})
-    try:
-        rng = np.random.default_rng(3)
-        genomes = rng.integers(0, 2, (12, used.spec.genome_length), dtype=np.uint8)
-        whole = used.evaluate(genomes)  # 96 arenas
-        assert used.world.arenas == 96
-        small = used.evaluate(genomes[:2])  # 16 arenas
-        assert used.world.arenas == 16  # not among the 96 slots of the large batch
-        used.evaluate(genomes[:7])
-        again = used.evaluate(genomes[:2])
-        first = alone.evaluate(genomes[:2])
-        for batch in (small, again):
-            assert [bits_of(e, u) for e, u in zip(batch.evaluations, batch.row_usage, strict=True)] == [
-                bits_of(e, u) for e, u in zip(first.evaluations, first.row_usage, strict=True)
-            ]
-        assert bits_of(whole.evaluations[1], whole.row_usage[1]) == bits_of(first.evaluations[1], first.row_usage[1])
-    finally:
-        used.close()
-        alone.close()
-
-
 class Recording(SkippingFitness):
     """Keeps the genomes it did not simulate on every episode and the fitness it gave them."""
 

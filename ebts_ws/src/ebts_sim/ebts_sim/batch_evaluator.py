@@ -12,13 +12,6 @@ episode scoring), so both tasks score the same way.
 Determinism: a task must make each arena's physics independent of every other
 arena and of earlier episodes (see each task's world module); the loop itself
 does nothing that depends on the batch.
-
-Worlds: every body of a world is stepped, in use or not, so a small batch in
-a world built for a large one pays for the large one (a 2-episode hand batch
-took 4x as long after a 40-arena batch as in a world of its own). A chunk
-therefore runs in a world whose slots fit it: one world per power of two of
-slots, built when first needed; slots a larger chunk of the same world left
-in motion are put at rest first.
 """
 
 from __future__ import annotations
@@ -108,14 +101,6 @@ class BatchEvaluator(ABC):
         """Lay out arenas 0..len(episodes)-1 for these episodes, at their start state."""
 
     @abstractmethod
-    def _new_world(self) -> Any:
-        """A new, empty physics world of this task (its arena slots are built by ``_begin``)."""
-
-    @abstractmethod
-    def _park(self, arenas: range) -> None:
-        """Put these arena slots at their start state, at rest (idle: a step then costs little)."""
-
-    @abstractmethod
     def _sense(self) -> np.ndarray:
         """Sensor bits of every agent of every active arena, (A, agents, n) uint8."""
 
@@ -151,19 +136,9 @@ class BatchEvaluator(ABC):
     def picture(self) -> tuple[DrawFrame, View]:
         """(draw function, View) to render this task's traces with ebts_sim.render."""
 
+    @abstractmethod
     def close(self) -> None:
-        """Release the physics worlds."""
-        worlds: dict[int, Any] = self.__dict__.pop('_worlds', {})
-        for world in worlds.values():
-            world.close()
-
-    def _world_for(self, arenas: int) -> Any:
-        """The world for a chunk of ``arenas`` arenas: the one with the next power of two of slots."""
-        size = 1 << max(0, arenas - 1).bit_length()
-        worlds: dict[int, Any] = self.__dict__.setdefault('_worlds', {})
-        if size not in worlds:
-            worlds[size] = self._new_world()
-        return worlds[size]
+        """Release the physics world."""
 
     def _snapshot(self) -> list[dict[str, Any]]:
         """Per-arena state for traces (tasks override to add what they draw)."""
@@ -175,7 +150,6 @@ class BatchEvaluator(ABC):
 
     # -- the loop ---------------------------------------------------------------------
     _active = 0
-    world: Any  # the world of the chunk being simulated
 
     def evaluate(
         self,
@@ -236,11 +210,7 @@ class BatchEvaluator(ABC):
         arena_genome = np.array([g for g, _ in chunk])
         a, n_rows = len(chunk), self.spec.rows
         self._active = a
-        self.world = self._world_for(a)
         self._begin([e for _, e in chunk])
-        if self.world.moving > a:  # slots a larger chunk used: at rest, they cost a step less (fingers stop pushing)
-            self._park(range(a, self.world.moving))
-        self.world.moving = a
         # Per frame: row = sensor bits as a binary number; the arena's row r is entry arena * rows + r of
         # the flattened tables. Rows are counted once, after the last frame.
         weights = (1 << np.arange(self.spec.n - 1, -1, -1)).astype(np.int64)

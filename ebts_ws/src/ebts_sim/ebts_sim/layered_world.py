@@ -38,7 +38,6 @@ class LayeredWorld:
             fixedTimeStep=frame_seconds, numSubSteps=1, deterministicOverlappingPairs=1, physicsClientId=self.client
         )
         self.objects = np.zeros(0, dtype=np.int64)  # the transported object of each arena
-        self.moving = 0  # slots 0..moving-1 may still be in motion from the last batch
 
     @property
     def arenas(self) -> int:

@@ -52,7 +52,7 @@ class CollectiveEvaluator(BatchEvaluator):
         self.scoring = self.params.scoring
         self.goal_radius = self.params.goal_radius
         self.episodes_per_evaluation = self.params.goal_count
-        self.world = self._world_for(1)
+        self.world = ArenaWorld(self.params, agents)
         p = self.params
         self._ir_angles = np.radians(np.array(p.ir_angles_deg))
         self._ir_rotations = np.exp(1j * self._ir_angles)
@@ -111,11 +111,6 @@ class CollectiveEvaluator(BatchEvaluator):
         self._ray_to = np.empty((rays, 3))
         self._ray_from[:, 2] = z
         self._ray_to[:, 2] = z
-
-    def _park(self, arenas: range) -> None:
-        starts = np.array(self.params.start_poses(self.agents))[:, :2]
-        for arena in arenas:
-            self.world.reset_arena(arena, starts, (0.0, 0.0))
 
     def _sense(self) -> np.ndarray:
         p = self.params
@@ -245,5 +240,6 @@ class CollectiveEvaluator(BatchEvaluator):
 
         return collective_drawer(self.params), view_for(self.params)
 
-    def _new_world(self) -> ArenaWorld:
-        return ArenaWorld(self.params, self.agents)
+    def close(self) -> None:
+        """Release the PyBullet client."""
+        self.world.close()

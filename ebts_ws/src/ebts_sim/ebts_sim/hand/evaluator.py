@@ -55,7 +55,7 @@ class HandEvaluator(BatchEvaluator):
         self.scoring = self.params.scoring
         self.goal_radius = self.params.goal_radius
         self.episodes_per_evaluation = self.params.start_count
-        self.world = self._world_for(1)
+        self.world = HandWorld(self.params, agents)
         p = self.params
         layout = self.world.layout
         self._bases = np.array([b for b, _, _, _ in layout])  # (k, 2) px
@@ -89,10 +89,6 @@ class HandEvaluator(BatchEvaluator):
         }
         self.last_forces = np.zeros((a, self.agents, 3))
         self.last_overshoot = np.zeros((a, self.agents, 2))
-
-    def _park(self, arenas: range) -> None:
-        for arena in arenas:
-            self.world.reset_arena(arena, self.params.object_start(0))
 
     def _tips(self) -> tuple[np.ndarray, np.ndarray]:
         return forward(self._bases, self._mounts, self._l1, self._l2, self._q)
@@ -220,5 +216,6 @@ class HandEvaluator(BatchEvaluator):
 
         return hand_drawer(self.params), view_for(self.params)
 
-    def _new_world(self) -> HandWorld:
-        return HandWorld(self.params, self.agents)
+    def close(self) -> None:
+        """Release the PyBullet client."""
+        self.world.close()

@@ -135,7 +135,7 @@ class World(Node):
         self.pub_episode = self.create_publisher(WorldEpisode, '/world/episode', ifc.LATCHED)
         if isinstance(params, HandParams):
             description = self.create_publisher(String, '/robot_description', ifc.LATCHED)
-            description.publish(String(data=self.arena.evaluator.world.urdf_text()))
+            description.publish(String(data=self.arena.evaluator.world.urdf_text()))  # type: ignore[attr-defined]
         self.create_service(Trigger, '~/pause', self._pause)
         self.create_service(Trigger, '~/resume', self._resume)
         self.create_service(Trigger, '~/reset', self._reset)
