@@ -109,7 +109,10 @@ def main() -> None:
         },
     )
     if not identical:
-        raise SystemExit('skipping changed a fitness')
+        first = next(
+            (a, b) for a, b in zip(skip_individuals, plain_individuals, strict=False) if a != b
+        )  # (generation, index, fitness as hex) with skipping on, off
+        raise SystemExit(f'skipping changed a fitness: first difference {first[0]} (on) against {first[1]} (off)')
 
 
 if __name__ == '__main__':

@@ -11,8 +11,11 @@ do without.
   read per hand, one contact query and one pose read per object.
 
 The agents move as a random table moves them: each draws new actuator
-values every ``HOLD_FRAMES`` frames (seeded). Only the frames are timed, not
-building the world.
+values every ``HOLD_FRAMES`` frames (seeded), so the workload (contacts,
+rays near walls) is a random table's, not an evolved one's. Only the
+PyBullet calls are timed -- not building the world, not the numpy that
+works out the arguments -- so this is what those calls cost, with nothing
+of ours around them.
 """
 
 from __future__ import annotations
@@ -49,15 +52,19 @@ def collective_minimum(agents: int, arenas: int, params, seed: int = 0) -> tuple
         ([half + t / 2, 0], [t / 2, half + 2 * t, 0.5]),
         ([-half - t / 2, 0], [t / 2, half + 2 * t, 0.5]),
     ]
-    wall_shapes = [pb.createCollisionShape(pb.GEOM_BOX, halfExtents=e, physicsClientId=c) for _, e in boxes]
+    walls = pb.createCollisionShapeArray(  # one static body per arena holds its four walls
+        [pb.GEOM_BOX] * 4,
+        halfExtents=[e for _, e in boxes],
+        collisionFramePositions=[[xy[0], xy[1], 0] for xy, _ in boxes],
+        physicsClientId=c,
+    )
     robot_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=p.robot_radius * s, physicsClientId=c)
     object_shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=p.object_radius * s, physicsClientId=c)
     starts = np.array(p.start_poses(agents))
     robots, objects = [], []
     for a in range(arenas):
         z = BASE_Z + SPACING_Z * a
-        for (xy, _), shape in zip(boxes, wall_shapes, strict=True):
-            pb.createMultiBody(0, shape, -1, [xy[0], xy[1], z], physicsClientId=c)
+        pb.createMultiBody(0, walls, -1, [0, 0, z], physicsClientId=c)
         for x, y, _ in starts:
             body = pb.createMultiBody(p.robot_mass, robot_shape, -1, [x * s, y * s, z], physicsClientId=c)
             pb.changeDynamics(body, -1, lateralFriction=0, restitution=0, linearDamping=0, physicsClientId=c)
@@ -72,19 +79,23 @@ def collective_minimum(agents: int, arenas: int, params, seed: int = 0) -> tuple
     reach = p.robot_radius + p.ir_range
     rng = np.random.default_rng(seed)
     rays = 0
-    started = time.perf_counter()
+    elapsed = 0.0  # in PyBullet calls
     for frame in range(p.scoring.frames):
         if frame % HOLD_FRAMES == 0:
             left, right = speeds[rng.integers(0, 4, len(robots))], speeds[rng.integers(0, 4, len(robots))]
         turn = (right - left) / (2 * p.robot_radius)
         forward = (left + right) / 2 * s / p.frame_seconds
         vx, vy = forward * np.cos(heading + turn / 2), forward * np.sin(heading + turn / 2)
-        for body, x, y in zip(robots, vx.tolist(), vy.tolist(), strict=True):
-            pb.resetBaseVelocity(body, [x, y, 0], [0, 0, 0], physicsClientId=c)
+        velocities = list(zip(robots, vx.tolist(), vy.tolist(), strict=True))
         heading = heading + turn
+        started = time.perf_counter()
+        for body, x, y in velocities:
+            pb.resetBaseVelocity(body, [x, y, 0], [0, 0, 0], physicsClientId=c)
         pb.stepSimulation(physicsClientId=c)
-        robot_xy = np.array([pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][:2] for b in robots]) / s
-        object_xy = np.array([pb.getBasePositionAndOrientation(b, physicsClientId=c)[0][:2] for b in objects]) / s
+        poses = [pb.getBasePositionAndOrientation(b, physicsClientId=c)[0] for b in robots + objects]
+        elapsed += time.perf_counter() - started
+        xy_all = np.array(poses)[:, :2] / s
+        robot_xy, object_xy = xy_all[: len(robots)], xy_all[len(robots) :]
         # who could see anything: near a wall, the object or another robot of its arena
         xy = robot_xy.reshape(arenas, agents, 2)
         near = (np.abs(xy) > p.field_half_size - reach - MARGIN_PX).any(axis=-1)
@@ -97,19 +108,13 @@ def collective_minimum(agents: int, arenas: int, params, seed: int = 0) -> tuple
             directions = heading[casting, None] + angles[None, :]  # (n, 3)
             unit = np.stack([np.cos(directions), np.sin(directions)], axis=-1)
             centre = robot_xy[casting, None, :]
-            ray_from = np.concatenate(
-                [
-                    ((centre + (p.robot_radius + 0.5) * unit) * s).reshape(-1, 2),
-                    np.repeat(z_of_robot[casting], 3)[:, None],
-                ],
-                axis=1,
-            )
-            ray_to = np.concatenate(
-                [((centre + reach * unit) * s).reshape(-1, 2), np.repeat(z_of_robot[casting], 3)[:, None]], axis=1
-            )
+            z = np.repeat(z_of_robot[casting], 3)[:, None]
+            ray_from = np.concatenate([((centre + (p.robot_radius + 0.5) * unit) * s).reshape(-1, 2), z], axis=1)
+            ray_to = np.concatenate([((centre + reach * unit) * s).reshape(-1, 2), z], axis=1)
+            started = time.perf_counter()
             pb.rayTestBatch(ray_from, ray_to, numThreads=1, physicsClientId=c)
+            elapsed += time.perf_counter() - started
             rays += len(ray_from)
-    elapsed = time.perf_counter() - started
     pb.disconnect(c)
     arena_frames = arenas * p.scoring.frames
     return elapsed / arena_frames * 1e6, rays / arena_frames
@@ -149,10 +154,11 @@ def hand_minimum(agents: int, arenas: int, params, seed: int = 0) -> tuple[float
     forces = [p.joint_max_force] * len(movable)
     rng = np.random.default_rng(seed)
     contacts = 0
-    started = time.perf_counter()
+    elapsed = 0.0  # in PyBullet calls
     for frame in range(p.scoring.frames):
         if frame % HOLD_FRAMES == 0:
             rates = rng.uniform(-1.0, 1.0, (arenas, len(movable))).tolist()  # rad/s
+        started = time.perf_counter()
         for hand, rate in zip(hands, rates, strict=True):
             pb.setJointMotorControlArray(
                 hand, movable, pb.VELOCITY_CONTROL, targetVelocities=rate, forces=forces, physicsClientId=c
@@ -163,7 +169,7 @@ def hand_minimum(agents: int, arenas: int, params, seed: int = 0) -> tuple[float
         for body in objects:
             contacts += len(pb.getContactPoints(bodyA=body, physicsClientId=c))
             pb.getBasePositionAndOrientation(body, physicsClientId=c)
-    elapsed = time.perf_counter() - started
+        elapsed += time.perf_counter() - started
     pb.disconnect(c)
     arena_frames = arenas * p.scoring.frames
     return elapsed / arena_frames * 1e6, contacts / arena_frames
