@@ -44,31 +44,47 @@ class EvaluationArchive:
             raise ValueError(f'capacity must be >= 1, got {capacity}')
         self.rows, self.m, self.capacity = rows, actuator_bits, capacity
         self._weights = (1 << np.arange(actuator_bits - 1, -1, -1)).astype(np.uint16)
-        self._values = np.zeros((capacity, rows), np.uint16)  # each row's m actuator bits as one number
-        self._used = np.zeros((capacity, rows), bool)
+        # Rows padded to a multiple of 64 (padding rows hold 0 and are never used), so a row mask packs
+        # into whole 64-bit words: matching is then one word AND per 64 rows instead of one per row.
+        self._padded = -(-rows // 64) * 64
+        self._values = np.zeros((capacity, self._padded), np.uint16)  # each row's m actuator bits as one number
+        self._used = np.zeros((capacity, self._padded // 64), np.uint64)  # rows used, packed little-endian
         self._entries: list[Match | None] = [None] * capacity
         self._next = 0  # slots are filled in order, then reused oldest first
         self.size = 0
 
-    def _row_values(self, genome: npt.ArrayLike) -> npt.NDArray[np.uint16]:
+    def row_values(self, genome: npt.ArrayLike) -> npt.NDArray[np.uint16]:
+        """A genome as :meth:`match_values` takes it: each row's actuator bits as one number (padded)."""
         bits = np.asarray(genome, dtype=np.uint16).reshape(self.rows, self.m)
-        return bits @ self._weights
+        values = np.zeros(self._padded, np.uint16)
+        values[: self.rows] = bits @ self._weights
+        return values
+
+    def _packed(self, rows: npt.NDArray[np.bool_]) -> npt.NDArray[np.uint64]:
+        """Padded row masks (..., padded) as 64-bit words (..., padded / 64)."""
+        words: npt.NDArray[np.uint64] = np.packbits(rows, axis=-1, bitorder='little').view(np.uint64)
+        return words
 
     def add(self, genome: npt.ArrayLike, row_usage: npt.ArrayLike, generation: int, index: int, payload: Any) -> None:
         """Keep a simulated genome, the rows its evaluation used (usage > 0) and ``payload`` (its result)."""
         slot = self._next
-        self._values[slot] = self._row_values(genome)
-        self._used[slot] = np.asarray(row_usage).reshape(self.rows) > 0
+        self._values[slot] = self.row_values(genome)
+        used = np.zeros(self._padded, bool)
+        used[: self.rows] = np.asarray(row_usage).reshape(self.rows) > 0
+        self._used[slot] = self._packed(used)
         self._entries[slot] = Match(generation, index, payload)
         self._next = (slot + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
     def match(self, genome: npt.ArrayLike) -> Match | None:
         """The oldest archived evaluation ``genome`` agrees with on every used row, or None."""
+        return self.match_values(self.row_values(genome))
+
+    def match_values(self, values: npt.NDArray[np.uint16]) -> Match | None:
+        """:meth:`match` for a genome already turned into :meth:`row_values`."""
         if self.size == 0:
             return None
-        values = self._row_values(genome)
-        differs = (self._values[: self.size] != values) & self._used[: self.size]
+        differs = self._packed(self._values[: self.size] != values) & self._used[: self.size]
         fits = np.flatnonzero(~differs.any(axis=1))
         if fits.size == 0:
             return None
@@ -92,7 +108,6 @@ class EpisodeArchives:
     """One :class:`EvaluationArchive` per episode: the skipping of a run."""
 
     def __init__(self, episodes: int, rows: int, actuator_bits: int, capacity: int = DEFAULT_CAPACITY):
-        self.episodes = episodes
         self._archives = [EvaluationArchive(rows, actuator_bits, capacity) for _ in range(episodes)]
 
     def add(
@@ -106,8 +121,9 @@ class EpisodeArchives:
         simulate: dict[int, list[int]] = {}
         reused: dict[int, dict[int, Match]] = {}
         for index in indices:
+            values = self._archives[0].row_values(genomes[index])  # the same in every episode's archive
             for episode, archive in enumerate(self._archives):
-                match = archive.match(genomes[index])
+                match = archive.match_values(values)
                 if match is None:
                     simulate.setdefault(int(index), []).append(episode)
                 else:
