@@ -8,7 +8,7 @@ on its own ROS domain (loopback only), timed from start to exit. The two runs
 must record bit-identical fitness for every individual of every generation
 (read back from their bags); the benchmark fails otherwise.
 
-Usage: bench/paper_run.py [--task collective] [--agents 4] [--generations 2000] [--workers 2] [--seed 1]
+Usage: bench/paper_run.py [--task collective] [--agents 4] [--generations 2000] [--workers 2] [--seed 1] [--keep DIR]
 The last line is one JSON object with paper_run_s, paper_run_s_no_skip,
 skipped_fraction (of the episodes), skipped_evaluations_fraction, identical; a copy goes to
 bench/results/paper_run[_<task>].json.
@@ -75,8 +75,10 @@ def main() -> None:
     parser.add_argument('--generations', type=int, default=2000)
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--keep', type=Path, help='keep both runs (their bags) in this directory')
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory(prefix='ebts-paper-') as tmp:
+    with tempfile.TemporaryDirectory(prefix='ebts-paper-') as scratch:
+        tmp = args.keep or Path(scratch)
         skip_s, skip_individuals, evaluations, simulations, episodes = run(args, True, Path(tmp))
         print(
             f'skipping on:  {skip_s:8.1f} s, {simulations} of {evaluations} evaluations simulated '

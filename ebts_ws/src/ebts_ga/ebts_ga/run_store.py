@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -56,13 +57,14 @@ class RunStore:
         config: RunConfig,
         checkpoint: dict[str, Any] | None,
         bag: BagWriter,
-        earlier_files: list[Path] | None = None,
+        earlier_messages: list[BagMessage] | None = None,
     ):
         self.directory = directory
         self.config = config
         self.checkpoint = checkpoint
         self.bag = bag
-        self.earlier_files = earlier_files or []  # the complete MCAP files of earlier sessions (resume)
+        # what earlier sessions recorded (resume), read once: for the topic counts and for ``recorded``
+        self.earlier_messages = earlier_messages or []
 
     @property
     def run_id(self) -> str:
@@ -101,6 +103,7 @@ class RunStore:
             raise RunStoreError(f'{directory}/checkpoint.json is damaged: {exc}') from None
         last = -1 if checkpoint is None else int(checkpoint['ga']['generation'])
         files, topics = cls._bag_inventory(directory)
+        earlier: list[BagMessage] = []
         if files:
             # the newest file may have been cut by a kill -9: rewrite it complete
             newest = directory / files.pop().path
@@ -112,9 +115,11 @@ class RunStore:
             moved = newest.with_name(newest.name + '.interrupted')
             if newest.exists():
                 os.replace(newest, moved)
-            counts = cls._counts_before(directory, files)
+            earlier = [m for f in files for m in _file_messages(directory / f.path)]
+            counts = Counter(m.topic for m in earlier)
             for t in topics.values():
                 t.count = counts.get(t.name, 0)
+            earlier += kept  # as the rewritten file holds them
             recovered = BagWriter(
                 directory,
                 config.run_id,
@@ -136,11 +141,11 @@ class RunStore:
             previous_topics=topics,
             custom_data={'ebts_run_id': config.run_id},
         )
-        return cls(directory, config, checkpoint, bag, [directory / f.path for f in files])
+        return cls(directory, config, checkpoint, bag, earlier)
 
     def recorded(self, topic: str) -> list[BagMessage]:
         """The messages on ``topic`` that earlier sessions recorded (complete generations only), in order."""
-        return [m for path in self.earlier_files for m in _file_messages(path) if m.topic == topic]
+        return [m for m in self.earlier_messages if m.topic == topic]
 
     @staticmethod
     def _bag_inventory(directory: Path) -> tuple[list[FileInfo], dict[str, TopicInfo]]:
@@ -170,15 +175,6 @@ class RunStore:
                 int(t['message_count']),
             )
         return files, topics
-
-    @staticmethod
-    def _counts_before(directory: Path, files: list[FileInfo]) -> dict[str, int]:
-        """Per-topic message counts of the complete earlier files."""
-        counts: dict[str, int] = {}
-        for f in files:
-            for m in _file_messages(directory / f.path):
-                counts[m.topic] = counts.get(m.topic, 0) + 1
-        return counts
 
     def save_checkpoint(self, state: dict[str, Any], record: GenerationRecord) -> None:
         """Record the state after a complete (and flushed) generation: history line, then checkpoint."""
