@@ -92,9 +92,12 @@ def test_fingertip_moved_towards_the_object_touches_it_with_the_element_facing_i
     towards = (towards + 180) % 360 - 180
     facing = [abs(towards - a) <= p.element_half_width_deg for a in p.element_angles_deg]
     assert facing.count(True) == 1 and list(f['grades'][0] > 0) == facing, (towards, f['grades'][0])
-    # it came at fingertip speed, and in the frame it feels the object it stops
+    # it set off at fingertip speed, was still moving the frame before it felt the object, and stops in that frame.
+    # (Not "it arrived at fingertip speed": in episode 0 the elbow can reach its stop before the tip reaches the
+    # object, and the tip then crawls: 1.2 px/frame on an AMD EPYC machine, though Intel Xeon ones passed that check.)
     step = [np.hypot(*(trace.frames[k]['tips'][0] - trace.frames[k - 1]['tips'][0])) for k in range(1, felt[0] + 1)]
-    assert step[-2] == pytest.approx(p.fingertip_speed, rel=0.1) and step[-1] < 0.1
+    assert step[0] == pytest.approx(p.fingertip_speed, rel=0.1)
+    assert step[-2] > 0.2 * p.fingertip_speed and step[-1] < 0.1
 
 
 def test_tactile_grades_follow_the_thresholds():
