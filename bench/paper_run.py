@@ -78,14 +78,14 @@ def main() -> None:
     parser.add_argument('--keep', type=Path, help='keep both runs (their bags) in this directory')
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix='ebts-paper-') as scratch:
-        tmp = args.keep or Path(scratch)
-        skip_s, skip_individuals, evaluations, simulations, episodes = run(args, True, Path(tmp))
+        out_dir = args.keep or Path(scratch)
+        skip_s, skip_individuals, evaluations, simulations, episodes = run(args, True, out_dir)
         print(
             f'skipping on:  {skip_s:8.1f} s, {simulations} of {evaluations} evaluations simulated '
             f'({episodes} of {8 * evaluations} episodes)',
             flush=True,
         )
-        plain_s, plain_individuals, plain_evaluations, plain_simulations, plain_episodes = run(args, False, Path(tmp))
+        plain_s, plain_individuals, plain_evaluations, plain_simulations, plain_episodes = run(args, False, out_dir)
         print(
             f'skipping off: {plain_s:8.1f} s, {plain_simulations} of {plain_evaluations} simulated '
             f'({plain_episodes} episodes)',

@@ -50,16 +50,14 @@ def main() -> None:
     run, reference = individuals(args.run, args.until), individuals(args.reference, args.until)
     evaluator = make_evaluator(config['task'], int(config['agents']), config['task_params'])
     per_genome = evaluator.episodes_per_evaluation
+    simulated_units: dict[int, list[int]] = {}  # generation -> its simulated (genome, episode) units
+    for (generation, i), v in run.items():
+        units = simulated_units.setdefault(generation, [])
+        units += [i * per_genome + e['episode'] for e in v['episodes'] if not e['reused']]
     unlike_record = unlike_reference = simulated = 0
     started = time.perf_counter()
-    for generation in range(max(g for g, _ in run) + 1):
-        units = sorted(
-            i * per_genome + e['episode']
-            for (g, i), v in run.items()
-            if g == generation
-            for e in v['episodes']
-            if not e['reused']
-        )
+    for generation in range(max(simulated_units) + 1):
+        units = sorted(simulated_units.get(generation, []))
         half = math.ceil(len(units) / 2)
         share: dict[int, list[int]] = {}
         for unit in units[half:] if args.second else units[:half]:
