@@ -53,7 +53,7 @@ def test_play_publishes_at_the_recorded_timing_after_resume_with_the_recorded_qo
         assert probe.messages('stats') == []  # paused: nothing played
         infos = probe.node.get_publishers_info_by_topic(ifc.RUN_INFO.name)
         assert [i.qos_profile.durability for i in infos] == [DurabilityPolicy.TRANSIENT_LOCAL]  # latched as recorded
-        probe.resume.call_async(Trigger.Request())
+        assert probe.call(probe.resume, Trigger.Request(), what='the player resumed').success
         wait_for(lambda: len(probe.messages('stats')) == GENERATIONS, 30, what='every generation')
         assert [m.generation for m in probe.messages('stats')] == list(range(GENERATIONS))
         arrivals = probe.arrivals('stats')
@@ -76,9 +76,7 @@ def test_play_from_an_offset_with_a_clock_and_a_loop(procs, ros_env, tmp_path):
         )
         # Volatile stats reach only matched subscribers: play once both ends have matched (a CI run missed the first).
         wait_for(lambda: probe.stats.get_publisher_count() > 0, 20, what='the player matched')
-        wait_for(lambda: probe.resume.service_is_ready(), 20, what='~/resume')
-        resumed = probe.resume.call_async(Trigger.Request())
-        wait_for(lambda: resumed.done(), 20, what='the player resumed')
+        assert probe.call(probe.resume, Trigger.Request(), what='the player resumed').success
         wait_for(lambda: len(probe.messages('stats')) >= 2 * (GENERATIONS - 3), 60, what='two loops')
         generations = [m.generation for m in probe.messages('stats')]
         assert generations[: 2 * (GENERATIONS - 3)] == [3, 4, 5] * 2  # from the offset, then again

@@ -62,12 +62,6 @@ class WorldClient(ProbeNode):
     def episodes(self) -> list[WorldEpisode]:
         return self.messages('episode')
 
-    def call(self, client, request):
-        wait_for(client.service_is_ready, 30, what='the world service')
-        future = client.call_async(request)
-        wait_for(future.done, 10, what='the service answer')
-        return future.result()
-
 
 def start_agent(procs, tmp_path, **params):
     """One robot agent (/robot1) with a table that drives both wheels fast."""
@@ -87,9 +81,9 @@ def test_a_paused_world_steps_on_request_and_resumes(procs, ros_env, tmp_path):
     client = WorldClient(int(ros_env['ROS_DOMAIN_ID']))
     try:
         world = start_world(procs, start_paused='true', markers='false')
-        refused = client.call(client.step, Step.Request(frames=0))
+        refused = client.call(client.step, Step.Request(frames=0))  # a refusal: safe to send again
         assert not refused.success and 'frames must be >= 1' in refused.message
-        assert client.call(client.step, Step.Request(frames=5)).success
+        assert client.call(client.step, Step.Request(frames=5), resend=False).success  # 5 more frames if sent twice
         wait_for(lambda: len(client.clocks) >= 5, 30, what='5 frames')
         time.sleep(1.0)
         assert len(client.clocks) == 5 and client.episodes == []  # then it waits again

@@ -12,6 +12,8 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
+from support.processes import wait_for
+
 
 class ProbeNode:
     """Create endpoints on ``self.node`` in a subclass's ``__init__``, then call ``start``."""
@@ -53,6 +55,27 @@ class ProbeNode:
         """When each message of a kind came (monotonic seconds)."""
         with self.lock:
             return [t for t, _ in self.seen[kind]]
+
+    def call(
+        self, client: Any, request: Any, timeout: float = 30.0, what: str = 'the service answer', resend: bool = True
+    ) -> Any:
+        """Call a service and return its answer; with ``resend`` (idempotent services) send it again every 3 s.
+
+        A request sent just after discovery can lose its answer (the server has not yet matched the client's
+        reply reader) and a loaded machine stretches that window, so one lost answer must not fail a test.
+        """
+        wait_for(client.service_is_ready, timeout, what=f'{what} (service ready)')
+        deadline = time.monotonic() + timeout
+        futures = []
+        while time.monotonic() < deadline:
+            futures.append(client.call_async(request))
+            again = time.monotonic() + 3.0 if resend else deadline
+            while time.monotonic() < min(again, deadline):
+                answered = next((f for f in futures if f.done()), None)
+                if answered is not None:
+                    return answered.result()
+                time.sleep(0.05)
+        raise TimeoutError(f'timed out after {timeout:g} s waiting for {what} ({len(futures)} requests sent)')
 
     def close(self) -> None:
         self._running = False
