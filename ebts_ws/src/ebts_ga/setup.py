@@ -28,6 +28,7 @@ setup(
             'agent = ebts_ga.nodes.agent:main',
             'bag = ebts_ga.bag_tools.cli:main',
             'coordinator = ebts_ga.nodes.coordinator:main',
+            'experiment = ebts_ga.tools.experiment_cli:main',
             'keygen = ebts_ga.tools.keygen_cli:main',
             'table = ebts_ga.tools.table_cli:main',
         ],

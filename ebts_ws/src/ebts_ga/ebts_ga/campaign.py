@@ -1,0 +1,274 @@
+"""An experiment campaign, without ROS: conditions x seeds, its directory, and how far each of its runs got.
+
+``<campaign dir>/``
+
+* ``campaign.json``: the plan, written once (conditions, seeds, generations,
+  the coordinator parameters every run shares);
+* ``campaign_log.jsonl``: one line per event (a session starts or stops, a
+  run starts, ends, fails), appended, with wall-clock time;
+* ``runs/<task>-<agents>a-s<seed>/``: one ordinary run directory per
+  condition and seed (ebts_ga.run_store), so every tool that reads a run
+  reads these;
+* ``logs/``: each coordinator session's and each worker's output.
+
+Where a run stands is read from its own directory, not kept apart: a run is
+finished when its checkpoint holds its last generation. A campaign that was
+stopped, however it was, continues where its runs stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .core import get_task
+from .core.atomic_write import write_atomic
+
+CAMPAIGN_FILE = 'campaign.json'
+LOG_FILE = 'campaign_log.jsonl'
+CAMPAIGN_VERSION = 1
+# Coordinator parameters a campaign sets itself: a shared one would break the campaign's layout.
+RESERVED = frozenset({'task', 'agents', 'seed', 'generations', 'run_id', 'output_dir', 'resume', 'workers'})
+_CONDITION = re.compile(r'^([a-z_]+):([0-9]+)$')
+
+
+class CampaignError(ValueError):
+    """A campaign cannot be planned, read or continued; the message says why."""
+
+
+@dataclass(frozen=True, order=True)
+class Condition:
+    """One experimental condition: a task and its number of agents."""
+
+    task: str
+    agents: int
+
+    @classmethod
+    def parse(cls, text: str) -> 'Condition':
+        """``task:agents``, e.g. ``collective:4``; CampaignError if it is not a known task and agent count."""
+        match = _CONDITION.match(text.strip())
+        if match is None:
+            raise CampaignError(f'condition {text!r} is not task:agents (e.g. collective:2)')
+        task, agents = match.group(1), int(match.group(2))
+        try:
+            get_task(task).checked_params(agents, {})
+        except (KeyError, ValueError) as exc:
+            raise CampaignError(f'condition {text!r}: {exc}') from None
+        return cls(task, agents)
+
+    def __str__(self) -> str:
+        return f'{self.task}:{self.agents}'
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``1-5``, ``1,3,7`` or a mix (``1-3,9``) -> sorted distinct seeds >= 0; CampaignError otherwise."""
+    seeds: set[int] = set()
+    for part in text.split(','):
+        part = part.strip()
+        try:
+            if '-' in part:
+                first, last = (int(x) for x in part.split('-', 1))
+                if first > last:
+                    raise ValueError
+                seeds.update(range(first, last + 1))
+            else:
+                seeds.add(int(part))
+        except ValueError:
+            raise CampaignError(f'seeds {text!r}: {part!r} is not a seed or a range a-b (a <= b)') from None
+    if not seeds or min(seeds) < 0:
+        raise CampaignError(f'seeds {text!r}: give seeds >= 0, e.g. 1-5')
+    return sorted(seeds)
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """What a campaign runs: every condition with every seed, the same coordinator parameters for each."""
+
+    conditions: tuple[Condition, ...]
+    seeds: tuple[int, ...]
+    generations: int = 0  # 0: each task's paper value
+    parameters: Mapping[str, str] = field(default_factory=dict)  # other coordinator parameters, as -p key:=value
+
+    def __post_init__(self) -> None:
+        if not self.conditions:
+            raise CampaignError('a campaign needs at least one condition')
+        if len(set(self.conditions)) != len(self.conditions):
+            raise CampaignError('a condition is given twice')
+        if self.generations < 0:
+            raise CampaignError(f'generations must be >= 0 (0 = the paper value), got {self.generations}')
+        taken = sorted(RESERVED & set(self.parameters))
+        if taken:
+            raise CampaignError(f'{", ".join(taken)}: set by the campaign itself, not as a shared parameter')
+
+    def runs(self) -> list['PlannedRun']:
+        """Every run of the campaign, condition by condition, seed by seed (the order they start in)."""
+        return [PlannedRun(c, s) for c in self.conditions for s in self.seeds]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plain-data form (``campaign.json``)."""
+        return {
+            'campaign_version': CAMPAIGN_VERSION,
+            'conditions': [str(c) for c in self.conditions],
+            'seeds': list(self.seeds),
+            'generations': self.generations,
+            'parameters': dict(self.parameters),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> 'CampaignSpec':
+        """Inverse of ``to_dict``, checked."""
+        try:
+            if data['campaign_version'] != CAMPAIGN_VERSION:
+                raise CampaignError(f'campaign version {data["campaign_version"]!r} is not {CAMPAIGN_VERSION}')
+            return cls(
+                tuple(Condition.parse(str(c)) for c in data['conditions']),
+                tuple(int(s) for s in data['seeds']),
+                int(data['generations']),
+                {str(k): str(v) for k, v in dict(data['parameters']).items()},
+            )
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise CampaignError(f'{CAMPAIGN_FILE} lacks or mangles {exc}') from None
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One condition with one seed."""
+
+    condition: Condition
+    seed: int
+
+    @property
+    def name(self) -> str:
+        """Its run id and directory name."""
+        return f'{self.condition.task}-{self.condition.agents}a-s{self.seed}'
+
+    def generations(self, spec: CampaignSpec) -> int:
+        """Its number of generations (the task's paper value where the plan says 0)."""
+        return spec.generations or get_task(self.condition.task).paper_generations
+
+    def coordinator_parameters(self, spec: CampaignSpec) -> dict[str, str]:
+        """The parameters of a new run of this condition and seed (besides where it goes)."""
+        return {
+            **spec.parameters,
+            'task': self.condition.task,
+            'agents': str(self.condition.agents),
+            'seed': str(self.seed),
+            'generations': str(spec.generations),
+            'run_id': self.name,
+        }
+
+
+@dataclass(frozen=True)
+class RunProgress:
+    """How far a run directory got: generations complete of its total, or why its files cannot be read."""
+
+    done: int
+    total: int
+    started: bool  # the run has a directory with its configuration (it is continued, not created)
+    damaged: str = ''  # why run.json or checkpoint.json cannot be read ('' if they can)
+
+    @property
+    def finished(self) -> bool:
+        """Whether every generation is complete."""
+        return self.started and not self.damaged and self.done >= self.total
+
+
+def run_progress(directory: Path, planned: int) -> RunProgress:
+    """Read a run directory's configuration and checkpoint (``planned``: its generations if it has none)."""
+    config_path = directory / 'run.json'
+    if not config_path.exists():
+        return RunProgress(0, planned, started=False)
+    try:
+        total = int(json.loads(config_path.read_text())['generations'])
+        checkpoint = directory / 'checkpoint.json'
+        done = int(json.loads(checkpoint.read_text())['ga']['generation']) + 1 if checkpoint.exists() else 0
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return RunProgress(0, planned, started=True, damaged=f'run.json or checkpoint.json is damaged ({exc})')
+    return RunProgress(max(done, 0), total, started=True)
+
+
+class Campaign:
+    """A campaign directory: its plan, its log and its runs' directories."""
+
+    def __init__(self, directory: Path, spec: CampaignSpec):
+        self.directory = directory
+        self.spec = spec
+
+    @classmethod
+    def open(cls, directory: str | Path, spec: CampaignSpec | None) -> 'Campaign':
+        """Create the campaign (``spec`` given, new directory) or continue it (the same plan, or none given)."""
+        directory = Path(directory)
+        path = directory / CAMPAIGN_FILE
+        if path.exists():
+            try:
+                recorded = CampaignSpec.from_dict(json.loads(path.read_text()))
+            except ValueError as exc:  # json.JSONDecodeError or CampaignError
+                raise CampaignError(f'{path} is damaged: {exc}') from None
+            if spec is not None and spec != recorded:
+                raise CampaignError(
+                    f'{directory} is a campaign of another plan ({json.dumps(recorded.to_dict())}); '
+                    'give no plan to continue it, or another directory'
+                )
+            return cls(directory, recorded)
+        if spec is None:
+            raise CampaignError(f'{directory} is not a campaign (no {CAMPAIGN_FILE}); give conditions and seeds')
+        if directory.exists() and any(directory.iterdir()):
+            raise CampaignError(f'{directory} exists and is not empty; give a new directory for a new campaign')
+        (directory / 'runs').mkdir(parents=True, exist_ok=True)
+        write_atomic(path, json.dumps(spec.to_dict(), indent=1) + '\n', durable=True)
+        return cls(directory, spec)
+
+    @property
+    def runs_dir(self) -> Path:
+        """Where the run directories are (the runs' ``output_dir``)."""
+        return self.directory / 'runs'
+
+    @property
+    def logs_dir(self) -> Path:
+        """Where the coordinators' and workers' output goes."""
+        return self.directory / 'logs'
+
+    def run_dir(self, run: PlannedRun) -> Path:
+        """The directory of one run."""
+        return self.runs_dir / run.name
+
+    def progress(self) -> dict[str, RunProgress]:
+        """Each run's progress by name, in plan order."""
+        return {run.name: run_progress(self.run_dir(run), run.generations(self.spec)) for run in self.spec.runs()}
+
+    def log(self, event: str, **fields: Any) -> None:
+        """Append one event to the campaign log."""
+        line = json.dumps({'time': time.time(), 'event': event, **fields}, sort_keys=True)
+        with open(self.directory / LOG_FILE, 'a', encoding='utf-8') as out:
+            out.write(line + '\n')
+
+    def events(self) -> list[dict[str, Any]]:
+        """The campaign log's events (a line cut by a kill is left out)."""
+        path = self.directory / LOG_FILE
+        if not path.exists():
+            return []
+        out = []
+        for line in path.read_text(encoding='utf-8').splitlines():
+            try:
+                out.append(json.loads(line))
+            except ValueError:
+                continue
+        return out
+
+
+def plan_from_arguments(conditions: Sequence[str], seeds: str, generations: int, sets: Sequence[str]) -> CampaignSpec:
+    """A plan from command-line text: ``task:agents`` conditions, a seed list, ``key=value`` parameters."""
+    parameters = {}
+    for item in sets:
+        key, sep, value = item.partition('=')
+        if not sep or not key.strip():
+            raise CampaignError(f'--set {item!r} is not key=value')
+        parameters[key.strip()] = value
+    return CampaignSpec(
+        tuple(Condition.parse(c) for c in conditions), tuple(parse_seeds(seeds)), generations, parameters
+    )
