@@ -29,6 +29,7 @@ setup(
             'bag = ebts_ga.bag_tools.cli:main',
             'coordinator = ebts_ga.nodes.coordinator:main',
             'experiment = ebts_ga.tools.experiment_cli:main',
+            'report = ebts_ga.tools.report_cli:main',
             'keygen = ebts_ga.tools.keygen_cli:main',
             'table = ebts_ga.tools.table_cli:main',
         ],

@@ -106,8 +106,11 @@ class CampaignSpec:
             raise CampaignError(f'{", ".join(taken)}: set by the campaign itself, not as a shared parameter')
 
     def runs(self) -> list['PlannedRun']:
-        """Every run of the campaign, condition by condition, seed by seed (the order they start in)."""
-        return [PlannedRun(c, s) for c in self.conditions for s in self.seeds]
+        """Every run of the campaign, seed by seed, each seed's conditions in turn (the order they start in).
+
+        Seed-major, so that a campaign stopped part-way has compared every condition on its first seeds.
+        """
+        return [PlannedRun(c, s) for s in self.seeds for c in self.conditions]
 
     def to_dict(self) -> dict[str, Any]:
         """The plain-data form (``campaign.json``)."""

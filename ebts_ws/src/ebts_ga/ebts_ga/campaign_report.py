@@ -1,0 +1,305 @@
+"""The report of a campaign: the paper's figures and tables made from the runs' bags, as markdown with PNGs.
+
+* ``fitness_<task>.png``: maximum fitness against generation, the mean over
+  seeds with the min-max band, one curve per agent count (Fig. 10, Fig. 12);
+* ``strips/<task>-<agents>a/``: the condition's best table on several
+  episodes, re-simulated from the bag by ``ebts_sim replay`` (Fig. 11), when
+  ebts_sim is installed here (the report says so when it is not); only the
+  PNG strips are kept (``ebts_sim replay`` gives the GIFs and world bags);
+* the markdown: final maximum fitness over seeds, the decrease from 2 to 4
+  agents, deliveries per episode, trials against the search space, and the
+  paper's claims beside ours.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use('Agg')  # files only
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .campaign_results import (  # noqa: E402
+    ConditionResults,
+    RunResults,
+    decrease_percent,
+    early_share,
+)
+from .child_processes import ExecutableNotFoundError, installed_executable  # noqa: E402
+
+STRIP_EPISODES = (0, 2, 4, 6)
+# The paper's figures (DESIGN.md section 2: its text lost every 0 digit; these are our readings).
+PAPER_DECREASE = {'collective': 10.0, 'hand': 30.0}  # % lower with 4 agents than with 2
+PAPER_TRIALS = {'collective': (20_000, 128), 'hand': (10_000, 256)}  # trials, log2 of the search space
+COLLECTIVE_ENOUGH = 250.0  # "over 25[0]" completes the task
+TWO_HANDS_AT_1000 = 560.0  # "around 56[0]"
+READINGS = {
+    'collective': (
+        'robot_radius',
+        'wheel_speeds',
+        'ir_range',
+        'photo_range',
+        'object_radius',
+        'object_mass',
+        'object_damping',
+        'goal_radius',
+        'start_offset',
+    ),
+    'hand': ('link_lengths', 'fingertip_speed', 'object_radius', 'object_mass', 'contact_friction', 'goal_radius'),
+}
+
+
+@dataclass(frozen=True)
+class Strip:
+    """Pictures of one condition's best table, or why there are none."""
+
+    condition: ConditionResults
+    run: RunResults
+    pictures: tuple[Path, ...]
+    note: str
+
+
+def plot_condition_curves(task: str, conditions: Sequence[ConditionResults], path: Path) -> Path:
+    """Mean maximum fitness against generation with the min-max band over seeds, one curve per agent count."""
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
+    for condition, color in zip(conditions, ('tab:blue', 'tab:red', 'tab:green', 'tab:purple'), strict=False):
+        mean, low, high = condition.curve_band()
+        generations = range(len(mean))
+        seeds = len(condition.runs)
+        ax.plot(generations, mean, color=color, lw=1.8, label=f'{condition.label}: mean of {seeds} seeds')
+        ax.fill_between(generations, low, high, color=color, alpha=0.18, label=f'{condition.label}: min-max')
+    ax.set_xlabel('generation')
+    ax.set_ylabel('maximum fitness (sum of E1 + E2 over 8 episodes)')
+    ax.set_title(f'{task}: maximum fitness over generations (paper Fig. {10 if task == "collective" else 12})')
+    ax.grid(alpha=0.3)
+    ax.legend(loc='lower right', fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def replay_strips(
+    conditions: Sequence[ConditionResults], run_dir: Callable[[RunResults], Path], out: Path
+) -> list[Strip]:
+    """Each condition's best run's best individual, re-simulated on STRIP_EPISODES by ``ebts_sim replay``."""
+    try:
+        executable = installed_executable('ebts_sim', 'replay')
+    except ExecutableNotFoundError as exc:
+        return [Strip(c, c.best_run(), (), f'no pictures: {exc}') for c in conditions]
+    strips = []
+    for c in conditions:
+        best = c.best_run()
+        target = out / 'strips' / f'{c.task}-{c.agents}a'
+        argv = [executable, str(run_dir(best)), '--generation', str(best.best_generation)]
+        argv += ['--index', str(best.best_index), '--output-dir', str(target)]
+        for e in STRIP_EPISODES:
+            argv += ['--episode', str(e)]
+        done = subprocess.run(argv, capture_output=True, text=True, timeout=1800, stdin=subprocess.DEVNULL)
+        for gif in target.glob('*.gif'):  # replay makes them again on demand
+            gif.unlink()
+        for world in target.glob('*_world'):
+            shutil.rmtree(world)
+        pictures = tuple(sorted(target.glob('*.png'))) if target.exists() else ()
+        if done.returncode == 0:
+            note = 'replayed; identical to the record'
+        else:
+            lines = (done.stderr or done.stdout).strip().splitlines()
+            note = f'replay ended with status {done.returncode}: {lines[-1] if lines else "no output"}'
+        strips.append(Strip(c, best, pictures, note))
+    return strips
+
+
+def _fmt(x: float, digits: int = 1) -> str:
+    return 'n/a' if not math.isfinite(x) else f'{x:,.{digits}f}'
+
+
+def _pairs(conditions: Sequence[ConditionResults]) -> list[tuple[ConditionResults, ConditionResults]]:
+    """(2 agents, 4 agents) of each task that has both."""
+    by = {(c.task, c.agents): c for c in conditions}
+    return [(by[t, 2], by[t, 4]) for t in sorted({c.task for c in conditions}) if (t, 2) in by and (t, 4) in by]
+
+
+def markdown(
+    title: str,
+    conditions: Sequence[ConditionResults],
+    figures: dict[str, Path],
+    strips: Sequence[Strip],
+    unfinished: Sequence[str],
+    readings: dict[str, dict[str, object]],
+    base: Path,
+) -> str:
+    """The report's markdown (picture paths relative to ``base``, the markdown's folder)."""
+
+    def rel(p: Path) -> str:
+        try:
+            return str(p.relative_to(base))
+        except ValueError:
+            return str(p)
+
+    lines = [f'# {title}', '']
+    lines += [
+        'Made by `ros2 run ebts_ga report` from the runs\' bags alone. Fitness is the sum of E1 + E2 over the',
+        "8 episodes; \"maximum fitness\" is a generation's best. Spread over seeds: sample standard deviation.",
+        '',
+    ]
+    if unfinished:
+        lines += [f'Left out, not finished: {", ".join(unfinished)}.', '']
+    lines += ['## Final maximum fitness', '']
+    lines += [
+        '| condition | seeds | generations | mean | std | min | max | per seed |',
+        '|---|---|---|---|---|---|---|---|',
+    ]
+    for c in conditions:
+        final = c.summary()
+        per_seed = ', '.join(f's{r.seed} {_fmt(r.final_best)}' for r in c.runs)
+        gens = sorted({len(r.best_curve) for r in c.runs})
+        lines.append(
+            f'| {c.label} | {len(c.runs)} | {", ".join(map(str, gens))} | {_fmt(final["mean"])} '
+            f'| {_fmt(final["std"])} | {_fmt(final["min"])} | {_fmt(final["max"])} | {per_seed} |'
+        )
+    lines.append('')
+    for task, path in figures.items():
+        lines += [f'![{task}: maximum fitness against generation]({rel(path)})', '']
+    pairs = _pairs(conditions)
+    if pairs:
+        lines += ['## 4 agents against 2', '']
+        lines += ['| task | mean final, 2 | mean final, 4 | 4 lower by | paper |', '|---|---|---|---|---|']
+        for two, four in pairs:
+            d = decrease_percent(two, four)
+            lines.append(
+                f'| {two.task} | {_fmt(two.summary()["mean"])} | {_fmt(four.summary()["mean"])} | {_fmt(d)} % '
+                f'| about {PAPER_DECREASE.get(two.task, math.nan):.0f} % lower |'
+            )
+        lines.append('')
+    lines += ['## Deliveries', '']
+    lines += [
+        "The best table of each seed (its best individual over the run), per episode: in how many seeds the object",
+        'ends inside the goal area.',
+        '',
+    ]
+    width = max((len(c.deliveries_per_episode()) for c in conditions), default=0)
+    lines += ['| condition | ' + ' | '.join(f'ep {e}' for e in range(width)) + ' | per seed (of 8) |']
+    lines += ['|---|' + '---|' * width + '---|']
+    for c in conditions:
+        cells = ' | '.join(f'{n}/{len(c.runs)}' for n in c.deliveries_per_episode())
+        per_seed = ', '.join(f's{r.seed} {r.deliveries}' for r in c.runs)
+        lines.append(f'| {c.label} | {cells} | {per_seed} |')
+    lines.append('')
+    lines += ['## Trials against the search space', '']
+    lines += [
+        '| condition | trials per run | simulated | search space | trials / space | wall time per run |',
+        '|---|---|---|---|---|---|',
+    ]
+    for c in conditions:
+        r = c.runs[0]
+        trials = sorted({x.evaluations for x in c.runs})
+        sims = sum(x.simulations for x in c.runs) / len(c.runs)
+        wall = sum(x.elapsed_s for x in c.runs) / len(c.runs)
+        share = math.log2(max(trials)) - r.log2_search_space
+        lines.append(
+            f'| {c.label} | {", ".join(f"{t:,}" for t in trials)} | {sims:,.0f} (mean) | 2^{r.log2_search_space:.0f} '
+            f'| 2^{share:.1f} | {wall:,.0f} s (mean) |'
+        )
+    lines.append('')
+    if strips:
+        lines += ['## The best tables at work (Fig. 11)', '']
+        for s in strips:
+            lines.append(
+                f'{s.condition.label}: seed {s.run.seed}, generation {s.run.best_generation}, individual '
+                f'{s.run.best_index}, fitness {_fmt(s.run.best_fitness)} ({s.note}).'
+            )
+            lines.append('')
+            lines += [f'![{s.condition.label}, {p.stem}]({rel(p)})' for p in s.pictures]
+            lines.append('')
+    lines += claims(conditions)
+    if readings:
+        lines += ['## Readings of lost numbers in these runs', '']
+        lines += [
+            'The paper lost every 0 digit (DESIGN.md section 2); these are the values the runs used, from their',
+            'run info.',
+            '',
+        ]
+        for task, values in readings.items():
+            lines += [f'- {task}: ' + ', '.join(f'`{k}` {json.dumps(v)}' for k, v in values.items())]
+        lines.append('')
+    return '\n'.join(lines)
+
+
+def claims(conditions: Sequence[ConditionResults]) -> list[str]:
+    """The paper's claims, each beside what these runs show."""
+    by = {(c.task, c.agents): c for c in conditions}
+    rows = []
+    for c in conditions:
+        share = early_share(c)
+        rows.append(
+            (
+                f'{c.label}: fitness rises with generations, faster at first',
+                f'mean curve {_fmt(c.curve_band()[0][0])} to {_fmt(c.curve_band()[0][-1])}; '
+                f'{_fmt(100 * share, 0)} % of the rise in the first quarter of the generations',
+            )
+        )
+    for agents in (2, 4):
+        robots = by.get(('collective', agents))
+        if robots is not None:
+            above = sum(r.final_best > COLLECTIVE_ENOUGH for r in robots.runs)
+            rows.append(
+                (
+                    f'collective, {agents} robots: a fitness over {COLLECTIVE_ENOUGH:.0f} completes the task',
+                    f'{above} of {len(robots.runs)} seeds end above it; their best tables bring the object into '
+                    f'the goal in {", ".join(str(r.deliveries) for r in robots.runs)} of 8 episodes (by seed)',
+                )
+            )
+    hands = by.get(('hand', 4))
+    if hands is not None:
+        last = min(999, min(len(r.best_curve) for r in hands.runs) - 1)
+        at = [r.best_curve[last] for r in hands.runs]
+        rows.append(
+            (
+                f'two hands: fitness around {TWO_HANDS_AT_1000:.0f} at 1,000 generations',
+                f'mean {_fmt(sum(at) / len(at))} at generation {last}',
+            )
+        )
+    for two, four in _pairs(conditions):
+        rows.append(
+            (
+                f'{two.task}: 4 agents about {PAPER_DECREASE.get(two.task, math.nan):.0f} % below 2',
+                f'{_fmt(decrease_percent(two, four))} % below'
+                + (' (4 above 2)' if four.summary()['mean'] > two.summary()['mean'] else ''),
+            )
+        )
+    for task, (trials, space) in PAPER_TRIALS.items():
+        runs = [r for c in conditions if c.task == task for r in c.runs]
+        if runs:
+            rows.append(
+                (
+                    f'{task}: {trials:,} trials against 2^{space}',
+                    f'{", ".join(sorted({f"{r.evaluations:,}" for r in runs}))} trials against '
+                    f'2^{runs[0].log2_search_space:.0f}',
+                )
+            )
+    for c in conditions:
+        every = sum(r.deliveries == len(r.best_episodes) for r in c.runs)
+        rows.append(
+            (f'{c.label}: the evolved behaviour delivers from every start', f'{every} of {len(c.runs)} seeds: 8 of 8')
+        )
+    out = ['## The paper\'s claims beside these runs', '', '| the paper | these runs |', '|---|---|']
+    out += [f'| {a} | {b} |' for a, b in rows]
+    out.append('')
+    return out
+
+
+def write_figures(conditions: Sequence[ConditionResults], out: Path) -> dict[str, Path]:
+    """One fitness figure per task."""
+    figures = {}
+    for task in sorted({c.task for c in conditions}):
+        chosen = [c for c in conditions if c.task == task]
+        figures[task] = plot_condition_curves(task, chosen, out / f'fitness_{task}.png')
+    return figures

@@ -1,0 +1,83 @@
+"""``ros2 run ebts_ga report``: a tiny campaign's figures and tables, made from its bags alone."""
+
+from __future__ import annotations
+
+import shutil
+import statistics
+
+import numpy as np
+from matplotlib import image
+
+from conftest import run_cmd
+from support.errors import one_error_line
+from support.processes import wait_for
+from support.runs import read_bag, run_budget
+
+SEEDS = (1, 2)
+GENERATIONS = 3
+
+
+def report(campaign, *args):
+    return run_cmd(['ros2', 'run', 'ebts_ga', 'report', str(campaign), *map(str, args)], timeout=300)
+
+
+def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
+    campaign = tmp_path / 'campaign'
+    plan = ['--conditions', 'collective:2', 'collective:4', '--seeds', '1-2', '--generations', GENERATIONS]
+    argv = ['ros2', 'run', 'ebts_ga', 'experiment', str(campaign), *map(str, plan), '--set', 'population=4']
+    proc = procs.start([*argv, '--workers', '2', '--no-progress'], 'experiment')
+    wait_for(lambda: proc.poll() is not None, 4 * run_budget(GENERATIONS, agents=4, population=4), what='the campaign')
+    assert proc.returncode == 0, procs.output(proc)[-2000:]
+    runs = campaign / 'runs'
+    finals = {}
+    for run_dir in runs.iterdir():
+        for f in run_dir.iterdir():  # keep the bag only: the report must not need anything else
+            if f.suffix != '.mcap' and f.name != 'metadata.yaml':
+                shutil.rmtree(f) if f.is_dir() else f.unlink()
+        stats = read_bag(run_dir)['/ebts/generation_stats']  # rosbags, not our reader
+        finals[run_dir.name] = stats[-1].best
+    junk = runs / 'collective-2a-s9'  # a run directory whose bag is not a bag: named, left out
+    junk.mkdir()
+    (junk / 'metadata.yaml').write_text('rosbag2_bagfile_information: [')
+    (junk / 'collective-2a-s9_0.mcap').write_bytes(b'not an mcap file')
+
+    out = tmp_path / 'report'
+    result = report(campaign, '--output-dir', out)
+    assert result.returncode == 0, result.stderr
+    assert 'Traceback' not in result.stderr
+    (warning,) = [line for line in result.stderr.splitlines() if line.startswith('report: warning:')]
+    assert 'collective-2a-s9' in warning and warning.endswith('left out')
+    text = (out / 'report.md').read_text()
+
+    for agents in (2, 4):
+        values = [finals[f'collective-{agents}a-s{s}'] for s in SEEDS]
+        row = (
+            f'| collective, {agents} robots | 2 | {GENERATIONS} | {statistics.fmean(values):,.1f} '
+            f'| {statistics.stdev(values):,.1f} | {min(values):,.1f} | {max(values):,.1f} |'
+        )
+        assert row in text, text
+    two = statistics.fmean(finals[f'collective-2a-s{s}'] for s in SEEDS)
+    four = statistics.fmean(finals[f'collective-4a-s{s}'] for s in SEEDS)
+    assert f'| collective | {two:,.1f} | {four:,.1f} | {100 * (two - four) / two:,.1f} % |' in text
+    assert '| collective, 2 robots | 12 | ' in text and '| 2^128 |' in text  # 4 + 2 x 4 trials per run
+
+    figure = image.imread(out / 'fitness_collective.png')
+    assert figure.shape[0] > 300 and figure.shape[1] > 500
+    colours = {tuple(np.round(px[:3], 2)) for px in figure.reshape(-1, figure.shape[-1])[::7]}
+    assert len(colours) > 50  # curves, bands, text: not a blank canvas
+    for agents in (2, 4):
+        strips = sorted((out / 'strips' / f'collective-{agents}a').glob('*.png'))
+        assert [p.name.split('_')[-1] for p in strips] == [f'episode{e}.png' for e in (0, 2, 4, 6)]
+        assert all(image.imread(p).std() > 0.01 for p in strips)
+        assert not list((out / 'strips' / f'collective-{agents}a').glob('*_world'))
+    assert text.count('(replayed; identical to the record)') == 2
+
+
+def test_a_report_of_nothing_gives_one_line(tmp_path):
+    empty = tmp_path / 'empty'
+    (empty / 'runs').mkdir(parents=True)
+    result = report(empty)
+    assert result.returncode == 1
+    assert 'no finished run to report' in one_error_line('report', result)
+    missing = report(tmp_path / 'missing')
+    assert missing.returncode == 1 and 'is not a directory' in one_error_line('report', missing)
