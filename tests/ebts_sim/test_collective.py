@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from ebts_ga.core import COLLECTIVE, BehaviorTable
+from ebts_ga.core import COLLECTIVE, BehaviorTable, get_task
 from ebts_ga.core.tasks.collective import CollectiveParams
 from ebts_sim.collective import CollectiveEvaluator
 from ebts_sim.collective.world import ArenaWorld
@@ -46,6 +46,26 @@ def test_params_defaults_and_layout():
     with pytest.raises(ValueError, match='unknown CollectiveParams parameters'):
         CollectiveParams.from_dict({'robot_radius': 20, 'warp_drive': 1})
     assert CollectiveParams.from_dict(p.to_dict()) == p
+
+
+def test_start_spots_put_robots_where_asked_and_the_simulation_starts_there():
+    diagonal = CollectiveParams.from_dict({'start_spots': [1, 4]})  # as a task_params override gives it
+    assert [(x, y) for x, y, _ in diagonal.start_poses(2)] == [(-330, 330), (330, -330)]
+    ev = CollectiveEvaluator(2, diagonal)
+    try:
+        first = ev.evaluate([FAST], episodes=[0], record=True).traces[0].frames[0]['robots']
+    finally:
+        ev.close()
+    assert np.allclose(first, [(-330, 330), (330, -330)])
+    for bad, message in [
+        ([1, 9], 'start_spots must be spot numbers 1..8'),
+        ([2, 2], 'must not repeat a spot'),
+        ([1.5], 'must be spot numbers'),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            CollectiveParams.from_dict({'start_spots': bad})
+    with pytest.raises(ValueError, match='start_spots names 3 spots for 2 robots'):
+        get_task('collective').checked_params(2, {'start_spots': [1, 2, 3]})
 
 
 def test_all_stop_scores_exactly_the_undisturbed_e1(evaluator):

@@ -27,6 +27,7 @@ from .local_workers import LocalWorkers
 
 INTERRUPTED_STATUS = 130  # stopped by a signal; the same command continues the campaign
 FAILED_STATUS = 4  # some run ended unfinished; the same command tries it again
+PROGRESS_LINE_S = 60.0  # without a terminal, one progress line this often
 
 
 @dataclass
@@ -93,6 +94,8 @@ class CampaignRunner:
             file=sys.stderr,
         )
         running: list[RunningRun] = []
+        plain = self.show_progress and bar.disable  # no terminal: a line of progress now and then instead
+        next_line = time.monotonic() + PROGRESS_LINE_S
         try:
             while (todo or running) and not self.stop.is_set():
                 while todo and len(running) < self.parallel:
@@ -106,6 +109,12 @@ class CampaignRunner:
                 done = sum(min(p.done, totals[n]) for n, p in c.progress().items())  # a few small files
                 bar.update(done - bar.n)
                 bar.set_postfix_str(', '.join(r.run.name for r in running), refresh=False)
+                if plain and time.monotonic() >= next_line:
+                    next_line += PROGRESS_LINE_S
+                    self.say(
+                        f'{done} of {bar.total} generations ({100 * done / max(bar.total, 1):.1f} %); '
+                        f'running {", ".join(r.run.name for r in running) or "nothing"}'
+                    )
                 self.stop.wait(0.5)
         finally:
             stop_children([r.proc for r in running])  # SIGINT: each saves its last complete generation

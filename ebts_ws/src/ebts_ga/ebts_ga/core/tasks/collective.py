@@ -45,6 +45,9 @@ class CollectiveParams(TaskParams):
     robot_radius: float = 20.0  # ours
     wheel_speeds: tuple[float, float, float, float] = (0.0, 2.0, 4.0, 6.0)  # ours: px/frame for 00/01/10/11
     start_offset: float = 330.0  # ours: agents start at (+-330, +-330), facing the centre
+    # ours: which start spots (No.1..No.8, see start_poses) the agents take, in agent order; () = No.1, No.2, ...
+    # (the paper's 2-agent figure is lost; e.g. (1, 4) puts the two on a diagonal)
+    start_spots: tuple[int, ...] = ()
     robot_mass: float = 1.0  # ours [kg]; robots are velocity-driven, mass only weighs contacts
     # IR sensors S1..S3
     ir_angles_deg: tuple[float, float, float] = (0.0, 45.0, -45.0)  # paper: front, +45 deg, -45 deg
@@ -91,6 +94,17 @@ class CollectiveParams(TaskParams):
         inner = self.field_half_size - self.robot_radius
         if not 0 < self.start_offset <= inner:
             raise ValueError(f'start_offset must be in (0, {inner}]')
+        spots = self.start_spots
+        if any(isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_ROBOTS for n in spots):
+            raise ValueError(f'start_spots must be spot numbers 1..{MAX_ROBOTS}, got {list(spots)}')
+        if len(set(spots)) != len(spots):
+            raise ValueError(f'start_spots must not repeat a spot, got {list(spots)}')
+
+    def check_agents(self, agents: int) -> None:
+        """ValueError unless ``agents`` robots fit (and ``start_spots``, when given, names one spot each)."""
+        super().check_agents(agents)
+        if self.start_spots and len(self.start_spots) != agents:
+            raise ValueError(f'start_spots names {len(self.start_spots)} spots for {agents} robots')
 
     @property
     def episodes(self) -> int:
@@ -110,12 +124,14 @@ class CollectiveParams(TaskParams):
         """(x, y, heading) of each agent, facing the centre.
 
         No.1 top-left, No.2 bottom-left, No.3 top-right, No.4 bottom-right,
-        then the middles of the left, right, top and bottom sides.
+        then the middles of the left, right, top and bottom sides (No.5-No.8);
+        ``start_spots`` picks others.
         """
         self.check_agents(agents)
         o = self.start_offset
         spots = [(-o, o), (-o, -o), (o, o), (o, -o), (-o, 0.0), (o, 0.0), (0.0, o), (0.0, -o)]
-        return [(x, y, math.atan2(-y, -x)) for x, y in spots[:agents]]
+        chosen = [spots[n - 1] for n in self.start_spots] if self.start_spots else spots[:agents]
+        return [(x, y, math.atan2(-y, -x)) for x, y in chosen]
 
 
 def wheel_speeds(
