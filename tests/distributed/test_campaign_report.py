@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import statistics
 
@@ -71,6 +72,13 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
         assert all(image.imread(p).std() > 0.01 for p in strips)
         assert not list((out / 'strips' / f'collective-{agents}a').glob('*_world'))
     assert text.count('(replayed; identical to the record)') == 2
+
+    elsewhere = tmp_path / 'docs' / 'REPRODUCTION.md'  # markdown away from its pictures: links still resolve
+    moved = report(campaign, '--output-dir', tmp_path / 'pictures', '--markdown', elsewhere, '--no-strips')
+    assert moved.returncode == 0, moved.stderr
+    links = re.findall(r'!\[[^]]*\]\(([^)]+)\)', elsewhere.read_text())
+    assert links == ['../pictures/fitness_collective.png']
+    assert all((elsewhere.parent / link).is_file() for link in links)
 
 
 def test_a_report_of_nothing_gives_one_line(tmp_path):

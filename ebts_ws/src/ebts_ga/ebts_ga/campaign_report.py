@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import subprocess
 from collections.abc import Callable, Sequence
@@ -54,6 +55,18 @@ READINGS = {
     ),
     'hand': ('link_lengths', 'fingertip_speed', 'object_radius', 'object_mass', 'contact_friction', 'goal_radius'),
 }
+
+DIFFERENCES = (
+    'K2 (the paper\'s "K = 2 6 and 16" is unreadable; 2,000 and 1,600 here): it weighs a delivery\'s speed, so it '
+    'moves every fitness that delivers, and how much more a delivery is worth than getting close;',
+    'the 2-robot start spots (No.1 and No.2, both on the left, here: the goals on the right are far from both; '
+    '`start_spots`), and the robots\' size and wheel speeds: how far a team gets in 180 frames;',
+    'the sensor ranges (IR 60 px beyond the rim, light 500 px): what a robot can tell apart, so which tables exist;',
+    'the object\'s mass and damping: whether one robot can push it alone, and whether it coasts out of the goal;',
+    'the goal radius (40 px): how close counts as delivered;',
+    'the hand\'s layout (link lengths, mounts, start angles, object size and friction): which starts the fingertips '
+    'can reach at all.',
+)
 
 
 @dataclass(frozen=True)
@@ -139,10 +152,7 @@ def markdown(
     """The report's markdown (picture paths relative to ``base``, the markdown's folder)."""
 
     def rel(p: Path) -> str:
-        try:
-            return str(p.relative_to(base))
-        except ValueError:
-            return str(p)
+        return os.path.relpath(p.resolve(), base.resolve())
 
     lines = [f'# {title}', '']
     lines += [
@@ -229,6 +239,8 @@ def markdown(
         ]
         for task, values in readings.items():
             lines += [f'- {task}: ' + ', '.join(f'`{k}` {json.dumps(v)}' for k, v in values.items())]
+        lines += ['', 'Where these runs differ from the paper, these readings could explain it:', '']
+        lines += [f'- {why}' for why in DIFFERENCES]
         lines.append('')
     return '\n'.join(lines)
 

@@ -25,7 +25,7 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=PROG, description="A campaign's report (markdown and PNGs) from its bags.")
     p.add_argument('campaign', type=Path, help='campaign directory (or a directory of run directories)')
     p.add_argument('--output-dir', type=Path, help='where the report goes (default CAMPAIGN/report)')
-    p.add_argument('--name', default='report.md', help='file name of the markdown (default report.md)')
+    p.add_argument('--markdown', type=Path, help='where the markdown goes (default OUTPUT_DIR/report.md)')
     p.add_argument('--title', default='', help='the markdown\'s title (default: the campaign\'s name)')
     p.add_argument('--no-strips', action='store_true', help='no re-simulated pictures of the best tables')
     return p
@@ -68,8 +68,9 @@ def make_report(args: argparse.Namespace) -> Path:
         params = c.runs[0].task_params
         readings[c.task] = {k: params[k] for k in READINGS.get(c.task, ()) if k in params}
     title = args.title or f'EBTS campaign {args.campaign.resolve().name}'
-    path = out / args.name
-    path.write_text(markdown(title, conditions, figures, strips, unfinished, readings, out))
+    path = args.markdown or out / 'report.md'
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(markdown(title, conditions, figures, strips, unfinished, readings, path.parent))
     return path
 
 
