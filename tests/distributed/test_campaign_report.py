@@ -49,6 +49,8 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     (warning,) = [line for line in result.stderr.splitlines() if line.startswith('report: warning:')]
     assert 'collective-2a-s9' in warning and warning.endswith('left out')
     text = (out / 'report.md').read_text()
+    plan = 'seeds 1, 2; generations 3; shared parameters population=4.'
+    assert f'{plan} This report covers the 4 finished runs of the 4 planned.' in text
 
     for agents in (2, 4):
         values = [finals[f'collective-{agents}a-s{s}'] for s in SEEDS]

@@ -148,13 +148,17 @@ def markdown(
     unfinished: Sequence[str],
     readings: dict[str, dict[str, object]],
     base: Path,
+    intro: Sequence[str] = (),
 ) -> str:
-    """The report's markdown (picture paths relative to ``base``, the markdown's folder)."""
+    """The report's markdown (picture paths relative to ``base``, the markdown's folder).
+
+    ``intro``: lines after the title (what the campaign planned).
+    """
 
     def rel(p: Path) -> str:
         return os.path.relpath(p.resolve(), base.resolve())
 
-    lines = [f'# {title}', '']
+    lines = [f'# {title}', '', *intro]
     lines += [
         'Made by `ros2 run ebts_ga report` from the runs\' bags alone. Fitness is the sum of E1 + E2 over the',
         "8 episodes; \"maximum fitness\" is a generation's best. Spread over seeds: sample standard deviation.",

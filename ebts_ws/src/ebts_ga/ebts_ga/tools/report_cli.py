@@ -9,10 +9,12 @@ left out; a bag that cannot be read is named on one line and left out.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..campaign import CAMPAIGN_FILE
 from ..campaign_report import READINGS, markdown, replay_strips, write_figures
 from ..campaign_results import ResultsError, RunResults, group_by_condition, run_results
 from ..cli import fail
@@ -70,8 +72,26 @@ def make_report(args: argparse.Namespace) -> Path:
     title = args.title or f'EBTS campaign {args.campaign.resolve().name}'
     path = args.markdown or out / 'report.md'
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(markdown(title, conditions, figures, strips, unfinished, readings, path.parent))
+    intro = _plan_lines(args.campaign, len(runs), len(directories))
+    path.write_text(markdown(title, conditions, figures, strips, unfinished, readings, path.parent, intro))
     return path
+
+
+def _plan_lines(campaign: Path, finished: int, found: int) -> list[str]:
+    """What the campaign planned (its campaign.json, when it has one) and how much of it the report covers."""
+    try:
+        plan = json.loads((campaign / CAMPAIGN_FILE).read_text())
+        conditions, seeds = ', '.join(plan['conditions']), plan['seeds']
+        generations = plan['generations'] or "each task's paper value"
+        shared = ', '.join(f'{k}={v}' for k, v in plan['parameters'].items()) or 'none'
+    except (OSError, ValueError, KeyError, TypeError):
+        return [f'{finished} finished runs of {found} run directories.', '']
+    planned = len(plan['conditions']) * len(seeds)
+    return [
+        f'Campaign plan: conditions {conditions}; seeds {", ".join(map(str, seeds))}; generations {generations}; '
+        f'shared parameters {shared}. This report covers the {finished} finished runs of the {planned} planned.',
+        '',
+    ]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
