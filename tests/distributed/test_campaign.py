@@ -127,6 +127,17 @@ def test_a_run_that_cannot_be_continued_is_reported_and_the_others_go_on(procs, 
         (['--conditions', 'hand:2'], 'a new campaign needs both --conditions and --seeds'),
         ([], 'is not a campaign (no campaign.json)'),
         (['--conditions', 'hand:2', 'hand:2', '--seeds', '1'], 'a condition is given twice'),
+        (['--conditions', 'collective:2@diag', '--seeds', '1'], "variant 'diag' is not defined"),
+        (['--conditions', 'hand:2', '--seeds', '1', '--variant', 'x={}'], "variant 'x' is defined but no condition"),
+        (
+            ['--conditions', 'collective:4@d', '--seeds', '1', '--variant', 'd={"start_spots": [1, 4]}'],
+            'condition collective:4@d: start_spots names 2 spots for 4 robots',
+        ),
+        (['--conditions', 'hand:2@d', '--seeds', '1', '--variant', 'd=[1]'], 'variant d: must be a JSON object'),
+        (
+            ['--conditions', 'hand:2@d', '--seeds', '1', '--variant', 'd={"warp": 1}'],
+            'unknown HandParams parameters: warp',
+        ),
     ],
 )
 def test_a_bad_plan_gives_one_line_and_starts_nothing(tmp_path, args, message):

@@ -16,6 +16,7 @@ from support.runs import read_bag, run_budget
 
 SEEDS = (1, 2)
 GENERATIONS = 3
+DIAGONAL = 'collective, 2 robots, start_spots [1, 4]'  # the label of the runs with that variant
 
 
 def report(campaign, *args):
@@ -24,10 +25,11 @@ def report(campaign, *args):
 
 def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     campaign = tmp_path / 'campaign'
-    plan = ['--conditions', 'collective:2', 'collective:4', '--seeds', '1-2', '--generations', GENERATIONS]
+    plan = ['--conditions', 'collective:2', 'collective:4', 'collective:2@diagonal', '--seeds', '1-2']
+    plan += ['--generations', GENERATIONS, '--variant', 'diagonal={"start_spots": [1, 4]}']
     argv = ['ros2', 'run', 'ebts_ga', 'experiment', str(campaign), *map(str, plan), '--set', 'population=4']
     proc = procs.start([*argv, '--workers', '2', '--no-progress'], 'experiment')
-    wait_for(lambda: proc.poll() is not None, 4 * run_budget(GENERATIONS, agents=4, population=4), what='the campaign')
+    wait_for(lambda: proc.poll() is not None, 6 * run_budget(GENERATIONS, agents=4, population=4), what='the campaign')
     assert proc.returncode == 0, procs.output(proc)[-2000:]
     runs = campaign / 'runs'
     finals = {}
@@ -49,31 +51,35 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     (warning,) = [line for line in result.stderr.splitlines() if line.startswith('report: warning:')]
     assert 'collective-2a-s9' in warning and warning.endswith('left out')
     text = (out / 'report.md').read_text()
-    plan = 'seeds 1, 2; generations 3; shared parameters population=4.'
-    assert f'{plan} This report covers the 4 finished runs of the 4 planned.' in text
+    plan = 'seeds 1, 2; generations 3; shared parameters population=4; variant diagonal = {"start_spots": [1, 4]}.'
+    assert f'{plan} This report covers the 6 finished runs of the 6 planned.' in text
 
-    for agents in (2, 4):
-        values = [finals[f'collective-{agents}a-s{s}'] for s in SEEDS]
+    for name, label in (('2a', 'collective, 2 robots'), ('4a', 'collective, 4 robots'), ('2a-diagonal', DIAGONAL)):
+        values = [finals[f'collective-{name}-s{s}'] for s in SEEDS]
         row = (
-            f'| collective, {agents} robots | 2 | {GENERATIONS} | {statistics.fmean(values):,.1f} '
+            f'| {label} | 2 | {GENERATIONS} | {statistics.fmean(values):,.1f} '
             f'| {statistics.stdev(values):,.1f} | {min(values):,.1f} | {max(values):,.1f} |'
         )
         assert row in text, text
     two = statistics.fmean(finals[f'collective-2a-s{s}'] for s in SEEDS)
     four = statistics.fmean(finals[f'collective-4a-s{s}'] for s in SEEDS)
-    assert f'| collective | {two:,.1f} | {four:,.1f} | {100 * (two - four) / two:,.1f} % |' in text
+    pair = f'| {two:,.1f} | {four:,.1f} | {100 * (two - four) / two:,.1f} % |'
+    assert f'| collective, 2 robots | collective, 4 robots {pair}' in text
+    diagonal = statistics.fmean(finals[f'collective-2a-diagonal-s{s}'] for s in SEEDS)
+    pair = f'| {diagonal:,.1f} | {four:,.1f} | {100 * (diagonal - four) / diagonal:,.1f} % |'
+    assert f'| {DIAGONAL} | collective, 4 robots {pair}' in text  # start spots fit one agent count: paired
     assert '| collective, 2 robots | 12 | ' in text and '| 2^128 |' in text  # 4 + 2 x 4 trials per run
 
     figure = image.imread(out / 'fitness_collective.png')
     assert figure.shape[0] > 300 and figure.shape[1] > 500
     colours = {tuple(np.round(px[:3], 2)) for px in figure.reshape(-1, figure.shape[-1])[::7]}
     assert len(colours) > 50  # curves, bands, text: not a blank canvas
-    for agents in (2, 4):
-        strips = sorted((out / 'strips' / f'collective-{agents}a').glob('*.png'))
+    for name in ('2a', '4a', '2a-diagonal'):
+        strips = sorted((out / 'strips' / f'collective-{name}').glob('*.png'))
         assert [p.name.split('_')[-1] for p in strips] == [f'episode{e}.png' for e in (0, 2, 4, 6)]
         assert all(image.imread(p).std() > 0.01 for p in strips)
-        assert not list((out / 'strips' / f'collective-{agents}a').glob('*_world'))
-    assert text.count('(replayed; identical to the record)') == 2
+        assert not list((out / 'strips' / f'collective-{name}').glob('*_world'))
+    assert text.count('(replayed; identical to the record)') == 3
 
     elsewhere = tmp_path / 'docs' / 'REPRODUCTION.md'  # markdown away from its pictures: links still resolve
     moved = report(campaign, '--output-dir', tmp_path / 'pictures', '--markdown', elsewhere, '--no-strips')

@@ -34,7 +34,7 @@ LOG_FILE = 'campaign_log.jsonl'
 CAMPAIGN_VERSION = 1
 # Coordinator parameters a campaign sets itself: a shared one would break the campaign's layout.
 RESERVED = frozenset({'task', 'agents', 'seed', 'generations', 'run_id', 'output_dir', 'resume', 'workers'})
-_CONDITION = re.compile(r'^([a-z_]+):([0-9]+)$')
+_CONDITION = re.compile(r'^([a-z_]+):([0-9]+)(?:@([A-Za-z0-9_]+))?$')
 
 
 class CampaignError(ValueError):
@@ -43,26 +43,27 @@ class CampaignError(ValueError):
 
 @dataclass(frozen=True, order=True)
 class Condition:
-    """One experimental condition: a task and its number of agents."""
+    """One experimental condition: a task, its number of agents and a variant of its parameters ('' = none)."""
 
     task: str
     agents: int
+    variant: str = ''  # a name of the plan's ``variants``: task parameters this condition changes
 
     @classmethod
     def parse(cls, text: str) -> 'Condition':
-        """``task:agents``, e.g. ``collective:4``; CampaignError if it is not a known task and agent count."""
+        """``task:agents`` or ``task:agents@variant``, e.g. ``collective:2@diagonal``; CampaignError if malformed."""
         match = _CONDITION.match(text.strip())
         if match is None:
-            raise CampaignError(f'condition {text!r} is not task:agents (e.g. collective:2)')
-        task, agents = match.group(1), int(match.group(2))
+            raise CampaignError(f'condition {text!r} is not task:agents or task:agents@variant (e.g. collective:2)')
+        task, agents, variant = match.group(1), int(match.group(2)), match.group(3) or ''
         try:
-            get_task(task).checked_params(agents, {})
+            get_task(task).params({}).check_agents(agents)
         except (KeyError, ValueError) as exc:
             raise CampaignError(f'condition {text!r}: {exc}') from None
-        return cls(task, agents)
+        return cls(task, agents, variant)
 
     def __str__(self) -> str:
-        return f'{self.task}:{self.agents}'
+        return f'{self.task}:{self.agents}' + (f'@{self.variant}' if self.variant else '')
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -93,6 +94,7 @@ class CampaignSpec:
     seeds: tuple[int, ...]
     generations: int = 0  # 0: each task's paper value
     parameters: Mapping[str, str] = field(default_factory=dict)  # other coordinator parameters, as -p key:=value
+    variants: Mapping[str, str] = field(default_factory=dict)  # name -> task_params (a JSON object) it changes
 
     def __post_init__(self) -> None:
         if not self.conditions:
@@ -104,6 +106,34 @@ class CampaignSpec:
         taken = sorted(RESERVED & set(self.parameters))
         if taken:
             raise CampaignError(f'{", ".join(taken)}: set by the campaign itself, not as a shared parameter')
+        unused = sorted(set(self.variants) - {c.variant for c in self.conditions})
+        if unused:
+            raise CampaignError(f'variant {unused[0]!r} is defined but no condition uses it')
+        for c in self.conditions:
+            try:
+                get_task(c.task).checked_params(c.agents, self.task_params(c))
+            except ValueError as exc:  # CampaignError from task_params too
+                raise CampaignError(f'condition {c}: {exc}') from None
+
+    def task_params(self, condition: Condition) -> dict[str, Any]:
+        """The task parameters a condition's runs override: the shared ``task_params``, then its variant's."""
+        merged: dict[str, Any] = {}
+        texts = [('--set task_params', self.parameters.get('task_params', ''))]
+        if condition.variant:
+            if condition.variant not in self.variants:
+                raise CampaignError(f'variant {condition.variant!r} is not defined (--variant NAME=JSON)')
+            texts.append((f'variant {condition.variant}', self.variants[condition.variant]))
+        for where, text in texts:
+            if not text.strip():
+                continue
+            try:
+                value = json.loads(text)
+            except ValueError as exc:
+                raise CampaignError(f'{where}: not JSON ({exc})') from None
+            if not isinstance(value, dict):
+                raise CampaignError(f'{where}: must be a JSON object, got {text!r}')
+            merged.update(value)
+        return merged
 
     def runs(self) -> list['PlannedRun']:
         """Every run of the campaign, seed by seed, each seed's conditions in turn (the order they start in).
@@ -120,6 +150,7 @@ class CampaignSpec:
             'seeds': list(self.seeds),
             'generations': self.generations,
             'parameters': dict(self.parameters),
+            'variants': dict(self.variants),
         }
 
     @classmethod
@@ -133,6 +164,7 @@ class CampaignSpec:
                 tuple(int(s) for s in data['seeds']),
                 int(data['generations']),
                 {str(k): str(v) for k, v in dict(data['parameters']).items()},
+                {str(k): str(v) for k, v in dict(data.get('variants', {})).items()},
             )
         except (KeyError, TypeError, AttributeError) as exc:
             raise CampaignError(f'{CAMPAIGN_FILE} lacks or mangles {exc}') from None
@@ -147,8 +179,9 @@ class PlannedRun:
 
     @property
     def name(self) -> str:
-        """Its run id and directory name."""
-        return f'{self.condition.task}-{self.condition.agents}a-s{self.seed}'
+        """Its run id and directory name: ``<task>-<agents>a[-<variant>]-s<seed>``."""
+        c = self.condition
+        return f'{c.task}-{c.agents}a' + (f'-{c.variant}' if c.variant else '') + f'-s{self.seed}'
 
     def generations(self, spec: CampaignSpec) -> int:
         """Its number of generations (the task's paper value where the plan says 0)."""
@@ -156,8 +189,10 @@ class PlannedRun:
 
     def coordinator_parameters(self, spec: CampaignSpec) -> dict[str, str]:
         """The parameters of a new run of this condition and seed (besides where it goes)."""
+        overrides = spec.task_params(self.condition)
         return {
             **spec.parameters,
+            **({'task_params': json.dumps(overrides, sort_keys=True)} if overrides else {}),
             'task': self.condition.task,
             'agents': str(self.condition.agents),
             'seed': str(self.seed),
@@ -264,14 +299,24 @@ class Campaign:
         return out
 
 
-def plan_from_arguments(conditions: Sequence[str], seeds: str, generations: int, sets: Sequence[str]) -> CampaignSpec:
-    """A plan from command-line text: ``task:agents`` conditions, a seed list, ``key=value`` parameters."""
-    parameters = {}
-    for item in sets:
+def _pairs(option: str, items: Sequence[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
         key, sep, value = item.partition('=')
         if not sep or not key.strip():
-            raise CampaignError(f'--set {item!r} is not key=value')
-        parameters[key.strip()] = value
+            raise CampaignError(f'{option} {item!r} is not key=value')
+        out[key.strip()] = value
+    return out
+
+
+def plan_from_arguments(
+    conditions: Sequence[str], seeds: str, generations: int, sets: Sequence[str], variants: Sequence[str] = ()
+) -> CampaignSpec:
+    """A plan from command-line text: conditions, a seed list, ``key=value`` parameters, ``name=JSON`` variants."""
     return CampaignSpec(
-        tuple(Condition.parse(c) for c in conditions), tuple(parse_seeds(seeds)), generations, parameters
+        tuple(Condition.parse(c) for c in conditions),
+        tuple(parse_seeds(seeds)),
+        generations,
+        _pairs('--set', sets),
+        _pairs('--variant', variants),
     )

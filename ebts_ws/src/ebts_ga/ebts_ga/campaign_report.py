@@ -110,7 +110,7 @@ def replay_strips(
     strips = []
     for c in conditions:
         best = c.best_run()
-        target = out / 'strips' / f'{c.task}-{c.agents}a'
+        target = out / 'strips' / c.key
         argv = [executable, str(run_dir(best)), '--generation', str(best.best_generation)]
         argv += ['--index', str(best.best_index), '--output-dir', str(target)]
         for e in STRIP_EPISODES:
@@ -134,10 +134,21 @@ def _fmt(x: float, digits: int = 1) -> str:
     return 'n/a' if not math.isfinite(x) else f'{x:,.{digits}f}'
 
 
+AGENT_SPECIFIC = ('start_spots',)  # parameters that only fit one number of agents
+
+
 def _pairs(conditions: Sequence[ConditionResults]) -> list[tuple[ConditionResults, ConditionResults]]:
-    """(2 agents, 4 agents) of each task that has both."""
-    by = {(c.task, c.agents): c for c in conditions}
-    return [(by[t, 2], by[t, 4]) for t in sorted({c.task for c in conditions}) if (t, 2) in by and (t, 4) in by]
+    """(2 agents, 4 agents) of one task whose parameters agree, those that fit one agent count aside."""
+
+    def common(c: ConditionResults) -> dict[str, object]:
+        return {k: v for k, v in c.changed.items() if k not in AGENT_SPECIFIC}
+
+    return [
+        (two, four)
+        for two in conditions
+        for four in conditions
+        if two.task == four.task and (two.agents, four.agents) == (2, 4) and common(two) == common(four)
+    ]
 
 
 def markdown(
@@ -185,12 +196,13 @@ def markdown(
     pairs = _pairs(conditions)
     if pairs:
         lines += ['## 4 agents against 2', '']
-        lines += ['| task | mean final, 2 | mean final, 4 | 4 lower by | paper |', '|---|---|---|---|---|']
+        lines += ['| 2 agents | 4 agents | mean final, 2 | mean final, 4 | 4 lower by | paper |']
+        lines += ['|---|---|---|---|---|---|']
         for two, four in pairs:
             d = decrease_percent(two, four)
             lines.append(
-                f'| {two.task} | {_fmt(two.summary()["mean"])} | {_fmt(four.summary()["mean"])} | {_fmt(d)} % '
-                f'| about {PAPER_DECREASE.get(two.task, math.nan):.0f} % lower |'
+                f'| {two.label} | {four.label} | {_fmt(two.summary()["mean"])} | {_fmt(four.summary()["mean"])} '
+                f'| {_fmt(d)} % | about {PAPER_DECREASE.get(two.task, math.nan):.0f} % lower |'
             )
         lines.append('')
     lines += ['## Deliveries', '']
@@ -250,8 +262,8 @@ def markdown(
 
 
 def claims(conditions: Sequence[ConditionResults]) -> list[str]:
-    """The paper's claims, each beside what these runs show."""
-    by = {(c.task, c.agents): c for c in conditions}
+    """The paper's claims, each beside what these runs show (the 2-against-4 pairs of any parameters)."""
+    by = {(c.task, c.agents): c for c in conditions if not c.changed}  # the defaults, where given
     rows = []
     for c in conditions:
         share = early_share(c)
@@ -286,7 +298,8 @@ def claims(conditions: Sequence[ConditionResults]) -> list[str]:
     for two, four in _pairs(conditions):
         rows.append(
             (
-                f'{two.task}: 4 agents about {PAPER_DECREASE.get(two.task, math.nan):.0f} % below 2',
+                f'{two.label} against {four.label}: 4 agents about {PAPER_DECREASE.get(two.task, math.nan):.0f} % '
+                'below 2',
                 f'{_fmt(decrease_percent(two, four))} % below'
                 + (' (4 above 2)' if four.summary()['mean'] > two.summary()['mean'] else ''),
             )

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .core import get_task
 from .recording.bag_files import Bag, BagError, UndecodableError, open_bag
 from .recording.cdr import CdrError
 
@@ -144,19 +145,27 @@ def run_results(path: str | Path) -> RunResults:
 
 @dataclass(frozen=True)
 class ConditionResults:
-    """Every run of one condition (task, agents), seed by seed."""
+    """Every run of one condition (task, agents, task parameters), seed by seed."""
 
     task: str
     agents: int
     runs: tuple[RunResults, ...]
+    changed: dict[str, Any]  # the task parameters these runs set otherwise than the task's defaults
 
     @property
     def label(self) -> str:
-        """How the paper names the condition."""
+        """How the paper names the condition, and what it changes."""
         if self.task == 'hand':
             hands = self.agents // 2
-            return f'hand, {hands} hand{"s" if hands != 1 else ""} ({self.agents} fingertips)'
-        return f'{self.task}, {self.agents} robots'
+            base = f'hand, {hands} hand{"s" if hands != 1 else ""} ({self.agents} fingertips)'
+        else:
+            base = f'{self.task}, {self.agents} robots'
+        return base + ''.join(f', {k} {json.dumps(v)}' for k, v in self.changed.items())
+
+    @property
+    def key(self) -> str:
+        """A file-name-safe name: the runs' names without the seed."""
+        return self.runs[0].name.rsplit('-s', 1)[0]
 
     def final(self) -> list[float]:
         """Each seed's final best fitness."""
@@ -192,14 +201,27 @@ class ConditionResults:
         return [count[e] for e in episodes]
 
 
+def changed_params(task: str, params: dict[str, Any]) -> dict[str, Any]:
+    """The parameters (by name, sorted) whose values differ from the task's defaults."""
+    try:
+        defaults = json.loads(json.dumps(get_task(task).params({}).to_dict()))
+    except ValueError:
+        return {}
+    same = [
+        k for k, v in params.items() if json.dumps(v, sort_keys=True) == json.dumps(defaults.get(k), sort_keys=True)
+    ]
+    return {k: v for k, v in sorted(params.items()) if k not in same}
+
+
 def group_by_condition(runs: Sequence[RunResults]) -> list[ConditionResults]:
-    """Runs grouped by (task, agents), in that order, seeds ascending."""
-    groups: dict[tuple[str, int], list[RunResults]] = defaultdict(list)
+    """Runs grouped by (task, agents, task parameters), the defaults first, seeds ascending."""
+    groups: dict[tuple[str, int, str], list[RunResults]] = defaultdict(list)
     for r in runs:
-        groups[r.task, r.agents].append(r)
+        changed = changed_params(r.task, r.task_params)
+        groups[r.task, r.agents, json.dumps(changed, sort_keys=True)].append(r)
     return [
-        ConditionResults(task, agents, tuple(sorted(rs, key=lambda r: r.seed)))
-        for (task, agents), rs in sorted(groups.items())
+        ConditionResults(task, agents, tuple(sorted(rs, key=lambda r: r.seed)), json.loads(changed))
+        for (task, agents, changed), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][2] != '{}', kv[0]))
     ]
 
 

@@ -27,6 +27,7 @@ from .local_workers import LocalWorkers
 
 INTERRUPTED_STATUS = 130  # stopped by a signal; the same command continues the campaign
 FAILED_STATUS = 4  # some run ended unfinished; the same command tries it again
+JSON_TEXT_PARAMETERS = frozenset({'task_params'})  # string parameters that hold JSON
 PROGRESS_LINE_S = 60.0  # without a terminal, one progress line this often
 
 
@@ -52,6 +53,8 @@ def coordinator_argv(campaign: Campaign, run: PlannedRun, executable: str) -> tu
         resumed = False
     argv = [executable, '--ros-args']
     for key, value in parameters.items():
+        if key in JSON_TEXT_PARAMETERS:  # rcl reads -p values as YAML: a JSON object must stay a string
+            value = "'" + value.replace("'", "''") + "'"
         argv += ['-p', f'{key}:={value}']
     return argv, resumed
 

@@ -50,6 +50,14 @@ def parser() -> argparse.ArgumentParser:
         metavar='KEY=VALUE',
         help='a coordinator parameter every run shares, e.g. --set population=20 (repeatable; new campaign)',
     )
+    p.add_argument(
+        '--variant',
+        action='append',
+        default=[],
+        metavar='NAME=JSON',
+        help='task parameters for conditions written task:agents@NAME, e.g. --variant '
+        'diagonal=\'{"start_spots": [1, 4]}\' (repeatable; new campaign)',
+    )
     p.add_argument('--workers', type=int, default=-1, help='local workers: -1 = one per core (default)')
     p.add_argument('--parallel', type=positive_int, default=1, help='runs at once over the workers (default 1)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
@@ -63,9 +71,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if new and (args.conditions is None or args.seeds is None):
             raise CampaignError('a new campaign needs both --conditions and --seeds')
-        if not new and (args.set or args.generations):
-            raise CampaignError('--set and --generations plan a new campaign: give --conditions and --seeds too')
-        spec = plan_from_arguments(args.conditions, args.seeds, args.generations, args.set) if new else None
+        if not new and (args.set or args.generations or args.variant):
+            raise CampaignError(
+                '--set, --variant and --generations plan a new campaign: give --conditions and --seeds too'
+            )
+        plan = (args.conditions, args.seeds, args.generations, args.set, args.variant)
+        spec = plan_from_arguments(*plan) if new else None
         campaign = Campaign.open(args.directory, spec)
     except (CampaignError, OSError) as exc:
         return fail(PROG, exc, 2)

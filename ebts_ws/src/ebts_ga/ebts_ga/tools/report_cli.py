@@ -84,12 +84,14 @@ def _plan_lines(campaign: Path, finished: int, found: int) -> list[str]:
         conditions, seeds = ', '.join(plan['conditions']), plan['seeds']
         generations = plan['generations'] or "each task's paper value"
         shared = ', '.join(f'{k}={v}' for k, v in plan['parameters'].items()) or 'none'
+        variants = ''.join(f'; variant {k} = {v}' for k, v in plan.get('variants', {}).items())
     except (OSError, ValueError, KeyError, TypeError):
         return [f'{finished} finished runs of {found} run directories.', '']
     planned = len(plan['conditions']) * len(seeds)
     return [
         f'Campaign plan: conditions {conditions}; seeds {", ".join(map(str, seeds))}; generations {generations}; '
-        f'shared parameters {shared}. This report covers the {finished} finished runs of the {planned} planned.',
+        f'shared parameters {shared}{variants}. This report covers the {finished} finished runs of the {planned} '
+        'planned.',
         '',
     ]
 
