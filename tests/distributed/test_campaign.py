@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+from pathlib import Path
 
 import pytest
 
@@ -113,6 +114,25 @@ def test_a_run_that_cannot_be_continued_is_reported_and_the_others_go_on(procs, 
     events = [json.loads(line) for line in (campaign / 'campaign_log.jsonl').read_text().splitlines()]
     (failure,) = [e for e in events if e['event'] == 'run_failed']
     assert failure['run'] == 'collective-2a-s1' and 'checkpoint.json is damaged' in failure['reason']
+
+
+def test_a_worker_that_dies_is_replaced_and_the_campaign_ends_as_if_it_had_not(procs, tmp_path):
+    campaign = tmp_path / 'campaign'
+    plan = ['--conditions', 'collective:2', '--seeds', '1-2', '--generations', 4, '--set', 'population=4']
+    proc = procs.start(experiment(campaign, *plan, '--set', 'heartbeat_timeout=1.5', '--workers', 1), 'experiment')
+    seed_1 = campaign / 'runs' / 'collective-2a-s1'
+    wait_for(lambda: checkpoint_generation(seed_1) >= 1, BUDGET, interval=0.02, what="seed 1's generation 1")
+    (worker,) = [p for p in children_of(proc.pid) if 'ebts_sim/worker' in Path(f'/proc/{p}/cmdline').read_text()]
+    os.kill(worker, signal.SIGKILL)
+    wait_for(lambda: proc.poll() is not None, BUDGET, what='the campaign')
+    out = procs.output(proc)
+    assert proc.returncode == 0, out[-3000:]
+    assert 'exited with status -9; started another' in out
+    for seed in SEEDS:
+        expected = reference_history(seed, 4, population=4)
+        assert history(campaign / 'runs' / f'collective-2a-s{seed}') == expected
+    events = [json.loads(line) for line in (campaign / 'campaign_log.jsonl').read_text().splitlines()]
+    assert [e['status'] for e in events if e['event'] == 'worker_exited'] == [-9]
 
 
 @pytest.mark.parametrize(

@@ -6,8 +6,9 @@ the workers, started once, hold every run's parameters and answer whichever
 coordinator asks, so ``parallel`` runs at once share them, and one run's
 generation barrier leaves the workers to the other. A run that was stopped
 is continued with ``resume:=`` (bit-exact, as any resumed run); a finished
-one is never started again. Every process started here dies with this one,
-however it ends.
+one is never started again. A local worker that exits is replaced (its
+work goes to the others meanwhile, as in any run). Every process started
+here dies with this one, however it ends.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ INTERRUPTED_STATUS = 130  # stopped by a signal; the same command continues the 
 FAILED_STATUS = 4  # some run ended unfinished; the same command tries it again
 JSON_TEXT_PARAMETERS = frozenset({'task_params'})  # string parameters that hold JSON
 PROGRESS_LINE_S = 60.0  # without a terminal, one progress line this often
+MAX_REPLACEMENTS = 5  # local workers started again after one exited, in one session
 
 
 @dataclass
@@ -87,7 +89,7 @@ class CampaignRunner:
         if not todo:
             return 0
         c.logs_dir.mkdir(parents=True, exist_ok=True)
-        pool = LocalWorkers(self.workers, 'campaign', c.logs_dir / 'workers')
+        pools = [LocalWorkers(self.workers, 'campaign', c.logs_dir / 'workers')]
         bar = tqdm(
             total=sum(totals.values()),
             initial=sum(min(p.done, totals[n]) for n, p in progress.items()),
@@ -106,9 +108,13 @@ class CampaignRunner:
                 for r in [r for r in running if r.proc.poll() is not None]:
                     running.remove(r)
                     self._ended(r)
-                for worker_id, code in pool.exited():
-                    self.say(f'worker {worker_id} exited with status {code}')
+                for worker_id, code in [e for pool in pools for e in pool.exited()]:
                     c.log('worker_exited', worker=worker_id, status=code)
+                    if len(pools) <= MAX_REPLACEMENTS:  # the pool stays full; a worker that always dies is let go
+                        pools.append(LocalWorkers(1, 'campaign', c.logs_dir / 'workers' / f'replacement{len(pools)}'))
+                        self.say(f'worker {worker_id} exited with status {code}; started another')
+                    else:
+                        self.say(f'worker {worker_id} exited with status {code}; {MAX_REPLACEMENTS} replaced already')
                 done = sum(min(p.done, totals[n]) for n, p in c.progress().items())  # a few small files
                 bar.update(done - bar.n)
                 bar.set_postfix_str(', '.join(r.run.name for r in running), refresh=False)
@@ -121,7 +127,8 @@ class CampaignRunner:
                 self.stop.wait(0.5)
         finally:
             stop_children([r.proc for r in running])  # SIGINT: each saves its last complete generation
-            pool.stop()
+            for pool in pools:
+                pool.stop()
             bar.close()
         if running or todo:
             c.log('stopped', unfinished=[r.run.name for r in running] + [r.name for r in todo])
