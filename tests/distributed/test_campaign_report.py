@@ -63,10 +63,10 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
         assert row in text, text
     two = statistics.fmean(finals[f'collective-2a-s{s}'] for s in SEEDS)
     four = statistics.fmean(finals[f'collective-4a-s{s}'] for s in SEEDS)
-    pair = f'| {two:,.1f} | {four:,.1f} | {100 * (two - four) / two:,.1f} % |'
+    pair = f'| {two:,.1f} | {four:,.1f} | {100 * (four - two) / two:+,.1f} % |'
     assert f'| collective, 2 robots | collective, 4 robots {pair}' in text
     diagonal = statistics.fmean(finals[f'collective-2a-diagonal-s{s}'] for s in SEEDS)
-    pair = f'| {diagonal:,.1f} | {four:,.1f} | {100 * (diagonal - four) / diagonal:,.1f} % |'
+    pair = f'| {diagonal:,.1f} | {four:,.1f} | {100 * (four - diagonal) / diagonal:+,.1f} % |'
     assert f'| {DIAGONAL} | collective, 4 robots {pair}' in text  # start spots fit one agent count: paired
     assert '| collective, 2 robots | 12 | ' in text and '| 2^128 |' in text  # 4 + 2 x 4 trials per run
 

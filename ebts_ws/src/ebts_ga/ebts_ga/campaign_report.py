@@ -134,6 +134,10 @@ def _fmt(x: float, digits: int = 1) -> str:
     return 'n/a' if not math.isfinite(x) else f'{x:,.{digits}f}'
 
 
+def _signed(x: float) -> str:
+    return 'n/a' if not math.isfinite(x) else f'{x:+,.1f}'
+
+
 AGENT_SPECIFIC = ('start_spots',)  # parameters that only fit one number of agents
 
 
@@ -196,13 +200,13 @@ def markdown(
     pairs = _pairs(conditions)
     if pairs:
         lines += ['## 4 agents against 2', '']
-        lines += ['| 2 agents | 4 agents | mean final, 2 | mean final, 4 | 4 lower by | paper |']
+        lines += ['| 2 agents | 4 agents | mean final, 2 | mean final, 4 | 4 against 2 | paper |']
         lines += ['|---|---|---|---|---|---|']
         for two, four in pairs:
             d = decrease_percent(two, four)
             lines.append(
                 f'| {two.label} | {four.label} | {_fmt(two.summary()["mean"])} | {_fmt(four.summary()["mean"])} '
-                f'| {_fmt(d)} % | about {PAPER_DECREASE.get(two.task, math.nan):.0f} % lower |'
+                f'| {_signed(-d)} % | about -{PAPER_DECREASE.get(two.task, math.nan):.0f} % |'
             )
         lines.append('')
     lines += ['## Deliveries', '']
@@ -300,8 +304,8 @@ def claims(conditions: Sequence[ConditionResults]) -> list[str]:
             (
                 f'{two.label} against {four.label}: 4 agents about {PAPER_DECREASE.get(two.task, math.nan):.0f} % '
                 'below 2',
-                f'{_fmt(decrease_percent(two, four))} % below'
-                + (' (4 above 2)' if four.summary()['mean'] > two.summary()['mean'] else ''),
+                f'{_signed(-decrease_percent(two, four))} %'
+                + (' (4 above 2: inverted)' if four.summary()['mean'] > two.summary()['mean'] else ''),
             )
         )
     for task, (trials, space) in PAPER_TRIALS.items():
