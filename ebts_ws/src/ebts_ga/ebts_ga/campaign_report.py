@@ -52,8 +52,18 @@ READINGS = {
         'object_damping',
         'goal_radius',
         'start_offset',
+        'start_spots',
+        'scoring',
     ),
-    'hand': ('link_lengths', 'fingertip_speed', 'object_radius', 'object_mass', 'contact_friction', 'goal_radius'),
+    'hand': (
+        'link_lengths',
+        'fingertip_speed',
+        'object_radius',
+        'object_mass',
+        'contact_friction',
+        'goal_radius',
+        'scoring',
+    ),
 }
 
 DIFFERENCES = (
