@@ -85,6 +85,10 @@ class CampaignRunner:
         todo = [r for r in c.spec.runs() if not progress[r.name].finished]
         finished = len(c.spec.runs()) - len(todo)
         c.log('session', runs=len(c.spec.runs()), finished=finished, workers=self.workers, parallel=self.parallel)
+        logged = {e.get('run') for e in c.events() if e.get('event') == 'run_finished'}
+        for run in c.spec.runs():  # finished just before a kill, before this was told: the log stays complete
+            if progress[run.name].finished and run.name not in logged:
+                c.log('run_finished', run=run.name, generations=progress[run.name].total, found=True)
         self.say(f'{c.directory}: {finished} of {len(c.spec.runs())} runs finished, {len(todo)} to go')
         if not todo:
             return 0
