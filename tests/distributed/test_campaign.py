@@ -61,9 +61,11 @@ def test_a_killed_campaign_continues_where_it_stopped_and_every_run_is_as_if_uni
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
     wait_for(lambda: gone(started), 10, what='its coordinators and worker to die with it')
-    finished = {d.name: d for d in runs.glob('*') if checkpoint_generation(d) == GENERATIONS - 1}
+    # finished: the last generation checkpointed and the outputs written (a kill can come between the two)
+    done = {d.name: d for d in runs.glob('*') if checkpoint_generation(d) == GENERATIONS - 1}
+    finished = {name: d for name, d in done.items() if (d / 'history.csv').exists()}
     stamps = {name: os.stat(d / 'checkpoint.json').st_mtime_ns for name, d in finished.items()}
-    cut = {d.name for d in runs.glob('*') if (d / 'run.json').exists() and checkpoint_generation(d) < GENERATIONS - 1}
+    cut = {d.name for d in runs.glob('*') if (d / 'run.json').exists() and d.name not in finished}
 
     second = procs.start(experiment(campaign, '--workers', 2), 'experiment2')  # the plan comes from the directory
     wait_for(lambda: second.poll() is not None, BUDGET, what='the continued campaign')

@@ -209,11 +209,15 @@ class RunProgress:
     total: int
     started: bool  # the run has a directory with its configuration (it is continued, not created)
     damaged: str = ''  # why run.json or checkpoint.json cannot be read ('' if they can)
+    outputs: bool = False  # its coordinator wrote the outputs (history.csv...) on its way out
 
     @property
     def finished(self) -> bool:
-        """Whether every generation is complete."""
-        return self.started and not self.damaged and self.done >= self.total
+        """Whether every generation is complete and the outputs are written.
+
+        A kill can come between the two; resuming such a run only writes the outputs.
+        """
+        return self.started and not self.damaged and self.done >= self.total and self.outputs
 
 
 def run_progress(directory: Path, planned: int) -> RunProgress:
@@ -227,7 +231,7 @@ def run_progress(directory: Path, planned: int) -> RunProgress:
         done = int(json.loads(checkpoint.read_text())['ga']['generation']) + 1 if checkpoint.exists() else 0
     except (OSError, ValueError, KeyError, TypeError) as exc:
         return RunProgress(0, planned, started=True, damaged=f'run.json or checkpoint.json is damaged ({exc})')
-    return RunProgress(max(done, 0), total, started=True)
+    return RunProgress(max(done, 0), total, started=True, outputs=(directory / 'history.csv').exists())
 
 
 class Campaign:
