@@ -16,12 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .bag_tools.info import GENERATIONS, RUN_INFO
 from .core import get_task
-from .recording.bag_files import Bag, BagError, UndecodableError, open_bag
-from .recording.cdr import CdrError
+from .recording.bag_files import BagError, open_bag
 
-RUN_INFO = '/ebts/run_info'
-GENERATIONS = '/ebts/generation_stats'
 INDIVIDUALS = '/ebts/individuals'
 
 
@@ -76,23 +74,13 @@ class RunResults:
         return sum(e.ends_inside for e in self.best_episodes)
 
 
-def _decoded(bag: Bag, topic: str) -> list[dict[str, Any]]:
-    out = []
-    for m in bag.topic_messages(topic):
-        try:
-            out.append(bag.decode(m))
-        except (CdrError, UndecodableError):
-            continue  # ``bag check`` names such messages; results use what decodes
-    return out
-
-
 def run_results(path: str | Path) -> RunResults:
     """Read one run's bag (a run directory or any bag of it); ResultsError if it holds no run."""
     try:
         bag = open_bag(path)
-        infos = _decoded(bag, RUN_INFO)
-        stats = _decoded(bag, GENERATIONS)
-        individuals = _decoded(bag, INDIVIDUALS)
+        infos = bag.decoded(RUN_INFO)
+        stats = bag.decoded(GENERATIONS)
+        individuals = bag.decoded(INDIVIDUALS)
     except (BagError, OSError) as exc:
         raise ResultsError(f'{path}: {exc}') from None
     if not infos or not stats:

@@ -48,7 +48,9 @@ def coordinator_argv(campaign: Campaign, run: PlannedRun, executable: str) -> tu
     directory = campaign.run_dir(run)
     common = {'workers': '0', 'progress': 'false'}
     if (directory / 'run.json').exists():
-        parameters = {'resume': str(directory), **common}
+        # session options (heartbeat_timeout, auth_key_file...) hold for every session; what fixes the run is in
+        # its run.json, and the coordinator ignores such parameters when it resumes
+        parameters = {**campaign.spec.parameters, 'resume': str(directory), **common}
         resumed = True
     else:
         parameters = {**run.coordinator_parameters(campaign.spec), 'output_dir': str(campaign.runs_dir), **common}
@@ -93,7 +95,8 @@ class CampaignRunner:
         if not todo:
             return 0
         c.logs_dir.mkdir(parents=True, exist_ok=True)
-        pools = [LocalWorkers(self.workers, 'campaign', c.logs_dir / 'workers')]
+        key = c.spec.parameters.get('auth_key_file', '')  # the runs' key signs the workers' answers too
+        pools = [LocalWorkers(self.workers, 'campaign', c.logs_dir / 'workers', auth_key_file=key)]
         bar = tqdm(
             total=sum(totals.values()),
             initial=sum(min(p.done, totals[n]) for n, p in progress.items()),
@@ -115,7 +118,8 @@ class CampaignRunner:
                 for worker_id, code in [e for pool in pools for e in pool.exited()]:
                     c.log('worker_exited', worker=worker_id, status=code)
                     if len(pools) <= MAX_REPLACEMENTS:  # the pool stays full; a worker that always dies is let go
-                        pools.append(LocalWorkers(1, 'campaign', c.logs_dir / 'workers' / f'replacement{len(pools)}'))
+                        log_dir = c.logs_dir / 'workers' / f'replacement{len(pools)}'
+                        pools.append(LocalWorkers(1, 'campaign', log_dir, auth_key_file=key))
                         self.say(f'worker {worker_id} exited with status {code}; started another')
                     else:
                         self.say(f'worker {worker_id} exited with status {code}; {MAX_REPLACEMENTS} replaced already')

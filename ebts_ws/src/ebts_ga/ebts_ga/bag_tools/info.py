@@ -12,8 +12,8 @@ import math
 from collections import Counter, defaultdict
 from typing import Any
 
-from ..recording.bag_files import Bag, BagMessage, UndecodableError, codec_for
-from ..recording.cdr import CdrError, constants
+from ..recording.bag_files import Bag, BagMessage
+from ..recording.cdr import constants
 from .times import show_duration, show_time
 
 RUN_INFO = '/ebts/run_info'
@@ -28,16 +28,6 @@ def _size(n: int) -> str:
             return f'{n:.1f} {unit}' if unit != 'B' else f'{n} B'
         n /= 1024  # type: ignore[assignment]
     return f'{n} B'  # pragma: no cover
-
-
-def _decoded(bag: Bag, topic: str) -> list[dict[str, Any]]:
-    out = []
-    for m in bag.topic_messages(topic):
-        try:
-            out.append(codec_for(m.schema)(m.data))
-        except (CdrError, UndecodableError):
-            continue  # check names these; info shows what decodes
-    return out
 
 
 def _event_names(message: BagMessage | None) -> dict[int, str]:
@@ -65,9 +55,9 @@ def bag_state(bag: Bag) -> dict[str, Any]:
 
 
 def _run_view(bag: Bag) -> dict[str, Any]:
-    infos = _decoded(bag, RUN_INFO)
+    infos = bag.decoded(RUN_INFO)
     info = infos[0] if infos else {}
-    stats = _decoded(bag, GENERATIONS)
+    stats = bag.decoded(GENERATIONS)
     try:
         ga = json.loads(info.get('ga_params_json') or '{}')
         task_params = json.loads(info.get('task_params_json') or '{}')
@@ -80,7 +70,7 @@ def _run_view(bag: Bag) -> dict[str, Any]:
     names = _event_names(events[0] if events else None)
     workers: dict[str, Counter[str]] = defaultdict(Counter)
     physics = None
-    for event in _decoded(bag, WORKER_EVENTS):
+    for event in bag.decoded(WORKER_EVENTS):
         name = names.get(event['event'], str(event['event']))
         workers[event['worker_id']][name] += 1
         if name == 'PHYSICS' and physics is None:
@@ -109,7 +99,7 @@ def _run_view(bag: Bag) -> dict[str, Any]:
 
 
 def _deployment_view(bag: Bag) -> dict[str, Any]:
-    episodes = _decoded(bag, WORLD_EPISODES)
+    episodes = bag.decoded(WORLD_EPISODES)
     first = episodes[0] if episodes else {}
     return {
         'task': first.get('task', bag.custom_data.get('ebts_deployment', '')),

@@ -169,6 +169,16 @@ class Bag:
         """The messages of one topic, in file order."""
         return self.messages({topic})
 
+    def decoded(self, topic: str) -> list[dict[str, Any]]:
+        """The messages of one topic that decode, as plain data (``bag check`` names the others)."""
+        out = []
+        for m in self.topic_messages(topic):
+            try:
+                out.append(self.decode(m))
+            except (CdrError, UndecodableError):
+                continue
+        return out
+
 
 def _topic_schema(scan: ScannedFile, channel_id: int) -> TopicSchema:
     channel = scan.channels[channel_id]
