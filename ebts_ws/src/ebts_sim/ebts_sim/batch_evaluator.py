@@ -17,7 +17,7 @@ does nothing that depends on the batch.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -170,11 +170,15 @@ class BatchEvaluator(ABC):
         genomes: np.ndarray | Sequence[np.ndarray | Sequence[int]],
         episodes: Sequence[Sequence[int]],
         record: bool = False,
+        between_frames: Callable[[], None] | None = None,
     ) -> BatchResult:
         """Evaluate genome i on ``episodes[i]`` only (ascending): what skipping leaves to simulate.
 
         An evaluation's fitness is then the sum over those episodes. Raises
         ValueError for a bad genome or episode, before anything is simulated.
+        ``between_frames`` is called after every frame: a worker keeps its node
+        alive with it (heartbeats) while a long batch runs. It must not touch
+        this evaluator.
         """
         checked = [validate_genome(g, self.spec.genome_length) for g in genomes]
         if len(episodes) != len(checked):
@@ -192,7 +196,9 @@ class BatchEvaluator(ABC):
         traces: list[EpisodeTrace] = []
         for start in range(0, len(jobs), self.max_arenas):
             chunk = jobs[start : start + self.max_arenas]
-            job_usage[start : start + len(chunk)] = self._run_chunk(chunk, tables, outcomes, traces if record else None)
+            job_usage[start : start + len(chunk)] = self._run_chunk(
+                chunk, tables, outcomes, traces if record else None, between_frames
+            )
         job_genome = np.array([g for g, _ in jobs], dtype=np.int64)
         usage = np.zeros((len(checked), self.spec.rows), dtype=np.int64)
         np.add.at(usage, job_genome, job_usage)
@@ -205,6 +211,7 @@ class BatchEvaluator(ABC):
         tables: np.ndarray,
         outcomes: list[list[EpisodeOutcome]],
         traces: list[EpisodeTrace] | None,
+        between_frames: Callable[[], None] | None = None,
     ) -> np.ndarray:
         """Simulate one chunk of (genome, episode) jobs side by side; returns each one's row usage (A, rows)."""
         arena_genome = np.array([g for g, _ in chunk])
@@ -237,6 +244,8 @@ class BatchEvaluator(ABC):
             if traces is not None:
                 for t, snap in zip(run_traces, self._snapshot(), strict=True):
                     t.frames.append(snap)
+            if between_frames is not None:
+                between_frames()
         visits = np.bincount(visited.ravel(), minlength=a * n_rows).reshape(a, n_rows)
         for (g, _), outcome in zip(chunk, book.outcomes([e for _, e in chunk]), strict=True):
             outcomes[g].append(outcome)

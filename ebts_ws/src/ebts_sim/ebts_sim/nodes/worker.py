@@ -18,9 +18,14 @@ run it learns it computes the run's physics fingerprint (one canary
 evaluation) and sends it with its heartbeats.
 
 Everything runs on one thread (no lock, no GIL contention with the
-simulation): between requests the node spins; a large request is simulated
-in slices of ``slice_genomes`` genomes with the node spun in between, so
-heartbeats keep flowing while it simulates.
+simulation): between requests the node spins, and while a request is
+simulated it is spun between frames, at most every half heartbeat
+period, so heartbeats keep flowing however long a batch takes (with two runs
+sharing two cores, a 10-genome hand batch took over 3 s and coordinators
+declared the busy worker lost). Heartbeats come from the simulating thread
+on purpose: they stop when the simulation stops making progress. Run
+parameters that arrive during a simulation are taken up after it, so no
+evaluator is made or dropped under a running batch.
 """
 
 from __future__ import annotations
@@ -62,7 +67,7 @@ MAX_EVALUATORS = 4  # evaluators (PyBullet worlds) kept for recent runs
 PARAMETERS: dict[str, tuple[object, str]] = {
     'worker_id': ('', "unique id of this worker ('' = <host>-<pid>)"),
     'heartbeat_period': (0.25, 'seconds between heartbeats'),
-    'slice_genomes': (10, 'genomes simulated between two spins of the node (heartbeats)'),
+    'slice_genomes': (10, 'genomes of a request simulated side by side in one batch (the rest follow in more batches)'),
     'auth_key_file': ('', "run key: accept only work signed with it ('' = $EBTS_AUTH_KEY_FILE; neither = any)"),
     'task_params_override': (
         '',
@@ -112,8 +117,11 @@ class Worker(Node):
         self.runs: dict[str, RunSetup] = {}
         self._evaluators: dict[tuple[str, int, str], BatchEvaluator] = {}
         self.jobs: deque[EvaluationRequest] = deque()
+        self._deferred_runs: deque[RunInfo] = deque()  # run parameters that came during a simulation
         self.busy = False
         self.pump = lambda: None  # set by the main loop: spins the node once without waiting
+        self._pump_every = period / 2
+        self._pumped_at = 0.0
         self.evaluated = 0
         self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
         self.pub_status = self.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
@@ -129,6 +137,12 @@ class Worker(Node):
             self.get_logger().warning(f'run {run_id}: {what} {why} (this worker\'s key); ignored')
 
     def _on_run_info(self, msg: RunInfo) -> None:
+        if self.busy:
+            self._deferred_runs.append(msg)
+        else:
+            self._learn_run(msg)
+
+    def _learn_run(self, msg: RunInfo) -> None:
         if msg.run_id in self.runs:
             return
         why = self.signer.refusal(msg)
@@ -222,7 +236,16 @@ class Worker(Node):
         finally:
             self.busy = False
         self.pub_results.publish(self.signer.sign(answer))
+        while self._deferred_runs:
+            self._learn_run(self._deferred_runs.popleft())
         return True
+
+    def _between_frames(self) -> None:
+        """Spin the node (heartbeats, queued requests) if half a heartbeat period has passed."""
+        now = time.monotonic()
+        if now - self._pumped_at >= self._pump_every:
+            self._pumped_at = now
+            self.pump()
 
     def evaluate(self, request: EvaluationRequest) -> EvaluationResult:
         """Answer one request: evaluate its valid genomes on their episodes in one batch, flag the others."""
@@ -261,7 +284,9 @@ class Worker(Node):
             try:
                 for start in range(0, len(valid), self.slice):
                     part = valid[start : start + self.slice]
-                    batch = setup.evaluator.evaluate_episodes([bits for _, bits, _ in part], [e for _, _, e in part])
+                    batch = setup.evaluator.evaluate_episodes(
+                        [bits for _, bits, _ in part], [e for _, _, e in part], between_frames=self._between_frames
+                    )
                     for (f, _, _), evaluation, usage, episode_usage in zip(
                         part, batch.evaluations, batch.row_usage, batch.episode_usage, strict=True
                     ):
@@ -270,7 +295,6 @@ class Worker(Node):
                         f.episodes = episode_msgs(evaluation.episodes, episode_usage)
                         f.row_usage = [int(u) for u in usage]
                     self.evaluated += len(part)
-                    self.pump()  # heartbeats (and new requests) between slices
             except Exception as exc:  # a simulation failure is reported, not fatal
                 for f, _, _ in valid:
                     f.status, f.error = Fitness.STATUS_FAILED, f'simulation failed: {exc!r}'
