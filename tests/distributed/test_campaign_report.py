@@ -69,6 +69,13 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     pair = f'| {diagonal:,.1f} | {four:,.1f} | {100 * (four - diagonal) / diagonal:+,.1f} % |'
     assert f'| {DIAGONAL} | collective, 4 robots {pair}' in text  # start spots fit one agent count: paired
     assert '| collective, 2 robots | 12 | ' in text and '| 2^128 |' in text  # 4 + 2 x 4 trials per run
+    readings = {'the defaults': two, '`start_spots` [1, 4] (2 agents)': diagonal}  # two readings of one task
+    changes = {reading: 100 * (four - mean) / mean for reading, mean in readings.items()}
+    for reading, mean in readings.items():
+        beat = 'yes' if mean > four else 'no'
+        assert f'| {reading} | 2, 2 | {mean:,.1f} | {four:,.1f} | {changes[reading]:+,.1f} % | {beat} |' in text
+    closest = min(changes, key=lambda r: abs(changes[r] + 10))
+    assert f"Closest to the paper's about -10.0 %: {closest} ({changes[closest]:+,.1f} %)." in text
 
     figure = image.imread(out / 'fitness_collective.png')
     assert figure.shape[0] > 300 and figure.shape[1] > 500

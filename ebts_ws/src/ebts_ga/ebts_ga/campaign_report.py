@@ -7,8 +7,10 @@
   ebts_sim is installed here (the report says so when it is not); only the
   PNG strips are kept (``ebts_sim replay`` gives the GIFs and world bags);
 * the markdown: final maximum fitness over seeds, the decrease from 2 to 4
-  agents, deliveries per episode, trials against the search space, and the
-  paper's claims beside ours.
+  agents, deliveries per episode, trials against the search space, the
+  paper's claims beside ours, and, where a task was run under several
+  readings of a lost number (variants), which of them give the paper's
+  claims and which comes closest to its figures.
 """
 
 from __future__ import annotations
@@ -260,6 +262,7 @@ def markdown(
             lines += [f'![{s.condition.label}, {p.stem}]({rel(p)})' for p in s.pictures]
             lines.append('')
     lines += claims(conditions)
+    lines += sensitivity(conditions)
     if readings:
         lines += ['## Readings of lost numbers in these runs', '']
         lines += [
@@ -336,6 +339,59 @@ def claims(conditions: Sequence[ConditionResults]) -> list[str]:
     out = ['## The paper\'s claims beside these runs', '', '| the paper | these runs |', '|---|---|']
     out += [f'| {a} | {b} |' for a, b in rows]
     out.append('')
+    return out
+
+
+def _reading(two: ConditionResults, four: ConditionResults) -> str:
+    """What a 2-against-4 pair reads otherwise than the defaults ('the defaults' when nothing)."""
+    parts = [f'`{k}` {json.dumps(v)}' for k, v in four.changed.items()]
+    parts += [f'`{k}` {json.dumps(v)} (2 agents)' for k, v in two.changed.items() if k not in four.changed]
+    return ', '.join(parts) or 'the defaults'
+
+
+def sensitivity(conditions: Sequence[ConditionResults]) -> list[str]:
+    """Per task with several readings (2-against-4 pairs): which of them give the paper's qualitative claims.
+
+    The claims: 4 agents score below 2 (by about PAPER_DECREASE), and the curve rises faster at first.
+    Empty when no task has more than one pair.
+    """
+    out: list[str] = []
+    for task in sorted({c.task for c in conditions}):
+        pairs = [(two, four) for two, four in _pairs(conditions) if two.task == task]
+        if len(pairs) < 2:
+            continue
+        paper = -PAPER_DECREASE.get(task, math.nan)
+        if not out:
+            out += ['## Which reading decides the paper\'s claims', '']
+            out += [
+                'Each reading of a lost number against the others, 2 agents against 4 under the same reading. The',
+                'paper: 4 agents score below 2, and fitness rises faster at first (first quarter: share of the mean',
+                "curve's rise reached in the first quarter of the generations).",
+                '',
+            ]
+        out += [f'### {task}', '']
+        out += [
+            '| reading | seeds (2, 4) | mean final, 2 | mean final, 4 | 4 against 2 | 2 beat 4 | first quarter (2, 4) |'
+        ]
+        out += ['|---|---|---|---|---|---|---|']
+        changes = []
+        for two, four in pairs:
+            change = -decrease_percent(two, four)
+            changes.append((abs(change - paper), _reading(two, four), change))
+            beat = two.summary()['mean'] > four.summary()['mean']
+            out.append(
+                f'| {_reading(two, four)} | {len(two.runs)}, {len(four.runs)} | {_fmt(two.summary()["mean"])} '
+                f'| {_fmt(four.summary()["mean"])} | {_signed(change)} % | {"yes" if beat else "no"} '
+                f'| {_fmt(100 * early_share(two), 0)} %, {_fmt(100 * early_share(four), 0)} % |'
+            )
+        agree = [r for (_, r, change) in changes if change < 0]
+        _, closest, change = min(changes, key=lambda x: (math.isnan(x[0]), x[0]))
+        out += [
+            '',
+            f'Readings under which 2 agents beat 4, as in the paper: {"; ".join(agree) if agree else "none"}.',
+            f'Closest to the paper\'s about {_signed(paper)} %: {closest} ({_signed(change)} %).',
+            '',
+        ]
     return out
 
 
