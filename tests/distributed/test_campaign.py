@@ -12,7 +12,7 @@ import pytest
 from conftest import run_cmd
 from support.errors import one_error_line
 from support.processes import children_of, gone, wait_for
-from support.runs import checkpoint_generation, history, reference_history, run_budget
+from support.runs import checkpoint_generation, history, read_bag, reference_history, run_budget, start_worker
 
 CONDITIONS = (('collective', 2), ('hand', 2))
 SEEDS = (1, 2)
@@ -179,3 +179,29 @@ def test_another_plan_on_an_existing_campaign_is_refused(tmp_path):
     assert result.returncode == 2
     assert 'is a campaign of another plan' in one_error_line('experiment', result)
     assert json.loads((directory / 'campaign.json').read_text()) == plan
+
+
+def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets_none_of_its_work(procs, tmp_path):
+    key = tmp_path / 'run.key'
+    made = run_cmd(['ros2', 'run', 'ebts_ga', 'keygen', str(key)], env=procs.env)
+    assert made.returncode == 0, made.stderr
+    stranger = start_worker(procs, 'stranger')  # no key: its heartbeats are unsigned
+    campaign = tmp_path / 'campaign'
+    plan = ['--conditions', 'collective:2', '--seeds', '1', '--generations', 4, '--set', 'population=4']
+    first = procs.start(experiment(campaign, *plan, '--set', f'auth_key_file={key}', '--workers', 1), 'experiment1')
+    run_dir = campaign / 'runs' / 'collective-2a-s1'
+    wait_for(lambda: checkpoint_generation(run_dir) >= 1, BUDGET, interval=0.02, what='generation 1')
+    os.kill(first.pid, signal.SIGKILL)
+    first.wait(10)
+    assert checkpoint_generation(run_dir) < 3  # cut: the second session has generations to run
+
+    second = procs.start(experiment(campaign, '--workers', 1), 'experiment2')  # the key comes from the plan
+    wait_for(lambda: second.poll() is not None, BUDGET, what='the continued campaign')
+    assert second.returncode == 0, procs.output(second)[-3000:]
+    assert history(run_dir) == reference_history(1, 4, population=4)
+    log = (campaign / 'logs' / 'collective-2a-s1.log').read_text()
+    assert log.count('traffic signed with key') == 2 and 'traffic unsigned' not in log  # both sessions
+    assert log.count('worker stranger: its heartbeats are unsigned; it gets no work') == 2
+    workers = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
+    assert workers and 'stranger' not in workers
+    assert stranger.poll() is None
