@@ -148,5 +148,11 @@ def test_every_fitness_of_every_generation_is_the_simulated_one_for_three_seeds(
         assert skipping.reused and skipping.partly, (task, seed)  # skipping happened, of whole genomes and episodes
         genomes = np.array([g for g, _ in skipping.reused])
         given_fitness = np.array([f for _, f in skipping.reused])
-        simulated = np.array([e.fitness for e in evaluator.evaluate(genomes).evaluations])
+        # simulated in a world of its own: the check's large batch would leave the shared world with many idle
+        # arena slots, which every later (small) batch of the next seeds would step too
+        check = make_evaluator(task, TASKS[task], {})
+        try:
+            simulated = np.array([e.fitness for e in check.evaluate(genomes).evaluations])
+        finally:
+            check.close()
         assert given_fitness.tobytes() == simulated.tobytes(), (task, seed)
