@@ -45,6 +45,9 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     (junk / 'collective-2a-s9_0.mcap').write_bytes(b'not an mcap file')
 
     out = tmp_path / 'report'
+    stale = out / 'strips' / 'collective-2a' / 'g99_i9_episode0.png'  # an earlier report's picture
+    stale.parent.mkdir(parents=True)
+    stale.write_bytes(b'')
     result = report(campaign, '--output-dir', out)
     assert result.returncode == 0, result.stderr
     assert 'Traceback' not in result.stderr
@@ -87,6 +90,7 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
         assert all(image.imread(p).std() > 0.01 for p in strips)
         assert not list((out / 'strips' / f'collective-{name}').glob('*_world'))
     assert text.count('(replayed; identical to the record)') == 3
+    assert not stale.exists() and 'g99_i9' not in text
 
     elsewhere = tmp_path / 'docs' / 'REPRODUCTION.md'  # markdown away from its pictures: links still resolve
     moved = report(campaign, '--output-dir', tmp_path / 'pictures', '--markdown', elsewhere, '--no-strips')

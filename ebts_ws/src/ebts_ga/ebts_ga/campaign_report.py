@@ -123,6 +123,8 @@ def replay_strips(
     for c in conditions:
         best = c.best_run()
         target = out / 'strips' / c.key
+        for stale in target.glob('g*_i*_episode*.png'):  # an earlier report's best: not this one's
+            stale.unlink()
         argv = [executable, str(run_dir(best)), '--generation', str(best.best_generation)]
         argv += ['--index', str(best.best_index), '--output-dir', str(target)]
         for e in STRIP_EPISODES:
@@ -132,7 +134,7 @@ def replay_strips(
             gif.unlink()
         for world in target.glob('*_world'):
             shutil.rmtree(world)
-        pictures = tuple(sorted(target.glob('*.png'))) if target.exists() else ()
+        pictures = tuple(sorted(target.glob(f'g{best.best_generation}_i{best.best_index}_episode*.png')))
         if done.returncode == 0:
             note = 'replayed; identical to the record'
         else:
