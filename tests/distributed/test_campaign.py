@@ -12,6 +12,7 @@ import pytest
 from conftest import run_cmd
 from support.errors import one_error_line
 from support.processes import children_of, gone, wait_for
+from support.ros_probe import Probe
 from support.runs import checkpoint_generation, history, read_bag, reference_history, run_budget, start_worker
 
 CONDITIONS = (('collective', 2), ('hand', 2))
@@ -186,6 +187,16 @@ def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets
     made = run_cmd(['ros2', 'run', 'ebts_ga', 'keygen', str(key)], env=procs.env)
     assert made.returncode == 0, made.stderr
     stranger = start_worker(procs, 'stranger')  # no key: its heartbeats are unsigned
+    # the stranger must heartbeat before the campaign starts, or a fast run can end before it is ever heard
+    probe = Probe(int(procs.env['ROS_DOMAIN_ID']))
+    try:
+        wait_for(
+            lambda: any(w.worker_id == 'stranger' for w in probe.messages('workers')),
+            60,
+            what='the stranger to heartbeat',
+        )
+    finally:
+        probe.close()
     campaign = tmp_path / 'campaign'
     plan = ['--conditions', 'collective:2', '--seeds', '1', '--generations', 4, '--set', 'population=4']
     first = procs.start(experiment(campaign, *plan, '--set', f'auth_key_file={key}', '--workers', 1), 'experiment1')
@@ -196,7 +207,15 @@ def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets
     def refused_and_part_way() -> bool:  # the first session knew the stranger while it gave out work
         return checkpoint_generation(run_dir) >= 1 and log_file.exists() and refused in log_file.read_text()
 
-    wait_for(refused_and_part_way, BUDGET, interval=0.02, what='the stranger refused and generation 1')
+    wait_for(
+        lambda: first.poll() is not None or refused_and_part_way(),
+        BUDGET,
+        interval=0.02,
+        what='the stranger refused and generation 1',
+    )
+    assert first.poll() is None, (
+        'the first session ended before it refused the stranger: ' + log_file.read_text()[-2000:]
+    )
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
     assert checkpoint_generation(run_dir) < 3  # cut: the second session has generations to run
