@@ -10,6 +10,11 @@ and elapsed time from the end of generation 0 to the end of the run, so
 process start-up and discovery are left out). In-process: SimpleGA and the
 evaluator in this process, timed the same way.
 
+The machine's own ceiling for two workers: two copies of the in-process loop
+run at once, as two processes; their summed rate against one copy alone is
+what two processes can give on this machine at all (on these shared 2-core
+machines, less than 2x). The 2-worker ratio is also given against it.
+
 Every configuration simulates every genome (``skip_evaluations:=false``),
 so the figures compare transport and scheduling, not skipping.
 
@@ -19,15 +24,19 @@ their rates and its ratios to in-process; the summary gives the median of
 the rounds' ratios (and rates). The last line is one JSON object with keys
 evals_per_s_1_worker, evals_per_s_2_workers, evals_per_s_in_process (medians),
 ratio_1_worker, ratio_2_workers (medians of the per-round ratios to
-in-process) and rounds; a copy goes to bench/results/distributed.json.
+in-process), ceiling_2_processes (median of the per-round ratios of two
+copies at once to one), ratio_2_workers_to_ceiling and rounds; a copy goes
+to bench/results/distributed.json.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -36,6 +45,7 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 
 from bench_results import write_result
+from ebts_ga.child_processes import start_child
 from ebts_ga.core import GAConfig, SimpleGA
 from ebts_ga.ros.domains import reserved_domain_id
 from ebts_sim.collective import CollectiveEvaluator
@@ -54,6 +64,18 @@ def in_process_rate(generations: int, agents: int, population: int) -> float:
     elapsed = time.perf_counter() - start
     evaluator.close()
     return (ga.evaluations - population) / elapsed
+
+
+def two_at_once_rate(generations: int, agents: int, population: int, out_dir: Path) -> float:
+    """Summed rate of two copies of the in-process loop run at once (two processes that die with this one)."""
+    argv = [sys.executable, __file__, '--child-rate', '--generations', str(generations)]
+    argv += ['--agents', str(agents), '--population', str(population)]
+    logs = [out_dir / f'copy{i}.json' for i in range(2)]
+    children = [start_child(argv, log) for log in logs]
+    for child in children:
+        if child.wait(timeout=1800) != 0:
+            raise SystemExit(f'an in-process copy failed: {logs[children.index(child)].read_text()[-2000:]}')
+    return sum(json.loads(log.read_text().splitlines()[-1])['rate'] for log in logs)
 
 
 def ros_rate(workers: int, generations: int, agents: int, population: int, out_dir: Path) -> float:
@@ -113,22 +135,30 @@ def main() -> None:
         default=3,
         help='interleaved repetitions; medians count (shared, noisy machines)',
     )
+    parser.add_argument('--child-rate', action='store_true', help=argparse.SUPPRESS)  # one in-process copy
     args = parser.parse_args()
-    ones, twos, locals_ = [], [], []
+    if args.child_rate:
+        print(json.dumps({'rate': in_process_rate(args.generations, args.agents, args.population)}), flush=True)
+        return
+    ones, twos, locals_, pairs = [], [], [], []
     for round_no in range(args.rounds):
         with tempfile.TemporaryDirectory(prefix='ebts-bench-') as tmp:
             ones.append(ros_rate(1, args.generations, args.agents, args.population, Path(tmp)))
             twos.append(ros_rate(2, args.generations, args.agents, args.population, Path(tmp)))
-        locals_.append(in_process_rate(args.generations, args.agents, args.population))
+            locals_.append(in_process_rate(args.generations, args.agents, args.population))
+            pairs.append(two_at_once_rate(args.generations, args.agents, args.population, Path(tmp)))
         print(
             f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f}, '
-            f'in-process {locals_[-1]:.2f} evaluations/s; '
-            f'ratios {ones[-1] / locals_[-1]:.2f}x and {twos[-1] / locals_[-1]:.2f}x in-process',
+            f'in-process {locals_[-1]:.2f}, two in-process copies at once {pairs[-1]:.2f} evaluations/s; '
+            f'ratios {ones[-1] / locals_[-1]:.2f}x and {twos[-1] / locals_[-1]:.2f}x in-process, '
+            f'ceiling {pairs[-1] / locals_[-1]:.2f}x',
             flush=True,
         )
     one, two, local = statistics.median(ones), statistics.median(twos), statistics.median(locals_)
     ratio_1 = statistics.median(o / m for o, m in zip(ones, locals_, strict=True))
     ratio_2 = statistics.median(t / m for t, m in zip(twos, locals_, strict=True))
+    ceiling = statistics.median(c / m for c, m in zip(pairs, locals_, strict=True))
+    to_ceiling = statistics.median(t / c for t, c in zip(twos, pairs, strict=True))
     print(
         f'collective, {args.agents} agents, N = {args.population}, {args.generations} generations (seed {SEED}), '
         f'medians of {args.rounds} rounds:'
@@ -136,15 +166,19 @@ def main() -> None:
     print(f'  in-process       {local:7.2f} evaluations/s')
     print(f'  ROS, 1 worker    {one:7.2f} evaluations/s  ({ratio_1:.2f}x in-process)')
     print(f'  ROS, 2 workers   {two:7.2f} evaluations/s  ({ratio_2:.2f}x in-process)')
+    print(f'  two copies of in-process at once: {ceiling:.2f}x one (the machine\'s ceiling for 2 workers)')
+    print(f'  2 workers against that ceiling: {to_ceiling:.2f}')
     result = {
         'evals_per_s_1_worker': round(one, 3),
         'evals_per_s_2_workers': round(two, 3),
         'evals_per_s_in_process': round(local, 3),
         'ratio_1_worker': round(ratio_1, 3),
         'ratio_2_workers': round(ratio_2, 3),
+        'ceiling_2_processes': round(ceiling, 3),
+        'ratio_2_workers_to_ceiling': round(to_ceiling, 3),
         'rounds': args.rounds,
         'population': args.population,
-        'every_round': {'1_worker': ones, '2_workers': twos, 'in_process': locals_},
+        'every_round': {'1_worker': ones, '2_workers': twos, 'in_process': locals_, 'two_in_process_at_once': pairs},
     }
     write_result('distributed' if args.population == 10 else f'distributed_n{args.population}', result)
 

@@ -379,11 +379,11 @@ def sensitivity(conditions: Sequence[ConditionResults]) -> list[str]:
         changes = []
         for two, four in pairs:
             change = -decrease_percent(two, four)
-            changes.append((abs(change - paper), _reading(two, four), change))
-            beat = two.summary()['mean'] > four.summary()['mean']
+            reading, mean_two, mean_four = _reading(two, four), two.summary()['mean'], four.summary()['mean']
+            changes.append((abs(change - paper), reading, change))
             out.append(
-                f'| {_reading(two, four)} | {len(two.runs)}, {len(four.runs)} | {_fmt(two.summary()["mean"])} '
-                f'| {_fmt(four.summary()["mean"])} | {_signed(change)} % | {"yes" if beat else "no"} '
+                f'| {reading} | {len(two.runs)}, {len(four.runs)} | {_fmt(mean_two)} '
+                f'| {_fmt(mean_four)} | {_signed(change)} % | {"yes" if mean_two > mean_four else "no"} '
                 f'| {_fmt(100 * early_share(two), 0)} %, {_fmt(100 * early_share(four), 0)} % |'
             )
         agree = [r for (_, r, change) in changes if change < 0]
