@@ -1,12 +1,12 @@
-"""The report's sensitivity section: which reading of a lost number gives the paper's claims."""
+"""The report's sensitivity section (which reading of a lost number gives the paper's claims) and its claims rows."""
 
 from __future__ import annotations
 
-from ebts_ga.campaign_report import sensitivity
-from ebts_ga.campaign_results import ConditionResults, RunResults, group_by_condition
+from ebts_ga.campaign_report import claims, sensitivity
+from ebts_ga.campaign_results import ConditionResults, EpisodeOutcome, RunResults, group_by_condition
 
 
-def run(agents: int, seed: int, curve: list[float], **params) -> RunResults:
+def run(agents: int, seed: int, curve: list[float], episodes=(), **params) -> RunResults:
     return RunResults(
         name=f'collective-{agents}a-s{seed}',
         task='collective',
@@ -21,7 +21,7 @@ def run(agents: int, seed: int, curve: list[float], **params) -> RunResults:
         best_generation=len(curve) - 1,
         best_index=0,
         best_fitness=curve[-1],
-        best_episodes=(),
+        best_episodes=tuple(episodes),
         task_params=params,
     )
 
@@ -57,3 +57,14 @@ def test_each_reading_is_a_row_and_the_closest_to_the_paper_is_named():
 def test_one_reading_per_task_makes_no_section():
     defaults_only = [c for c in conditions() if not c.changed]
     assert sensitivity(defaults_only) == []
+
+
+def test_the_threshold_claim_says_what_an_episode_inside_the_goal_scored():
+    # inside the goal but off its centre: E1 = K1 / d < 100; the episode outside the goal does not count
+    inside = [EpisodeOutcome(0, 25.0, 10.0, True, True), EpisodeOutcome(1, 100.0, 12.5, True, True)]
+    outside = [EpisodeOutcome(2, 90.0, 0.0, False, False)]
+    results = group_by_condition([run(4, 1, [0, 100], inside), run(4, 2, [0, 300], outside)])
+    row = next(line for line in claims(results) if 'over 250 completes the task' in line)
+    assert '1 of 2 seeds end above it' in row
+    assert 'in 2, 0 of 8 episodes (by seed)' in row
+    assert 'scores E1 25.0 to 100.0 (mean 62.5) and E1 + E2 35.0 to 112.5' in row

@@ -19,6 +19,7 @@ import json
 import math
 import os
 import shutil
+import statistics
 import subprocess
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -76,6 +77,10 @@ DIFFERENCES = (
     'the sensor ranges (IR 60 px beyond the rim, light 500 px): what a robot can tell apart, so which tables exist;',
     'the object\'s mass and damping: whether one robot can push it alone, and whether it coasts out of the goal;',
     'the goal radius (40 px): how close counts as delivered;',
+    '`d_min` and K1 (10 px and 1,000): E1 reaches 100 only within 10 px of the goal\'s centre, so an object that '
+    'ends inside the goal off its centre scores less, and a table that delivers from every start can stay below 250 '
+    '(the paper\'s "over 25[0] completes the task" and "one hundred points for one goal" fit together only if '
+    'deliveries end near the centre, or with another reading of these three);',
     'the hand\'s layout (link lengths, mounts, start angles, object size and friction): which starts the fingertips '
     'can reach at all.',
 )
@@ -297,11 +302,20 @@ def claims(conditions: Sequence[ConditionResults]) -> list[str]:
         robots = by.get(('collective', agents))
         if robots is not None:
             above = sum(r.final_best > COLLECTIVE_ENOUGH for r in robots.runs)
+            # what a delivery is worth in these runs: E1 < 100 where the object stops inside the goal off its centre
+            inside = [e for r in robots.runs for e in r.best_episodes if e.ends_inside]
+            worth = (
+                f'; an episode that ends inside the goal scores E1 {_fmt(min(e.e1 for e in inside))} to '
+                f'{_fmt(max(e.e1 for e in inside))} (mean {_fmt(statistics.fmean(e.e1 for e in inside))}) '
+                f'and E1 + E2 {_fmt(min(e.e1 + e.e2 for e in inside))} to {_fmt(max(e.e1 + e.e2 for e in inside))}'
+                if inside
+                else ''
+            )
             rows.append(
                 (
                     f'collective, {agents} robots: a fitness over {COLLECTIVE_ENOUGH:.0f} completes the task',
                     f'{above} of {len(robots.runs)} seeds end above it; their best tables bring the object into '
-                    f'the goal in {", ".join(str(r.deliveries) for r in robots.runs)} of 8 episodes (by seed)',
+                    f'the goal in {", ".join(str(r.deliveries) for r in robots.runs)} of 8 episodes (by seed)' + worth,
                 )
             )
     hands = by.get(('hand', 4))
