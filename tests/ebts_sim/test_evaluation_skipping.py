@@ -5,6 +5,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
+import pybullet as pb
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -114,6 +115,45 @@ def test_an_evaluation_is_bit_identical_in_any_arena_slot(task, agents):
             )
     finally:
         evaluator.close()
+
+
+def bodies_in(client: int) -> int:
+    """Bodies the physics server holds (ids count up from 0; the client's own count misses batch-made ones)."""
+    count = 0
+    while True:
+        try:
+            pb.getBasePositionAndOrientation(count, physicsClientId=client)
+        except pb.error:
+            return count
+        count += 1
+
+
+@pytest.mark.parametrize(('task', 'agents', 'bodies_per_arena'), [('collective', 4, 6), ('hand', 4, 2)])
+def test_each_batch_runs_in_a_new_world_of_its_own_arenas_and_evaluates_as_in_a_new_evaluator(
+    task, agents, bodies_per_arena
+):
+    """A world carries its history, and steps every body it holds: a small batch after a large one gets a world of
+    its own arenas alone (walls, robots and object; or fingers and object), and the bits a new evaluator gives."""
+    used = make_evaluator(task, agents, {})
+    try:
+        rng = np.random.default_rng(3)
+        genomes = rng.integers(0, 2, (12, used.spec.genome_length), dtype=np.uint8)
+        used.evaluate(genomes)  # 96 arenas
+        small = used.evaluate(genomes[:2])  # 16 arenas
+        assert bodies_in(used.world.client) == 16 * bodies_per_arena
+        used.evaluate(genomes[:7])
+        again = used.evaluate(genomes[:2])
+    finally:
+        used.close()
+    new = make_evaluator(task, agents, {})
+    try:
+        first = new.evaluate(genomes[:2])
+    finally:
+        new.close()
+    for batch in (small, again):
+        assert [bits_of(e, u) for e, u in zip(batch.evaluations, batch.row_usage, strict=True)] == [
+            bits_of(e, u) for e, u in zip(first.evaluations, first.row_usage, strict=True)
+        ]
 
 
 class Recording(SkippingFitness):

@@ -10,8 +10,14 @@ bookkeeping, row usage (the core's row index) and scoring (the core's
 episode scoring), so both tasks score the same way.
 
 Determinism: a task must make each arena's physics independent of every other
-arena and of earlier episodes (see each task's world module); the loop itself
-does nothing that depends on the batch.
+arena (see each task's world module); the loop itself does nothing that
+depends on the batch. Every chunk of a batch starts in a new world holding
+its arenas alone: a world carries its history in Bullet's pair cache,
+contact manifolds and broadphase tree, and an episode's outcome was seen to
+depend on what its world had simulated hundreds of generations before
+(PERFORMANCE.md, "Tried and left"); a world that keeps the slots of a larger
+batch also steps them all (a 2-episode hand batch took 4x as long after a
+40-arena batch). Building a world costs 1-2.5 ms per arena.
 """
 
 from __future__ import annotations
@@ -101,6 +107,10 @@ class BatchEvaluator(ABC):
         """Lay out arenas 0..len(episodes)-1 for these episodes, at their start state."""
 
     @abstractmethod
+    def _new_world(self) -> None:
+        """Close this evaluator's physics world and make a new, empty one (``_begin`` builds its arenas)."""
+
+    @abstractmethod
     def _sense(self) -> np.ndarray:
         """Sensor bits of every agent of every active arena, (A, agents, n) uint8."""
 
@@ -150,6 +160,15 @@ class BatchEvaluator(ABC):
 
     # -- the loop ---------------------------------------------------------------------
     _active = 0
+    _world_used = False  # whether the world has simulated anything since it was made
+
+    def _start(self, episodes: Sequence[int]) -> None:
+        """Lay out arenas for these episodes in a world that has simulated nothing yet (see the module docstring)."""
+        if self._world_used:
+            self._new_world()
+        self._world_used = True
+        self._active = len(episodes)
+        self._begin(episodes)
 
     def evaluate(
         self,
@@ -216,8 +235,7 @@ class BatchEvaluator(ABC):
         """Simulate one chunk of (genome, episode) jobs side by side; returns each one's row usage (A, rows)."""
         arena_genome = np.array([g for g, _ in chunk])
         a, n_rows = len(chunk), self.spec.rows
-        self._active = a
-        self._begin([e for _, e in chunk])
+        self._start([e for _, e in chunk])
         # Per frame: row = sensor bits as a binary number; the arena's row r is entry arena * rows + r of
         # the flattened tables. Rows are counted once, after the last frame.
         weights = (1 << np.arange(self.spec.n - 1, -1, -1)).astype(np.int64)

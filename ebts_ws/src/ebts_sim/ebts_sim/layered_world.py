@@ -3,9 +3,10 @@
 Every body of an arena lies in that arena's plane (z = LAYER_BASE_M + arena
 x LAYER_SPACING_M); there is no gravity and no ground, velocities are
 planar, so nothing ever leaves its plane. An episode must compute
-bit-identically in any arena slot, next to any other arenas, after any other
-episodes (each starts from a reset whose start poses touch nothing): the
-evaluation skipping, and "same result whatever the workers", rest on it.
+bit-identically in any arena slot and next to any other arenas (its start
+poses touch nothing): the evaluation skipping, and "same result whatever
+the workers", rest on it. It never runs after other episodes in the same
+world: the evaluator makes a new world for every chunk (ebts_sim.batch_evaluator).
 Bullet's arithmetic does not see x and y alone, though: some of it rounds
 sums with z. Those roundings are the same in every plane only if every z
 lies in one binade (one power of two up to the next, where doubles have one
@@ -31,8 +32,13 @@ ZERO3 = (0.0, 0.0, 0.0)
 class LayeredWorld:
     """Owns one DIRECT PyBullet client; subclasses add their arenas' bodies."""
 
-    def __init__(self, frame_seconds: float):
-        self.client = pb.connect(pb.DIRECT)
+    def __init__(self, frame_seconds: float, client: int | None = None):
+        """A new, empty world: in a new client, or in ``client`` (one handed over), emptied by a reset."""
+        if client is None:
+            self.client = pb.connect(pb.DIRECT)
+        else:
+            self.client = client
+            pb.resetSimulation(physicsClientId=client)  # a new Bullet world: no body, pair or manifold is left
         pb.setGravity(0, 0, 0, physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=frame_seconds, numSubSteps=1, deterministicOverlappingPairs=1, physicsClientId=self.client
@@ -58,6 +64,15 @@ class LayeredWorld:
             body, [xy_m[0], xy_m[1], self.layer_z(arena)], IDENTITY, physicsClientId=self.client
         )
         pb.resetBaseVelocity(body, ZERO3, ZERO3, physicsClientId=self.client)
+
+    def hand_over(self) -> int:
+        """Give up this world's client to a new world (cheaper than a new connection) and release the rest."""
+        client = self.client
+        if client is None:
+            raise RuntimeError('this world has no client left')
+        self.client = None
+        self.close()
+        return client
 
     def close(self) -> None:
         """Disconnect the client."""

@@ -57,8 +57,7 @@ class LiveArena:
         if not 0 <= episode < self.episodes:
             raise ValueError(f'episode must be 0..{self.episodes - 1}, got {episode}')
         ev = self.evaluator
-        ev._active = 1
-        ev._begin([episode])
+        ev._start([episode])
         self.episode = episode
         self.frame = 0
         self.book = GoalBook(ev._goal_distance(), ev.scoring, ev.goal_radius)

@@ -240,6 +240,9 @@ class CollectiveEvaluator(BatchEvaluator):
 
         return collective_drawer(self.params), view_for(self.params)
 
+    def _new_world(self) -> None:
+        self.world = ArenaWorld(self.params, self.agents, client=self.world.hand_over())
+
     def close(self) -> None:
         """Release the PyBullet client."""
         self.world.close()

@@ -24,8 +24,8 @@ WALL_HALF_HEIGHT_M = 0.5
 class ArenaWorld(LayeredWorld):
     """Collective-task arenas in one DIRECT PyBullet client."""
 
-    def __init__(self, params: CollectiveParams, agents: int):
-        super().__init__(params.frame_seconds)
+    def __init__(self, params: CollectiveParams, agents: int, client: int | None = None):
+        super().__init__(params.frame_seconds, client)
         self.params = params
         self.agents = agents
         self.scale = params.metres_per_px
@@ -54,21 +54,31 @@ class ArenaWorld(LayeredWorld):
         self.walls: list[int] = []
 
     def ensure_arenas(self, count: int) -> None:
-        """Build arena slots until there are at least ``count`` (never removes any)."""
+        """Build arena slots until there are at least ``count`` (never removes any).
+
+        One creation call per kind of body (walls, robots, objects) for all new
+        arenas: a call costs far more than a body in it. So the walls' ids come
+        before the robots' and the robots' before the objects', as within each
+        arena when they were made arena by arena (the same physics, bit for bit).
+        PyBullet's client-side body list then holds only the last body of each
+        call (``getNumBodies`` undercounts); nothing here asks it, and every
+        call made on these bodies goes to the physics server, which has them all.
+        """
         c, p = self.client, self.params
-        robots, objects = [list(r) for r in self.robots], list(self.objects)
-        for arena in range(self.arenas, count):
-            z = self.layer_z(arena)
-            self.walls.append(pb.createMultiBody(0, self._wall_shape, -1, [0, 0, z], physicsClientId=c))
-            row = []
-            for _ in range(self.agents):
-                body = pb.createMultiBody(p.robot_mass, self._robot_shape, -1, [0, 0, z], physicsClientId=c)
-                row.append(body)
-            robots.append(row)
-            objects.append(pb.createMultiBody(p.object_mass, self._object_shape, -1, [0, 0, z], physicsClientId=c))
+        new = range(self.arenas, count)
+        if not new:
+            return
+        z = [self.layer_z(arena) for arena in new]
+
+        def create(mass: float, shape: int, copies: int) -> list[int]:
+            at = [[0.0, 0.0, zi] for zi in z for _ in range(copies)]
+            return list(pb.createMultiBody(mass, shape, -1, batchPositions=at, physicsClientId=c))
+
+        walls = create(0, self._wall_shape, 1)
+        robots = create(p.robot_mass, self._robot_shape, self.agents)
+        objects = create(p.object_mass, self._object_shape, 1)
         # frictionless, inelastic, never asleep; only the object is damped (it slides to rest)
-        new_robots = [(b, 0.0) for r in robots[self.arenas :] for b in r]
-        for body, damping in new_robots + [(b, p.object_damping) for b in objects[self.arenas :]]:
+        for body, damping in [(b, 0.0) for b in robots] + [(b, p.object_damping) for b in objects]:
             pb.changeDynamics(
                 body,
                 -1,
@@ -81,10 +91,11 @@ class ArenaWorld(LayeredWorld):
                 activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
                 physicsClientId=c,
             )
-        for body in self.walls[len(self.objects) :]:
+        for body in walls:
             pb.changeDynamics(body, -1, lateralFriction=0.0, restitution=0.0, physicsClientId=c)
-        self.robots = np.array(robots, dtype=np.int64).reshape(-1, self.agents)
-        self.objects = np.array(objects, dtype=np.int64)
+        self.walls += walls
+        self.robots = np.concatenate([self.robots, np.array(robots, dtype=np.int64).reshape(-1, self.agents)])
+        self.objects = np.concatenate([self.objects, np.array(objects, dtype=np.int64)])
 
     def reset_arena(self, arena: int, robot_xy: np.ndarray, object_xy: tuple[float, float]) -> None:
         """Put an arena's robots and object at these positions [px], at rest."""

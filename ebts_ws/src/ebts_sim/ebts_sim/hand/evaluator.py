@@ -216,6 +216,9 @@ class HandEvaluator(BatchEvaluator):
 
         return hand_drawer(self.params), view_for(self.params)
 
+    def _new_world(self) -> None:
+        self.world = HandWorld(self.params, self.agents, client=self.world.hand_over())
+
     def close(self) -> None:
         """Release the PyBullet client."""
         self.world.close()

@@ -78,8 +78,8 @@ def hands_urdf(params: HandParams, layout: list[tuple[tuple[float, float], float
 class HandWorld(LayeredWorld):
     """Hand-task arenas in one DIRECT PyBullet client: per arena one multibody of all fingers and the object."""
 
-    def __init__(self, params: HandParams, agents: int):
-        super().__init__(params.frame_seconds)
+    def __init__(self, params: HandParams, agents: int, client: int | None = None):
+        super().__init__(params.frame_seconds, client)
         self.params = params
         self.agents = agents
         self.layout = params.finger_layout(agents)
