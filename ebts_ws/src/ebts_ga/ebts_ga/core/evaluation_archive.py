@@ -37,38 +37,39 @@ class Match:
 
 
 class EvaluationArchive:
-    """The last ``capacity`` simulated genomes as rows of actuator values, with masks of the rows they used."""
+    """The last ``capacity`` simulated genomes as packed bit planes, with masks of the rows they used."""
 
     def __init__(self, rows: int, actuator_bits: int, capacity: int = DEFAULT_CAPACITY):
         if capacity < 1:
             raise ValueError(f'capacity must be >= 1, got {capacity}')
         self.rows, self.m, self.capacity = rows, actuator_bits, capacity
-        self._weights = (1 << np.arange(actuator_bits - 1, -1, -1)).astype(np.uint16)
-        # Rows padded to a multiple of 64 (padding rows hold 0 and are never used), so a row mask packs
-        # into whole 64-bit words: matching is then one word AND per 64 rows instead of one per row.
+        # A genome is kept as m bit planes (plane j: actuator bit j of every row), each packed into 64-bit
+        # words, rows padded to a multiple of 64 with 0 (padding rows are never used). A match is then, per
+        # archived genome, m word XORs, their OR and an AND with the used-row mask: a few words, not a
+        # comparison per row (the coordinator matches every episode of every child between generations).
         self._padded = -(-rows // 64) * 64
-        self._values = np.zeros((capacity, self._padded), np.uint16)  # each row's m actuator bits as one number
-        self._used = np.zeros((capacity, self._padded // 64), np.uint64)  # rows used, packed little-endian
+        self._words = self._padded // 64
+        self._planes = np.zeros((actuator_bits, capacity, self._words), np.uint64)  # plane-major: contiguous per plane
+        self._used = np.zeros((capacity, self._words), np.uint64)  # rows used, packed little-endian
         self._entries: list[Match | None] = [None] * capacity
         self._next = 0  # slots are filled in order, then reused oldest first
         self.size = 0
-
-    def row_values(self, genome: npt.ArrayLike) -> npt.NDArray[np.uint16]:
-        """A genome as :meth:`match_values` takes it: each row's actuator bits as one number (padded)."""
-        bits = np.asarray(genome, dtype=np.uint16).reshape(self.rows, self.m)
-        values = np.zeros(self._padded, np.uint16)
-        values[: self.rows] = bits @ self._weights
-        return values
 
     def _packed(self, rows: npt.NDArray[np.bool_]) -> npt.NDArray[np.uint64]:
         """Padded row masks (..., padded) as 64-bit words (..., padded / 64)."""
         words: npt.NDArray[np.uint64] = np.packbits(rows, axis=-1, bitorder='little').view(np.uint64)
         return words
 
+    def row_values(self, genome: npt.ArrayLike) -> npt.NDArray[np.uint64]:
+        """A genome as :meth:`match_values` takes it: its bit planes, (m, padded / 64) words."""
+        bits = np.zeros((self.m, self._padded), bool)
+        bits[:, : self.rows] = np.asarray(genome, dtype=np.uint8).reshape(self.rows, self.m).T != 0
+        return self._packed(bits)
+
     def add(self, genome: npt.ArrayLike, row_usage: npt.ArrayLike, generation: int, index: int, payload: Any) -> None:
         """Keep a simulated genome, the rows its evaluation used (usage > 0) and ``payload`` (its result)."""
         slot = self._next
-        self._values[slot] = self.row_values(genome)
+        self._planes[:, slot] = self.row_values(genome)
         used = np.zeros(self._padded, bool)
         used[: self.rows] = np.asarray(row_usage).reshape(self.rows) > 0
         self._used[slot] = self._packed(used)
@@ -80,11 +81,15 @@ class EvaluationArchive:
         """The oldest archived evaluation ``genome`` agrees with on every used row, or None."""
         return self.match_values(self.row_values(genome))
 
-    def match_values(self, values: npt.NDArray[np.uint16]) -> Match | None:
+    def match_values(self, planes: npt.NDArray[np.uint64]) -> Match | None:
         """:meth:`match` for a genome already turned into :meth:`row_values`."""
         if self.size == 0:
             return None
-        differs = self._packed(self._values[: self.size] != values) & self._used[: self.size]
+        size = self.size
+        differs = self._planes[0, :size] ^ planes[0]
+        for plane in range(1, self.m):
+            differs |= self._planes[plane, :size] ^ planes[plane]
+        differs &= self._used[:size]
         fits = np.flatnonzero(~differs.any(axis=1))
         if fits.size == 0:
             return None
