@@ -70,19 +70,40 @@ def test_nested_arrays_of_messages_and_fixed_arrays_decode():
     assert decoded['twist']['twist']['angular']['z'] == -1.0
 
 
-def test_rclpy_leaves_stale_padding_and_canonical_zeroes_exactly_that():
+def test_canonical_zeroes_stale_padding_and_exactly_that():
     c = codec('ebts_msgs/msg/AgentStep')
     raw = []
     for i in range(20):  # the same short message, each after a different longer one
         serialize_message(AgentStep(agent='/x' * i + '/long_agent', sensor_names=['abcdefg' * i]))
         raw.append(serialize_message(AgentStep(agent='/r', sensor_names=['a'], row=5)))
-    canonical = [c.canonical(r) for r in raw]
-    # rclpy's bytes carry stale padding (the writer's defect (a)) ...
-    assert sum(r != k for r, k in zip(raw, canonical, strict=True)) > 0
-    # ... and their canonical forms are one byte string, of the same length, decoding the same
-    assert len(set(canonical)) == 1
-    assert len(canonical[0]) == len(raw[0])
-    assert all(c.decode(k) == c.decode(r) for r, k in zip(raw, canonical, strict=True))
+    # rclpy can leave stale bytes in the alignment gaps (the writer's defect (a)); whether it does depends on its
+    # allocator, so stale bytes are also written here, into every byte the codec zeroes
+    base = c.canonical(raw[0])
+    gaps = [i for i in range(len(base)) if _zeroed(c, base, i)]
+    assert gaps  # AgentStep has alignment gaps, and canonical zeroes them
+    assert all(c.decode(_flipped(base, [i])) == c.decode(base) for i in gaps)  # ... and only bytes that carry nothing
+    stale = _flipped(base, gaps)
+    forms = [*raw, stale]
+    canonical = [c.canonical(r) for r in forms]
+    # one byte string, of the same length, decoding the same
+    assert set(canonical) == {base}
+    assert len(base) == len(raw[0])
+    assert all(c.decode(k) == c.decode(r) for r, k in zip(forms, canonical, strict=True))
+
+
+def _zeroed(c, base: bytes, i: int) -> bool:
+    """Whether the codec gives ``base`` back with byte i changed (a header or length byte changed is refused)."""
+    try:
+        return c.canonical(_flipped(base, [i])) == base
+    except CdrError:
+        return False
+
+
+def _flipped(data: bytes, positions: list[int]) -> bytes:
+    changed = bytearray(data)
+    for i in positions:
+        changed[i] ^= 0xAB
+    return bytes(changed)
 
 
 def test_truncated_and_trailing_bytes_are_cdr_errors():

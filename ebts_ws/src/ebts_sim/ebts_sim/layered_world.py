@@ -36,6 +36,12 @@ class LayeredWorld:
         """A new, empty world: in a new client, or in ``client`` (one handed over), emptied by a reset."""
         if client is None:
             self.client = pb.connect(pb.DIRECT)
+            # The DIRECT client's built-in TinyRenderer builds a render mesh of every body made (a sphere took
+            # ~240 us, 35x the rest of its creation). Nothing here renders through PyBullet (pictures are drawn
+            # from the poses), so it goes; loadPlugin of a loaded plugin's name gives its id.
+            pb.unloadPlugin(
+                pb.loadPlugin('tinyRendererPlugin', physicsClientId=self.client), physicsClientId=self.client
+            )
         else:
             self.client = client
             pb.resetSimulation(physicsClientId=client)  # a new Bullet world: no body, pair or manifold is left
