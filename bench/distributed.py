@@ -12,8 +12,9 @@ evaluator in this process, timed the same way.
 
 The machine's own ceiling for two workers: two copies of the in-process loop
 run at once, as two processes; their summed rate against one copy alone is
-what two processes can give on this machine at all (on these shared 2-core
-machines, less than 2x). The 2-worker ratio is also given against it.
+what two processes can give on this machine at all (on some of these shared
+2-core machines less than 2x, on others 2x). The 2-worker ratio is also
+given against it.
 
 Every configuration simulates every genome (``skip_evaluations:=false``),
 so the figures compare transport and scheduling, not skipping.
@@ -72,9 +73,9 @@ def two_at_once_rate(generations: int, agents: int, population: int, out_dir: Pa
     argv += ['--agents', str(agents), '--population', str(population)]
     logs = [out_dir / f'copy{i}.json' for i in range(2)]
     children = [start_child(argv, log) for log in logs]
-    for child in children:
+    for child, log in zip(children, logs, strict=True):
         if child.wait(timeout=1800) != 0:
-            raise SystemExit(f'an in-process copy failed: {logs[children.index(child)].read_text()[-2000:]}')
+            raise SystemExit(f'an in-process copy failed: {log.read_text()[-2000:]}')
     return sum(json.loads(log.read_text().splitlines()[-1])['rate'] for log in logs)
 
 

@@ -17,7 +17,8 @@ contact manifolds and broadphase tree, and an episode's outcome was seen to
 depend on what its world had simulated hundreds of generations before
 (PERFORMANCE.md, "Tried and left"); a world that keeps the slots of a larger
 batch also steps them all (a 2-episode hand batch took 4x as long after a
-40-arena batch). Building a world costs 1-2.5 ms per arena.
+40-arena batch). A new world of 40 arenas (the reset and every body) takes
+2.5-3.5 ms for the collective task and 18-24 ms for the hand task.
 """
 
 from __future__ import annotations

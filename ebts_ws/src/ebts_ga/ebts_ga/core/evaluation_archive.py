@@ -48,9 +48,9 @@ class EvaluationArchive:
         # archived genome, m word XORs, their OR and an AND with the used-row mask: a few words, not a
         # comparison per row (the coordinator matches every episode of every child between generations).
         self._padded = -(-rows // 64) * 64
-        self._words = self._padded // 64
-        self._planes = np.zeros((actuator_bits, capacity, self._words), np.uint64)  # plane-major: contiguous per plane
-        self._used = np.zeros((capacity, self._words), np.uint64)  # rows used, packed little-endian
+        words = self._padded // 64
+        self._planes = np.zeros((actuator_bits, capacity, words), np.uint64)  # plane-major: contiguous per plane
+        self._used = np.zeros((capacity, words), np.uint64)  # rows used, packed little-endian
         self._entries: list[Match | None] = [None] * capacity
         self._next = 0  # slots are filled in order, then reused oldest first
         self.size = 0
@@ -60,8 +60,8 @@ class EvaluationArchive:
         words: npt.NDArray[np.uint64] = np.packbits(rows, axis=-1, bitorder='little').view(np.uint64)
         return words
 
-    def row_values(self, genome: npt.ArrayLike) -> npt.NDArray[np.uint64]:
-        """A genome as :meth:`match_values` takes it: its bit planes, (m, padded / 64) words."""
+    def bit_planes(self, genome: npt.ArrayLike) -> npt.NDArray[np.uint64]:
+        """A genome as :meth:`match_planes` takes it: its bit planes, (m, padded / 64) words."""
         bits = np.zeros((self.m, self._padded), bool)
         bits[:, : self.rows] = np.asarray(genome, dtype=np.uint8).reshape(self.rows, self.m).T != 0
         return self._packed(bits)
@@ -69,7 +69,7 @@ class EvaluationArchive:
     def add(self, genome: npt.ArrayLike, row_usage: npt.ArrayLike, generation: int, index: int, payload: Any) -> None:
         """Keep a simulated genome, the rows its evaluation used (usage > 0) and ``payload`` (its result)."""
         slot = self._next
-        self._planes[:, slot] = self.row_values(genome)
+        self._planes[:, slot] = self.bit_planes(genome)
         used = np.zeros(self._padded, bool)
         used[: self.rows] = np.asarray(row_usage).reshape(self.rows) > 0
         self._used[slot] = self._packed(used)
@@ -79,10 +79,10 @@ class EvaluationArchive:
 
     def match(self, genome: npt.ArrayLike) -> Match | None:
         """The oldest archived evaluation ``genome`` agrees with on every used row, or None."""
-        return self.match_values(self.row_values(genome))
+        return self.match_planes(self.bit_planes(genome))
 
-    def match_values(self, planes: npt.NDArray[np.uint64]) -> Match | None:
-        """:meth:`match` for a genome already turned into :meth:`row_values`."""
+    def match_planes(self, planes: npt.NDArray[np.uint64]) -> Match | None:
+        """:meth:`match` for a genome already turned into :meth:`bit_planes`."""
         if self.size == 0:
             return None
         size = self.size
@@ -126,9 +126,9 @@ class EpisodeArchives:
         simulate: dict[int, list[int]] = {}
         reused: dict[int, dict[int, Match]] = {}
         for index in indices:
-            values = self._archives[0].row_values(genomes[index])  # the same in every episode's archive
+            planes = self._archives[0].bit_planes(genomes[index])  # the same in every episode's archive
             for episode, archive in enumerate(self._archives):
-                match = archive.match_values(values)
+                match = archive.match_planes(planes)
                 if match is None:
                     simulate.setdefault(int(index), []).append(episode)
                 else:
