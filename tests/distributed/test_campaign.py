@@ -198,7 +198,8 @@ def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets
     finally:
         probe.close()
     campaign = tmp_path / 'campaign'
-    plan = ['--conditions', 'collective:2', '--seeds', '1', '--generations', 4, '--set', 'population=4']
+    # 20 generations: with a new world per batch, 4 of them ended before the coordinator heard the stranger
+    plan = ['--conditions', 'collective:2', '--seeds', '1', '--generations', 20, '--set', 'population=4']
     first = procs.start(experiment(campaign, *plan, '--set', f'auth_key_file={key}', '--workers', 1), 'experiment1')
     run_dir = campaign / 'runs' / 'collective-2a-s1'
     log_file = campaign / 'logs' / 'collective-2a-s1.log'
@@ -218,12 +219,12 @@ def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets
     )
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
-    assert checkpoint_generation(run_dir) < 3  # cut: the second session has generations to run
+    assert checkpoint_generation(run_dir) < 19  # cut: the second session has generations to run
 
     second = procs.start(experiment(campaign, '--workers', 1), 'experiment2')  # the key comes from the plan
     wait_for(lambda: second.poll() is not None, BUDGET, what='the continued campaign')
     assert second.returncode == 0, procs.output(second)[-3000:]
-    assert history(run_dir) == reference_history(1, 4, population=4)
+    assert history(run_dir) == reference_history(1, 20, population=4)
     log = log_file.read_text()
     assert log.count('traffic signed with key') == 2 and 'traffic unsigned' not in log  # both sessions
     workers = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
