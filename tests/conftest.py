@@ -33,6 +33,14 @@ from support.shared_memory import clean_shared_memory  # noqa: E402
 RECENT_DOMAINS: deque[int] = deque(maxlen=LAST_ID - FIRST_ID)
 
 
+def pytest_sessionstart(session):
+    clean_shared_memory()  # what an earlier, killed session left
+
+
+def pytest_sessionfinish(session, exitstatus):
+    clean_shared_memory()
+
+
 def pytest_configure(config):
     if 'ebts_ga' not in os.environ.get('AMENT_PREFIX_PATH', ''):
         raise pytest.UsageError(

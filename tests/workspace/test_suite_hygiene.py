@@ -58,17 +58,27 @@ def test_a_timeout_fails_one_test_and_its_processes_are_stopped(tmp_path):
 KILLED = '''
 import os
 import signal
+import time
+from pathlib import Path
 
 from ebts_ga.child_processes import installed_executable
 from support.processes import wait_for
-from support.shared_memory import zombie_shared_memory
+from support.shared_memory import SETTLE_S, orphaned_port_files, zombie_shared_memory
 
 def test_kill9(procs):
     worker = procs.start([installed_executable('ebts_sim', 'worker')], 'worker')
-    wait_for(lambda: 'ready' in procs.output(worker), 30, what='the worker')
+    peer = procs.start([installed_executable('ebts_sim', 'worker'), '--ros-args', '-p', 'worker_id:=peer'], 'peer')
+    wait_for(lambda: 'ready' in procs.output(worker) and 'ready' in procs.output(peer), 30, what='the workers')
+    time.sleep(2)  # discovery: each writes to the other's shared-memory port
     os.kill(worker.pid, signal.SIGKILL)
     worker.wait()
-    assert zombie_shared_memory()  # its Fast DDS files stay behind
+    peer.send_signal(signal.SIGINT)  # the peer closes cleanly, its port still counted as used by the dead one
+    peer.wait(20)
+    time.sleep(SETTLE_S)
+    orphans, zombies = orphaned_port_files(), zombie_shared_memory()
+    Path({listing!r}).write_text('\\n'.join(zombies))
+    assert orphans  # port segments that `fastdds shm clean` does not see
+    assert set(zombies) > set(orphans)  # and the dead worker's own lock files
 
 def test_next():
     pass
@@ -76,8 +86,10 @@ def test_next():
 
 
 def test_a_test_that_kills_with_9_leaves_no_shared_memory_behind(tmp_path):
-    from support.shared_memory import zombie_shared_memory
+    from support.shared_memory import SHM_DIR
 
-    result = inner_session(tmp_path, KILLED)
+    listing = tmp_path / 'left.txt'
+    result = inner_session(tmp_path, KILLED.format(listing=str(listing)))
     assert '2 passed' in result.stdout, result.stdout[-3000:] + result.stderr[-2000:]
-    assert zombie_shared_memory() == []
+    left = listing.read_text().split()
+    assert [name for name in left if (SHM_DIR / name).exists()] == [], f'of {len(left)} files the kill left'
