@@ -50,7 +50,7 @@ def pytest_configure(config):
 
 @pytest.fixture
 def ros_env(tmp_path):
-    """Environment for ROS subprocesses: own domain id, loopback DDS, own logs."""
+    """Environment for ROS subprocesses: own domain id, loopback DDS, own logs; dead shared memory removed after."""
     with reserved_domain_id() as domain:
         assert domain not in RECENT_DOMAINS, f'domain {domain} was given to one of the last {len(RECENT_DOMAINS)} tests'
         RECENT_DOMAINS.append(domain)
@@ -62,15 +62,15 @@ def ros_env(tmp_path):
             'tests need the loopback DDS profile (EBTS_DDS_LOOPBACK must not be 0)'
         )
         yield env
+    clean_shared_memory()  # what processes killed with -9 (by the test, or by procs) left behind
 
 
 @pytest.fixture
 def procs(ros_env, tmp_path):
-    """Start processes in the test's ROS domain; all are stopped at teardown, and their shared memory removed."""
+    """Start processes in the test's domain; all are stopped at teardown (ros_env then removes dead shared memory)."""
     group = ProcessGroup(ros_env, tmp_path)
     yield group
     group.stop_all()
-    clean_shared_memory()  # what processes killed with -9 (by the test, or here) left behind
 
 
 def run_cmd(argv, env=None, timeout=60, **kwargs) -> subprocess.CompletedProcess:
