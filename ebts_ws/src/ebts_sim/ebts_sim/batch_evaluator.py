@@ -76,7 +76,7 @@ class GoalBook:
         """Record the object-to-goal distances (A,) [px] after frame ``frame`` (1-based)."""
         self.distance = distance
         now_inside = distance <= self.goal_radius
-        self.entered = np.where(now_inside & ~self.inside, frame, self.entered)
+        np.copyto(self.entered, frame, where=now_inside > self.inside)  # entered now: inside, and was not
         self.inside = now_inside
         if frame == self.scoring.execution_frames:
             self.execution_distance = distance
@@ -138,6 +138,14 @@ class BatchEvaluator(ABC):
         actuator bits go through :meth:`commands`.
         """
         return None
+
+    def _row_actions(self, tables: np.ndarray) -> np.ndarray | None:
+        """What the loop looks up per row and frame (T, rows, ...), for :meth:`_act_rows`; default: row commands."""
+        return self.row_commands(tables)
+
+    def _act_rows(self, actions: np.ndarray) -> None:
+        """Apply the looked-up actions (A, agents, ...) of :meth:`_row_actions` and advance one frame."""
+        self.apply(actions)
 
     @abstractmethod
     def _goal_distance(self) -> np.ndarray:
@@ -241,9 +249,9 @@ class BatchEvaluator(ABC):
         # the flattened tables. Rows are counted once, after the last frame.
         weights = (1 << np.arange(self.spec.n - 1, -1, -1)).astype(np.int64)
         first_row = (np.arange(a) * n_rows)[:, None]
-        row_commands = self.row_commands(tables)
-        if row_commands is not None:
-            lookup = row_commands[arena_genome].reshape(a * n_rows, *row_commands.shape[2:])
+        row_actions = self._row_actions(tables)
+        if row_actions is not None:
+            lookup = row_actions[arena_genome].reshape(a * n_rows, *row_actions.shape[2:])
         else:
             lookup = tables[arena_genome].reshape(a * n_rows, self.spec.m)
         visited = np.empty((self.scoring.frames, a, self.agents), dtype=np.int64)
@@ -255,10 +263,10 @@ class BatchEvaluator(ABC):
         for frame in range(1, self.scoring.frames + 1):
             flat = np.matmul(self._sense(), weights, out=visited[frame - 1])
             flat += first_row
-            if row_commands is None:
+            if row_actions is None:
                 self._act(lookup[flat])
             else:
-                self.apply(lookup[flat])
+                self._act_rows(lookup[flat])
             book.after_frame(frame, self._goal_distance())
             if traces is not None:
                 for t, snap in zip(run_traces, self._snapshot(), strict=True):

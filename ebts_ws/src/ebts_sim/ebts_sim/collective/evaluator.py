@@ -61,9 +61,12 @@ class CollectiveEvaluator(BatchEvaluator):
         self._photo_cos = math.cos(math.radians(p.photo_half_width_deg))
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
-        self._ir_start = p.robot_radius + 0.5
-        self._diagonal = np.arange(agents)
-        self._ir_end = p.robot_radius + p.ir_range
+        # where each IR ray starts and ends, from the robot's centre [px]: (start, end) against (2, A, k, 3)
+        self._ir_radii = np.array([p.robot_radius + 0.5, p.robot_radius + p.ir_range])[:, None, None, None]
+        reach = p.robot_radius + p.ir_range + REACH_MARGIN_PX  # see _within_reach
+        self._wall_near = p.field_half_size - reach
+        self._body_near = np.array([reach + p.robot_radius] * agents + [reach + p.object_radius])  # robots, object
+        self._not_itself = np.pad(np.diag(np.full(agents, np.inf)), ((0, 0), (0, 1)))  # (k, k + 1)
         codes = np.array([row_bits(c, 4) for c in range(16)], dtype=np.uint8)  # every actuator field value
         self._command_of_code = np.stack(wheel_speeds(codes, self._speeds), axis=-1)  # (16, 2)
         # The last _sense's measurements, turned into raw readings only when asked for (not per frame).
@@ -89,53 +92,62 @@ class CollectiveEvaluator(BatchEvaluator):
     # -- BatchEvaluator ---------------------------------------------------------------------
     # Positions are complex numbers x + iy [px] and directions unit complex
     # numbers: rotating and offsetting every ray of every robot is then one
-    # multiplication and one addition over all arenas.
+    # multiplication and one addition over all arenas. Per frame the fixed
+    # cost (numpy calls, whatever the arenas) is paid once per batch and
+    # frame, so it is kept to few calls: a worker's half of a generation pays
+    # it as often as the whole generation in one process (PERFORMANCE.md).
     def _begin(self, episodes: Sequence[int]) -> None:
         p, w = self.params, self.world
-        a = len(episodes)
+        a, k = len(episodes), self.agents
         w.ensure_arenas(a)
-        starts = np.array(p.start_poses(self.agents))  # (k, 3)
-        self._pos: np.ndarray = np.repeat((starts[:, 0] + 1j * starts[:, 1])[None, :], a, axis=0)
+        starts = np.array(p.start_poses(k))  # (k, 3)
+        # One array of every arena's robots, object and goal, in that order: the photo
+        # sensors' sources (object, goal) are then a view of it, as are the positions
+        # the pose read writes each frame.
+        self._bodies = np.empty((a, k + 2), dtype=np.complex128)
+        self._pos: np.ndarray = self._bodies[:, :k]
+        self._obj: np.ndarray = self._bodies[:, k]
+        self._goal: np.ndarray = self._bodies[:, k + 1]
+        self._sources = self._bodies[:, k:]  # (A, 2): the photo sensors' light sources
+        self._pos[:] = starts[:, 0] + 1j * starts[:, 1]
+        self._obj[:] = 0.0
+        self._goal[:] = [complex(*p.goal(e)) for e in episodes]
         self._heading: np.ndarray = np.repeat(starts[None, :, 2], a, axis=0).copy()
-        self._obj: np.ndarray = np.zeros(a, dtype=np.complex128)
-        self._goal = np.array([complex(*p.goal(e)) for e in episodes])
-        self._sources = np.stack([self._obj, self._goal], axis=1)  # (A, 2): the photo sensors' light sources
         for arena in range(a):
             w.reset_arena(arena, starts[:, :2], (0.0, 0.0))
         self._fraction = self._photo_seen = self._photo_dist = np.zeros(0)
         self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
-        self._object_ids = [int(b) for b in w.objects[:a]]
-        rays = a * self.agents * len(self._ir_angles)
-        z = np.repeat(np.array([w.layer_z(i) for i in range(a)]), self.agents * len(self._ir_angles))
-        self._ray_from = np.empty((rays, 3))
-        self._ray_to = np.empty((rays, 3))
-        self._ray_from[:, 2] = z
-        self._ray_to[:, 2] = z
+        # arena by arena, its robots then its object: the order of self._bodies
+        self._body_ids = np.concatenate([w.robots[:a], w.objects[:a, None]], axis=1).ravel().tolist()
+        rays = a * k * len(self._ir_angles)
+        z = np.repeat(np.array([w.layer_z(i) for i in range(a)]), k * len(self._ir_angles))
+        self._rays = np.empty((2, rays, 3))  # every ray's start and end [m]
+        self._rays[:, :, 2] = z
+        self._no_hit = np.full(rays, 2.0)  # every ray's hit fraction before casting: 2, no hit
 
     def _sense(self) -> np.ndarray:
         p = self.params
-        a, k = self._heading.shape
+        pos = self._pos
+        a, k = pos.shape
         facing = np.exp(1j * self._heading)  # (A, k)
-        # IR rays of all robots of all arenas in one batch
+        # IR rays of all robots of all arenas in one batch: start and end (2, A, k, 3) at once
         dirs = facing[:, :, None] * self._ir_rotations  # (A, k, 3)
-        s = p.metres_per_px
-        start = ((self._pos[:, :, None] + self._ir_start * dirs) * s).ravel()
-        end = ((self._pos[:, :, None] + self._ir_end * dirs) * s).ravel()
-        self._ray_from[:, :2] = start.view(np.float64).reshape(-1, 2)  # (x, y) = (real, imag)
-        self._ray_to[:, :2] = end.view(np.float64).reshape(-1, 2)
-        fraction = np.full(len(start), 2.0)  # 2: no hit
-        cast = np.repeat(self._within_reach().ravel(), len(self._ir_angles))
+        ends = (pos[:, :, None] + self._ir_radii * dirs) * p.metres_per_px
+        self._rays[:, :, :2] = ends.view(np.float64).reshape(2, -1, 2)  # (x, y) = (real, imag)
+        fraction = self._no_hit.copy()
+        cast = self._within_reach().ravel().repeat(len(self._ir_angles))
         if cast.any():
-            fraction[cast] = self._ray_fractions(self._ray_from[cast], self._ray_to[cast])
+            chosen = self._rays[:, cast]
+            fraction[cast] = self._ray_fractions(chosen[0], chosen[1])
         self._fraction = fraction.reshape(a, k, -1)
         bits = np.empty((a, k, 5), dtype=np.uint8)
         bits[:, :, :3] = self._fraction <= 1.0
         # photo sensors: the sources are the object and the goal
-        self._sources[:, 0] = self._obj
-        d = self._sources[:, None, :] - self._pos[:, :, None]  # (A, k, src)
+        d = self._sources[:, None, :] - pos[:, :, None]  # (A, k, src)
+        dist = np.abs(d)
         axes = facing[:, :, None] * self._photo_rotations  # (A, k, sensor)
         along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real  # (A, k, sensor, src)
-        dist4 = np.abs(d)[:, :, None, :]
+        dist4 = dist[:, :, None, :]
         self._photo_dist = dist4
         self._photo_seen = seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
         bits[:, :, 3:] = seen.any(axis=-1)
@@ -150,16 +162,11 @@ class CollectiveEvaluator(BatchEvaluator):
         A ray is a pure query, each one on its own, so leaving out rays that
         cannot hit changes no bit of the others.
         """
-        p = self.params
-        reach = p.robot_radius + p.ir_range + REACH_MARGIN_PX
         pos = self._pos
-        inner = p.field_half_size - reach
-        near = (np.abs(pos.real) > inner) | (np.abs(pos.imag) > inner)
-        near |= np.abs(pos - self._obj[:, None]) < reach + p.object_radius
-        if self.agents > 1:
-            apart = np.abs(pos[:, :, None] - pos[:, None, :])  # (A, k, k)
-            apart[:, self._diagonal, self._diagonal] = np.inf
-            near |= (apart < reach + p.robot_radius).any(axis=-1)
+        near = np.maximum(np.abs(pos.real), np.abs(pos.imag)) > self._wall_near
+        # from each robot to every robot and the object (A, k, k + 1); a robot's own distance is made inf
+        apart = np.abs(pos[:, :, None] - self._bodies[:, None, : self.agents + 1]) + self._not_itself
+        near |= (apart < self._body_near).any(axis=-1)
         return near
 
     def _ray_fractions(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
@@ -183,30 +190,39 @@ class CollectiveEvaluator(BatchEvaluator):
         return self.commands(tables)
 
     def apply(self, commands: np.ndarray) -> None:
-        """Drive the robots at these wheel speeds for one frame, step, read the poses back."""
-        p = self.params
+        """Drive the robots at these wheel speeds (A, k, 2) for one frame, step, read the poses back."""
+        self._drive(self._motion(commands))
+
+    def _motion(self, commands: np.ndarray) -> np.ndarray:
+        """What wheel speeds (..., 2) make a robot do in a frame, (..., 3): turn [rad], half of it, speed [m/s]."""
         left, right = commands[..., 0], commands[..., 1]
-        turn = (right - left) / (2.0 * p.robot_radius)
-        velocity = ((left + right) * (0.5 * self._velocity_scale) * np.exp(1j * (self._heading + 0.5 * turn))).ravel()
+        turn = (right - left) / (2.0 * self.params.robot_radius)
+        return np.stack([turn, 0.5 * turn, (left + right) * (0.5 * self._velocity_scale)], axis=-1)
+
+    def _row_actions(self, tables: np.ndarray) -> np.ndarray:
+        # each row's motion once per batch, not each robot's every frame (the same numbers: _motion)
+        return self._motion(self.row_commands(tables))
+
+    def _act_rows(self, actions: np.ndarray) -> None:
+        self._drive(actions)
+
+    def _drive(self, motion: np.ndarray) -> None:
+        turn, half_turn, speed = motion[..., 0], motion[..., 1], motion[..., 2]
+        velocity = (speed * np.exp(1j * (self._heading + half_turn))).ravel()
         c = self.world.client
         reset_velocity = pb.resetBaseVelocity
         for body, x, y in zip(self._robot_ids, velocity.real.tolist(), velocity.imag.tolist(), strict=True):
             reset_velocity(body, (x, y, 0.0), ZERO3, c)
         pb.stepSimulation(c)
-        self._heading = self._heading + turn
+        self._heading += turn
         pose = pb.getBasePositionAndOrientation
         xyz = np.fromiter(
-            chain.from_iterable([pose(body, c)[0] for body in self._robot_ids]),
+            chain.from_iterable([pose(body, c)[0] for body in self._body_ids]),
             dtype=np.float64,
-            count=3 * len(self._robot_ids),
+            count=3 * len(self._body_ids),
         ).reshape(-1, 3)
-        self._pos = ((xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m).reshape(self._pos.shape)
-        xyz = np.fromiter(
-            chain.from_iterable([pose(body, c)[0] for body in self._object_ids]),
-            dtype=np.float64,
-            count=3 * len(self._object_ids),
-        ).reshape(-1, 3)
-        self._obj = (xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m
+        a, k = self._pos.shape
+        self._bodies[:, : k + 1] = ((xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m).reshape(a, k + 1)
 
     def raw_readings(self) -> dict[str, np.ndarray]:
         """The IR and photo measurements.
