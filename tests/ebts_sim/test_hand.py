@@ -1,6 +1,8 @@
 """The multi-fingered hand task: kinematics, tactile sensing, sanity tables, determinism."""
 
 import math
+import os
+import signal
 import subprocess
 import sys
 
@@ -183,3 +185,15 @@ def test_registry_builds_the_hand_task_with_overrides():
     ev.close()
     with pytest.raises(ValueError):
         make_evaluator('hand', 2, {'fingertip_speed': 3.0, 'tentacles': 8})
+
+
+def test_a_hand_world_keeps_no_file_while_it_simulates(tmp_path):
+    # Killed with -9, a process cannot remove its files: the fingers' URDF exists only while arenas are built.
+    code = (
+        'import os, signal, numpy as np; from ebts_sim.hand import HandEvaluator; '
+        'ev = HandEvaluator(2); n = ev.spec.genome_length; ev.evaluate(np.zeros((2, n), dtype=np.uint8)); '
+        'ev.evaluate(np.ones((1, n), dtype=np.uint8)); os.kill(os.getpid(), signal.SIGKILL)'
+    )
+    killed = subprocess.run([sys.executable, '-c', code], env={**os.environ, 'TMPDIR': str(tmp_path)}, timeout=120)
+    assert killed.returncode == -signal.SIGKILL
+    assert list(tmp_path.iterdir()) == []

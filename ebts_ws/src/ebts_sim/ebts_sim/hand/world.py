@@ -83,9 +83,7 @@ class HandWorld(LayeredWorld):
         self.params = params
         self.agents = agents
         self.layout = params.finger_layout(agents)
-        self._dir = tempfile.TemporaryDirectory(prefix='ebts-hand-')
-        self._urdf = Path(self._dir.name) / 'hands.urdf'
-        self._urdf.write_text(hands_urdf(params, self.layout))
+        self._urdf = hands_urdf(params, self.layout)
         self.start_q = params.start_joint_angles(agents)
         self._object_shape = pb.createCollisionShape(
             pb.GEOM_SPHERE, radius=params.object_radius * params.metres_per_px, physicsClientId=self.client
@@ -96,13 +94,24 @@ class HandWorld(LayeredWorld):
 
     def ensure_arenas(self, count: int) -> None:
         """Build arena slots until there are at least ``count``."""
+        if count <= self.arenas:
+            return
+        # PyBullet loads a URDF from a file only; the file lives only while the arenas are built,
+        # so a process killed at any other moment leaves nothing in /tmp
+        with tempfile.TemporaryDirectory(prefix='ebts-hand-') as folder:
+            urdf = Path(folder) / 'hands.urdf'
+            urdf.write_text(self._urdf)
+            self._build(count, str(urdf))
+
+    def _build(self, count: int, urdf: str) -> None:
+        """Arena slots up to ``count``, the fingers loaded from the URDF file ``urdf``."""
         c, p = self.client, self.params
         hands, objects = list(self.hands), list(self.objects)
         for arena in range(self.arenas, count):
             z = self.layer_z(arena)
             # self-collision on: fingertips of different fingers collide, as separate fingers would
             body = pb.loadURDF(
-                str(self._urdf),
+                urdf,
                 [0, 0, z],
                 IDENTITY,
                 useFixedBase=True,
@@ -166,9 +175,4 @@ class HandWorld(LayeredWorld):
 
     def urdf_text(self) -> str:
         """The fingers' URDF (metres), as loaded: what /robot_description carries."""
-        return self._urdf.read_text()
-
-    def close(self) -> None:
-        """Disconnect the client and remove the generated URDF."""
-        super().close()
-        self._dir.cleanup()
+        return self._urdf
