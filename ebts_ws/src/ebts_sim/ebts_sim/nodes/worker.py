@@ -40,7 +40,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ShutdownException, SingleThreadedExecutor, TimeoutException
 from rclpy.node import Node
 
 from ebts_ga.ros import interfaces as ifc
@@ -62,6 +62,7 @@ from ..batch_evaluator import BatchEvaluator
 from ..evaluators import available_tasks, make_evaluator
 from ..physics_fingerprint import physics_fingerprint
 
+MAX_PUMPED = 8  # callbacks run between two frames at most: a flood of messages cannot stall a batch
 MAX_EVALUATORS = 4  # evaluators (PyBullet worlds) kept for recent runs
 
 PARAMETERS: dict[str, tuple[object, str]] = {
@@ -319,8 +320,16 @@ def _run(stop: threading.Event) -> int:
     executor.add_node(node)
 
     def pump() -> None:
-        for _ in range(8):  # each spin handles at most one ready callback
-            executor.spin_once(timeout_sec=0.0)
+        # Run what is ready now. One wait collects every ready callback and the next calls hand
+        # them out; spinning a fixed number of times instead cost a wait each time (~0.2 ms CPU).
+        for _ in range(MAX_PUMPED):
+            try:
+                handler, _, _ = executor.wait_for_ready_callbacks(0.0)
+            except (TimeoutException, ShutdownException):
+                return
+            handler()
+            if handler.exception() is not None:
+                raise handler.exception()
 
     node.pump = pump
     try:
