@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from ebts_ga.scheduler import Scheduler
 
 
@@ -81,3 +83,19 @@ def test_a_genome_to_check_goes_only_to_another_worker_even_when_it_waits():
     assert (check.worker_id, check.indices) == ('b', [0])
     s.start_generation(4, [0])  # a new generation forgets the checks
     assert [a.worker_id for a in s.assign(0.0)] == ['a']
+
+
+@pytest.mark.parametrize('workers', [2, 3])
+def test_shares_hold_some_episodes_of_every_genome_and_some_genomes_of_every_episode(workers):
+    genomes, episodes = 10, 8
+    s = Scheduler(max_batch=1000, row=episodes)
+    for w in range(workers):
+        s.heartbeat(f'w{w}', True, 0.0)
+    s.start_generation(0, list(range(genomes * episodes)))
+    shares = [a.indices for a in s.assign(0.0)]
+    assert sorted(u for share in shares for u in share) == list(range(genomes * episodes))
+    assert max(map(len, shares)) - min(map(len, shares)) <= 1
+    for share in shares:
+        held = [divmod(u, episodes) for u in share]
+        assert {g for g, _ in held} == set(range(genomes))  # not whole genomes: a genome's episodes are spread
+        assert {e for _, e in held} == set(range(episodes))  # and an episode's genomes

@@ -11,6 +11,14 @@ asks it what to send. The scheduler
   ``heartbeat_timeout`` is *lost*, and the work it held goes back to the pool;
 * hands the pool's units to the idle workers that hold the run's
   parameters, an equal share each (at most ``max_batch`` units per request).
+  Where units come in rows of ``row`` (a genome's episodes: unit = genome x
+  row + episode), the shares are dealt like a checkerboard (the pool ordered by
+  genome + episode modulo the number of idle workers before it is cut), so
+  each share holds some episodes of every genome and some genomes of every
+  episode. What a
+  unit costs depends on both (the genome's behaviour, the episode's goal);
+  contiguous shares of whole genomes differed by twice as much (median
+  20 ms against 9 ms for two 40-episode halves of a collective generation).
   With a generation's units all handed out at its start, shares are fixed
   per generation: a worker that finishes first gets more only from units
   that come back to the pool (retries, a lost worker's work, checks), so the
@@ -94,7 +102,11 @@ class Scheduler:
         request_timeout: float = 600.0,
         max_batch: int = 64,
         first_request_id: int = 1,
+        row: int | None = None,
     ):
+        if row is not None and row < 1:
+            raise ValueError(f'row must be >= 1, got {row}')
+        self.row = row  # None: units are not rows of a table, shares are cut in order
         self.heartbeat_timeout = heartbeat_timeout
         self.request_timeout = request_timeout
         self.max_batch = max_batch
@@ -241,6 +253,9 @@ class Scheduler:
         if not pool or not idle:
             return []
         share = min(self.max_batch, max(1, math.ceil(len(pool) / len(idle))))
+        if self.row is not None and len(idle) > 1:  # the checkerboard (see the module docstring)
+            n, row = len(idle), self.row
+            pool.sort(key=lambda u: ((u // row + u % row) % n, u))
         everyone = set(alive)
         made = []
         for worker_id in idle:

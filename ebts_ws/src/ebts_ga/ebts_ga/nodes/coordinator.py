@@ -119,6 +119,7 @@ class Coordinator(Node):
             request_timeout=o.request_timeout,
             max_batch=o.max_batch * self.episodes,  # units are episodes; max_batch counts genomes
             first_request_id=secrets.randbelow(1 << 40) + 1,
+            row=self.episodes,
         )
         self.pub_run = self.create_publisher(RunInfo, ifc.RUN_INFO.name, ifc.RUN_INFO.qos)
         self.pub_requests = self.create_publisher(EvaluationRequest, ifc.REQUESTS.name, ifc.REQUESTS.qos)
