@@ -1,4 +1,4 @@
-"""The workspace builds from its sources, and sourcing it prepares a bare shell."""
+"""Sourcing the built workspace prepares a bare shell (the build from the sources alone: test_system_ros.py)."""
 
 from __future__ import annotations
 
@@ -9,37 +9,6 @@ import pytest
 
 from conftest import REPO, WORKSPACE, run_cmd
 from support.processes import bare_environment
-
-
-def test_workspace_builds_from_scratch(tmp_path):
-    venv = os.environ['VIRTUAL_ENV']
-    env = dict(os.environ)
-    env['AMENT_PREFIX_PATH'] = venv
-    env['CMAKE_PREFIX_PATH'] = venv
-    env.pop('PYTHONPATH', None)
-    result = run_cmd(
-        [
-            'colcon',
-            'build',
-            '--base-paths',
-            str(WORKSPACE / 'src'),
-            '--build-base',
-            str(tmp_path / 'build'),
-            '--install-base',
-            str(tmp_path / 'install'),
-            '--cmake-args',
-            f'-DPython3_EXECUTABLE={venv}/bin/python',
-            '-DBUILD_TESTING=OFF',
-        ],
-        env=env,
-        timeout=600,
-        cwd=tmp_path,
-    )
-    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
-    for package in ('ebts_msgs', 'ebts_ga', 'ebts_sim'):
-        assert (tmp_path / 'install' / package / 'share' / package / 'package.xml').is_file()
-    generated = list((tmp_path / 'install' / 'ebts_msgs').rglob('_genome.py'))
-    assert generated, 'no Python code was generated for ebts_msgs/Genome'
 
 
 def test_sourcing_the_workspace_alone_prepares_a_bare_shell():

@@ -1,4 +1,4 @@
-"""Building on a system ROS 2 Jazzy (a faithful stand-in of /opt/ros/jazzy) gives a workspace that runs."""
+"""From the sources alone, a build on a system ROS 2 Jazzy (a stand-in of /opt/ros/jazzy) gives a working workspace."""
 
 from __future__ import annotations
 
@@ -38,6 +38,10 @@ def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_ru
     assert built.returncode == 0, built.stderr[-4000:]
     assert 'requirements up to date' in built.stderr
     install = checkout / 'ebts_ws' / 'install'
+    # a build from the sources alone (this suite's other tests use the workspace as it was built)
+    for package in ('ebts_msgs', 'ebts_ga', 'ebts_sim'):
+        assert (install / package / 'share' / package / 'package.xml').is_file()
+    assert list((install / 'ebts_msgs').rglob('_genome.py')), 'no Python code was generated for ebts_msgs/Genome'
     for package, executable in (('ebts_ga', 'coordinator'), ('ebts_sim', 'worker'), ('ebts_sim', 'evolve')):
         shebang = (install / package / 'lib' / package / executable).read_text().splitlines()[0]
         assert shebang == f'#!{venv}/bin/python', shebang
