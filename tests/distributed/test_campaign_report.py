@@ -96,7 +96,8 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     moved = report(campaign, '--output-dir', tmp_path / 'pictures', '--markdown', elsewhere, '--no-strips')
     assert moved.returncode == 0, moved.stderr
     links = re.findall(r'!\[[^]]*\]\(([^)]+)\)', elsewhere.read_text())
-    assert links == ['../pictures/fitness_collective.png']
+    # the defaults' figure, then the diagonal start spots' (2 robots) against the 4 robots'
+    assert links == ['../pictures/fitness_collective.png', '../pictures/fitness_collective_1.png']
     assert all((elsewhere.parent / link).is_file() for link in links)
 
 

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ebts_ga.campaign_report import claims, sensitivity
-from ebts_ga.campaign_results import ConditionResults, EpisodeOutcome, RunResults, group_by_condition
+from ebts_ga.campaign_report import claims, figure_groups, run_readings, sensitivity
+from ebts_ga.campaign_results import ConditionResults, EpisodeOutcome, RunResults, changed_params, group_by_condition
 
 
 def run(agents: int, seed: int, curve: list[float], episodes=(), **params) -> RunResults:
@@ -68,3 +68,27 @@ def test_the_threshold_claim_says_what_an_episode_inside_the_goal_scored():
     assert '1 of 2 seeds end above it' in row
     assert 'in 2, 0 of 8 episodes (by seed)' in row
     assert 'scores E1 25.0 to 100.0 (mean 62.5) and E1 + E2 35.0 to 112.5' in row
+
+
+def test_the_readings_listed_are_those_of_the_runs_that_keep_the_defaults():
+    ours = [0.0, 2.0, 4.0, 6.0]
+    assert changed_params('collective', {'wheel_speeds': ours}) == {}  # these are the defaults
+    variant = run(2, 1, [0, 1, 2, 3], wheel_speeds=[0.0, 4.0, 8.0, 12.0], ir_range=60.0)
+    default = run(4, 1, [0, 1, 2, 4], wheel_speeds=ours, ir_range=60.0)
+    for order in ([variant, default], [default, variant]):
+        assert run_readings(group_by_condition(order)) == {'collective': {'wheel_speeds': ours, 'ir_range': 60.0}}
+    alone = run_readings(group_by_condition([variant]))  # no run keeps the defaults: the variant's values stand
+    assert alone == {'collective': {'wheel_speeds': [0.0, 4.0, 8.0, 12.0], 'ir_range': 60.0}}
+
+
+def test_every_condition_is_drawn_the_defaults_first_then_each_reading_against_its_partner():
+    groups = figure_groups(conditions())['collective']
+    drawn = [[(c.agents, c.changed) for c in group] for group in groups]
+    assert drawn == [
+        [(2, {}), (4, {})],
+        [(2, {'start_spots': [1, 4]}), (4, {})],  # a 2-robot reading against the default 4 robots
+        [(2, {'wheel_speeds': [0, 1, 2, 3]}), (4, {'wheel_speeds': [0, 1, 2, 3]})],
+    ]
+    lone = run(4, 1, [0, 1, 2, 3], ir_range=90.0)  # a reading with no 2-robot runs is drawn alone
+    last = figure_groups([*conditions(), *group_by_condition([lone])])['collective'][-1]
+    assert [(c.agents, c.changed) for c in last] == [(4, {'ir_range': 90.0})]

@@ -21,6 +21,7 @@ import os
 import shutil
 import statistics
 import subprocess
+import textwrap
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,17 +98,28 @@ class Strip:
 
 
 def plot_condition_curves(task: str, conditions: Sequence[ConditionResults], path: Path) -> Path:
-    """Mean maximum fitness against generation with the min-max band over seeds, one curve per agent count."""
+    """Mean maximum fitness against generation with the min-max band over seeds, one curve per condition.
+
+    The readings other than the defaults go in the title (they can be long: a hand layout), the
+    legend names task and agents.
+    """
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
-    for condition, color in zip(conditions, ('tab:blue', 'tab:red', 'tab:green', 'tab:purple'), strict=False):
+    palette = ('tab:blue', 'tab:red', 'tab:green', 'tab:purple')
+    for i, condition in enumerate(conditions):
+        color = palette[i % len(palette)]
         mean, low, high = condition.curve_band()
         generations = range(len(mean))
         seeds = len(condition.runs)
-        ax.plot(generations, mean, color=color, lw=1.8, label=f'{condition.label}: mean of {seeds} seeds')
-        ax.fill_between(generations, low, high, color=color, alpha=0.18, label=f'{condition.label}: min-max')
+        name = condition.base_label + ('' if condition.changed else ' (defaults)')
+        ax.plot(generations, mean, color=color, lw=1.8, label=f'{name}: mean of {seeds} seeds')
+        ax.fill_between(generations, low, high, color=color, alpha=0.18, label=f'{name}: min-max')
     ax.set_xlabel('generation')
     ax.set_ylabel('maximum fitness (sum of E1 + E2 over 8 episodes)')
-    ax.set_title(f'{task}: maximum fitness over generations (paper Fig. {10 if task == "collective" else 12})')
+    title = f'{task}: maximum fitness over generations (paper Fig. {10 if task == "collective" else 12})'
+    readings = sorted({c.reading for c in conditions if c.changed})
+    if readings:
+        title += '\n' + '\n'.join(textwrap.fill(r, 90) for r in readings)
+    ax.set_title(title, fontsize=10 if readings else None)
     ax.grid(alpha=0.3)
     ax.legend(loc='lower right', fontsize=8)
     fig.tight_layout()
@@ -177,7 +189,7 @@ def _pairs(conditions: Sequence[ConditionResults]) -> list[tuple[ConditionResult
 def markdown(
     title: str,
     conditions: Sequence[ConditionResults],
-    figures: dict[str, Path],
+    figures: dict[str, list[Path]],
     strips: Sequence[Strip],
     unfinished: Sequence[str],
     readings: dict[str, dict[str, object]],
@@ -214,8 +226,9 @@ def markdown(
             f'| {_fmt(final["std"])} | {_fmt(final["min"])} | {_fmt(final["max"])} | {per_seed} |'
         )
     lines.append('')
-    for task, path in figures.items():
-        lines += [f'![{task}: maximum fitness against generation]({rel(path)})', '']
+    for task, paths in figures.items():
+        for path in paths:
+            lines += [f'![{task}: maximum fitness against generation]({rel(path)})', '']
     pairs = _pairs(conditions)
     if pairs:
         lines += ['## 4 agents against 2', '']
@@ -274,7 +287,7 @@ def markdown(
         lines += ['## Readings of lost numbers in these runs', '']
         lines += [
             'The paper lost every 0 digit (DESIGN.md section 2); these are the values the runs used, from their',
-            'run info.',
+            'run info (of the runs that keep the defaults, where a campaign also has variants).',
             '',
         ]
         for task, values in readings.items():
@@ -283,6 +296,19 @@ def markdown(
         lines += [f'- {why}' for why in DIFFERENCES]
         lines.append('')
     return '\n'.join(lines)
+
+
+def run_readings(conditions: Sequence[ConditionResults]) -> dict[str, dict[str, object]]:
+    """Per task, the values of its READINGS the runs used: those of the runs that keep the defaults, where any do.
+
+    A variant's values stand for its task only when no run of that task keeps the defaults (the variants'
+    own values are in their condition labels).
+    """
+    readings: dict[str, dict[str, object]] = {}
+    for c in sorted(conditions, key=lambda c: bool(c.changed)):  # stable: the defaults first
+        params = c.runs[0].task_params
+        readings.setdefault(c.task, {k: params[k] for k in READINGS.get(c.task, ()) if k in params})
+    return readings
 
 
 def claims(conditions: Sequence[ConditionResults]) -> list[str]:
@@ -411,10 +437,28 @@ def sensitivity(conditions: Sequence[ConditionResults]) -> list[str]:
     return out
 
 
-def write_figures(conditions: Sequence[ConditionResults], out: Path) -> dict[str, Path]:
-    """One fitness figure per task."""
-    figures = {}
+def figure_groups(conditions: Sequence[ConditionResults]) -> dict[str, list[list[ConditionResults]]]:
+    """Per task, the conditions drawn together: the defaults first, then each other reading's 2 against 4.
+
+    A reading with no partner (one agent count only) is drawn alone, so every condition is in a figure.
+    """
+    groups: dict[str, list[list[ConditionResults]]] = {}
     for task in sorted({c.task for c in conditions}):
-        chosen = [c for c in conditions if c.task == task]
-        figures[task] = plot_condition_curves(task, chosen, out / f'fitness_{task}.png')
+        mine = [c for c in conditions if c.task == task]
+        defaults = [c for c in mine if not c.changed]
+        drawn = [list(pair) for pair in _pairs(mine) if pair[0].changed or pair[1].changed]
+        covered = {id(c) for c in defaults} | {id(c) for pair in drawn for c in pair}
+        drawn += [[c] for c in mine if id(c) not in covered]
+        groups[task] = ([defaults] if defaults else []) + drawn
+    return groups
+
+
+def write_figures(conditions: Sequence[ConditionResults], out: Path) -> dict[str, list[Path]]:
+    """The fitness figures of each task: ``fitness_<task>.png`` (the defaults), then one per other reading."""
+    figures: dict[str, list[Path]] = {}
+    for task, groups in figure_groups(conditions).items():
+        names = [f'fitness_{task}.png' if not any(c.changed for c in g) else '' for g in groups]
+        numbered = iter(range(1, len(groups) + 1))
+        names = [name or f'fitness_{task}_{next(numbered)}.png' for name in names]
+        figures[task] = [plot_condition_curves(task, g, out / n) for g, n in zip(groups, names, strict=True)]
     return figures

@@ -141,14 +141,22 @@ class ConditionResults:
     changed: dict[str, Any]  # the task parameters these runs set otherwise than the task's defaults
 
     @property
-    def label(self) -> str:
-        """How the paper names the condition, and what it changes."""
+    def base_label(self) -> str:
+        """How the paper names the condition (task and agents)."""
         if self.task == 'hand':
             hands = self.agents // 2
-            base = f'hand, {hands} hand{"s" if hands != 1 else ""} ({self.agents} fingertips)'
-        else:
-            base = f'{self.task}, {self.agents} robots'
-        return base + ''.join(f', {k} {json.dumps(v)}' for k, v in self.changed.items())
+            return f'hand, {hands} hand{"s" if hands != 1 else ""} ({self.agents} fingertips)'
+        return f'{self.task}, {self.agents} robots'
+
+    @property
+    def reading(self) -> str:
+        """What the condition changes ('' for the defaults)."""
+        return ', '.join(f'{k} {json.dumps(v)}' for k, v in self.changed.items())
+
+    @property
+    def label(self) -> str:
+        """How the paper names the condition, and what it changes."""
+        return self.base_label + (f', {self.reading}' if self.changed else '')
 
     @property
     def key(self) -> str:

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..campaign import CAMPAIGN_FILE
-from ..campaign_report import READINGS, markdown, replay_strips, write_figures
+from ..campaign_report import markdown, replay_strips, run_readings, write_figures
 from ..campaign_results import ResultsError, RunResults, group_by_condition, run_results
 from ..cli import fail
 
@@ -65,10 +65,7 @@ def make_report(args: argparse.Namespace) -> Path:
     conditions = group_by_condition(runs)
     figures = write_figures(conditions, out)
     strips = [] if args.no_strips else replay_strips(conditions, lambda r: where[r.name], out)
-    readings = {}
-    for c in conditions:
-        params = c.runs[0].task_params
-        readings[c.task] = {k: params[k] for k in READINGS.get(c.task, ()) if k in params}
+    readings = run_readings(conditions)
     title = args.title or f'EBTS campaign {args.campaign.resolve().name}'
     path = args.markdown or out / 'report.md'
     path.parent.mkdir(parents=True, exist_ok=True)
