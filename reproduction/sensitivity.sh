@@ -3,7 +3,7 @@
 # number against our default, 3 seeds x 500 generations, then its report.
 #
 #   bash reproduction/sensitivity.sh DIR      # start, or continue, the campaign in DIR (outside git)
-#   ros2 run ebts_ga report DIR --markdown SENSITIVITY.md --output-dir sensitivity
+#   ros2 run ebts_ga report DIR --markdown SENSITIVITY.md --output-dir sensitivity --no-strips
 #
 # Needs the workspace sourced (scripts/setup.sh). It takes both cores for hours;
 # run nothing else meanwhile. Killed, it continues where it stopped when run again.
