@@ -208,7 +208,8 @@ def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path, reference
     assert history(run_dir)[:6] == reference(4)
     bag = read_bag(run_dir)
     assert any(e.worker_id == 'late' and e.event == 0 for e in bag['/ebts/worker_events'])
-    assert any(i.worker_id == 'late' for i in bag['/ebts/individuals'])
+    # an individual names every worker that simulated some of its episodes (a share mixes genomes)
+    assert any('late' in i.worker_id.split(',') for i in bag['/ebts/individuals'])
 
 
 def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
