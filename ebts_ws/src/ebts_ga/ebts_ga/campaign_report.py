@@ -457,8 +457,7 @@ def write_figures(conditions: Sequence[ConditionResults], out: Path) -> dict[str
     """The fitness figures of each task: ``fitness_<task>.png`` (the defaults), then one per other reading."""
     figures: dict[str, list[Path]] = {}
     for task, groups in figure_groups(conditions).items():
-        names = [f'fitness_{task}.png' if not any(c.changed for c in g) else '' for g in groups]
-        numbered = iter(range(1, len(groups) + 1))
-        names = [name or f'fitness_{task}_{next(numbered)}.png' for name in names]
-        figures[task] = [plot_condition_curves(task, g, out / n) for g, n in zip(groups, names, strict=True)]
+        readings = [g for g in groups if any(c.changed for c in g)]
+        names = {id(g): f'fitness_{task}_{n}.png' for n, g in enumerate(readings, 1)}
+        figures[task] = [plot_condition_curves(task, g, out / names.get(id(g), f'fitness_{task}.png')) for g in groups]
     return figures

@@ -12,13 +12,13 @@ asks it what to send. The scheduler
 * hands the pool's units to the idle workers that hold the run's
   parameters, an equal share each (at most ``max_batch`` units per request).
   Where units come in rows of ``row`` (a genome's episodes: unit = genome x
-  row + episode), the shares are dealt like a checkerboard (the pool ordered by
-  genome + episode modulo the number of idle workers before it is cut), so
-  each share holds some episodes of every genome and some genomes of every
-  episode. What a
-  unit costs depends on both (the genome's behaviour, the episode's goal);
-  contiguous shares of whole genomes differed by twice as much (median
-  20 ms against 9 ms for two 40-episode halves of a collective generation).
+  row + episode), the shares are dealt like a checkerboard (the pool ordered
+  by genome + episode modulo the number of idle workers before it is cut),
+  so each share holds some episodes of every genome and some genomes of
+  every episode. What a unit costs depends on both (the genome's behaviour,
+  the episode's goal); contiguous shares of whole genomes differed by twice
+  as much (median 20 ms against 9 ms for two 40-episode halves of a
+  collective generation).
   With a generation's units all handed out at its start, shares are fixed
   per generation: a worker that finishes first gets more only from units
   that come back to the pool (retries, a lost worker's work, checks), so the

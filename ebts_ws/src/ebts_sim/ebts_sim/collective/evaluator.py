@@ -144,10 +144,9 @@ class CollectiveEvaluator(BatchEvaluator):
         bits[:, :, :3] = self._fraction <= 1.0
         # photo sensors: the sources are the object and the goal
         d = self._sources[:, None, :] - pos[:, :, None]  # (A, k, src)
-        dist = np.abs(d)
         axes = facing[:, :, None] * self._photo_rotations  # (A, k, sensor)
         along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real  # (A, k, sensor, src)
-        dist4 = dist[:, :, None, :]
+        dist4 = np.abs(d)[:, :, None, :]
         self._photo_dist = dist4
         self._photo_seen = seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
         bits[:, :, 3:] = seen.any(axis=-1)
@@ -191,7 +190,7 @@ class CollectiveEvaluator(BatchEvaluator):
 
     def apply(self, commands: np.ndarray) -> None:
         """Drive the robots at these wheel speeds (A, k, 2) for one frame, step, read the poses back."""
-        self._drive(self._motion(commands))
+        self._act_rows(self._motion(commands))
 
     def _motion(self, commands: np.ndarray) -> np.ndarray:
         """What wheel speeds (..., 2) make a robot do in a frame, (..., 3): turn [rad], half of it, speed [m/s]."""
@@ -204,10 +203,8 @@ class CollectiveEvaluator(BatchEvaluator):
         return self._motion(self.row_commands(tables))
 
     def _act_rows(self, actions: np.ndarray) -> None:
-        self._drive(actions)
-
-    def _drive(self, motion: np.ndarray) -> None:
-        turn, half_turn, speed = motion[..., 0], motion[..., 1], motion[..., 2]
+        # actions: each robot's _motion (turn, half turn, speed)
+        turn, half_turn, speed = actions[..., 0], actions[..., 1], actions[..., 2]
         velocity = (speed * np.exp(1j * (self._heading + half_turn))).ravel()
         c = self.world.client
         reset_velocity = pb.resetBaseVelocity
