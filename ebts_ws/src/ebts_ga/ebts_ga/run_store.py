@@ -22,6 +22,8 @@ kill -9 may have cut it), and opens the next file.
 
 from __future__ import annotations
 
+import errno
+import glob
 import json
 import os
 from collections import Counter
@@ -38,6 +40,7 @@ from .recording.cdr import CdrError
 from .run_config import RunConfig, SettingsError
 
 PHYSICS_FILE = 'physics.json'
+STAGING_SUFFIX = '.creating'  # a run directory being made: .<run id>.<pid>.creating
 
 
 class RunStoreError(RuntimeError):
@@ -46,6 +49,21 @@ class RunStoreError(RuntimeError):
 
 def _write_json(path: Path, data: Any) -> None:
     write_atomic(path, json.dumps(data, indent=1) + '\n', durable=True)
+
+
+def _remove_stage(stage: Path) -> None:
+    for child in stage.iterdir() if stage.is_dir() else []:
+        child.unlink(missing_ok=True)
+    if stage.is_dir():
+        stage.rmdir()
+
+
+def _remove_stale_stages(directory: Path) -> None:
+    """Remove what a create of this run killed before its rename left (a staging directory of a dead process)."""
+    for stage in directory.parent.glob(f'.{glob.escape(directory.name)}.*{STAGING_SUFFIX}'):
+        pid = stage.name[len(directory.name) + 2 : -len(STAGING_SUFFIX)]
+        if pid.isdigit() and not Path(f'/proc/{pid}').exists():
+            _remove_stage(stage)
 
 
 class RunStore:
@@ -75,13 +93,29 @@ class RunStore:
     def create(cls, output_dir: str | os.PathLike[str], config: RunConfig) -> 'RunStore':
         """A new run directory ``<output_dir>/<run id>``."""
         directory = Path(output_dir) / config.run_id
+        exists = RunStoreError(f'{directory} exists already (resume it with -p resume:={directory})')
+        # The directory is made and filled under a staging name, then renamed: it appears with its run.json or
+        # not at all. A kill between a bare mkdir and run.json left a directory that could be neither resumed
+        # (no run.json) nor created again (it exists), which a killed campaign then could not continue.
+        stage = directory.with_name(f'.{config.run_id}.{os.getpid()}{STAGING_SUFFIX}')
         try:
-            directory.mkdir(parents=True, exist_ok=False)
+            directory.parent.mkdir(parents=True, exist_ok=True)
+            _remove_stale_stages(directory)
+            if os.path.lexists(directory):  # rename(2) would replace an empty directory
+                raise exists
+            stage.mkdir()
+            try:
+                _write_json(stage / 'run.json', config.to_dict())
+                os.rename(stage, directory)
+            except BaseException:
+                _remove_stage(stage)
+                raise
         except FileExistsError:
-            raise RunStoreError(f'{directory} exists already (resume it with -p resume:={directory})') from None
+            raise exists from None
         except OSError as exc:
+            if exc.errno == errno.ENOTEMPTY:  # made by someone else since the check
+                raise exists from None
             raise RunStoreError(f'cannot create {directory}: {exc.strerror}') from None
-        _write_json(directory / 'run.json', config.to_dict())
         return cls(
             directory, config, None, BagWriter(directory, config.run_id, custom_data={'ebts_run_id': config.run_id})
         )
