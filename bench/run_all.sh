@@ -14,6 +14,7 @@ for task_agents in "collective 2" "collective 4" "hand 2" "hand 4"; do
   $py bench/eval_speed.py --task "$task" --agents "$agents" --rounds 3
 done
 $py bench/scaling.py --rounds 3
+$py bench/frame_cost.py --rounds 5
 $py bench/distributed.py --rounds 3
 $py bench/distributed.py --rounds 3 --population 40 --generations 10
 $py bench/timeline.py
