@@ -26,6 +26,7 @@ import errno
 import glob
 import json
 import os
+import shutil
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -51,19 +52,13 @@ def _write_json(path: Path, data: Any) -> None:
     write_atomic(path, json.dumps(data, indent=1) + '\n', durable=True)
 
 
-def _remove_stage(stage: Path) -> None:
-    for child in stage.iterdir() if stage.is_dir() else []:
-        child.unlink(missing_ok=True)
-    if stage.is_dir():
-        stage.rmdir()
-
-
 def _remove_stale_stages(directory: Path) -> None:
     """Remove what a create of this run killed before its rename left (a staging directory of a dead process)."""
-    for stage in directory.parent.glob(f'.{glob.escape(directory.name)}.*{STAGING_SUFFIX}'):
-        pid = stage.name[len(directory.name) + 2 : -len(STAGING_SUFFIX)]
+    prefix = f'.{directory.name}.'
+    for stage in directory.parent.glob(f'{glob.escape(prefix)}*{STAGING_SUFFIX}'):
+        pid = stage.name.removeprefix(prefix).removesuffix(STAGING_SUFFIX)
         if pid.isdigit() and not Path(f'/proc/{pid}').exists():
-            _remove_stage(stage)
+            shutil.rmtree(stage, ignore_errors=True)
 
 
 class RunStore:
@@ -108,7 +103,7 @@ class RunStore:
                 _write_json(stage / 'run.json', config.to_dict())
                 os.rename(stage, directory)
             except BaseException:
-                _remove_stage(stage)
+                shutil.rmtree(stage, ignore_errors=True)
                 raise
         except FileExistsError:
             raise exists from None
