@@ -156,6 +156,35 @@ def test_each_batch_runs_in_a_new_world_of_its_own_arenas_and_evaluates_as_in_a_
         ]
 
 
+@pytest.mark.parametrize(('task', 'agents', 'bodies_per_arena'), [('collective', 4, 6), ('hand', 4, 2)])
+def test_a_world_built_ahead_serves_a_batch_of_its_size_and_changes_no_bit(task, agents, bodies_per_arena):
+    """prepare builds the next batch's world while a worker waits: a batch of that size runs in it, one of another
+    size makes its own, and both give the bits a new evaluator gives."""
+    new = make_evaluator(task, agents, {})
+    genomes = np.random.default_rng(5).integers(0, 2, (12, new.spec.genome_length))
+    try:
+        first = new.evaluate(genomes[:2])
+    finally:
+        new.close()
+    used = make_evaluator(task, agents, {})
+    try:
+        used.evaluate(genomes[2:7])
+        used.prepare(16)
+        ahead = used.world
+        assert bodies_in(ahead.client) == 16 * bodies_per_arena  # built before the batch came
+        fitted = used.evaluate(genomes[:2])  # 16 arenas
+        assert used.world is ahead
+        used.prepare(24)
+        other = used.evaluate(genomes[:2])
+        assert bodies_in(used.world.client) == 16 * bodies_per_arena
+    finally:
+        used.close()
+    for batch in (fitted, other):
+        assert [bits_of(e, u) for e, u in zip(batch.evaluations, batch.row_usage, strict=True)] == [
+            bits_of(e, u) for e, u in zip(first.evaluations, first.row_usage, strict=True)
+        ]
+
+
 class Recording(SkippingFitness):
     """Keeps the genomes it did not simulate on every episode and the fitness it gave them."""
 

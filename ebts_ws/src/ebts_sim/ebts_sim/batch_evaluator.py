@@ -112,6 +112,10 @@ class BatchEvaluator(ABC):
         """Close this evaluator's physics world and make a new, empty one (``_begin`` builds its arenas)."""
 
     @abstractmethod
+    def _build(self, arenas: int) -> None:
+        """Build this many arena slots in the new, empty world, before any episode is known (``_begin`` sets them)."""
+
+    @abstractmethod
     def _sense(self) -> np.ndarray:
         """Sensor bits of every agent of every active arena, (A, agents, n) uint8."""
 
@@ -170,12 +174,31 @@ class BatchEvaluator(ABC):
     # -- the loop ---------------------------------------------------------------------
     _active = 0
     _world_used = False  # whether the world has simulated anything since it was made
+    _prepared = 0  # arena slots that prepare built in the unused world (0: none)
+
+    def prepare(self, arenas: int) -> None:
+        """Build the world of a next batch of ``arenas`` arenas now, while there is nothing to do.
+
+        A worker calls it after answering, with its last batch's size: the
+        next batch of that size (its first chunk) then starts without making a
+        world and building its bodies (collective, 40 arenas: 2.5 ms; hand:
+        19 ms). A batch of another size makes its own world, as without it.
+        It changes no result: the world gets the same calls in the same order,
+        only earlier.
+        """
+        arenas = min(arenas, self.max_arenas)
+        if arenas < 1 or (not self._world_used and self._prepared == arenas):
+            return
+        self._world_used, self._prepared = True, 0  # should this fail, _start makes a new world
+        self._new_world()
+        self._build(arenas)
+        self._world_used, self._prepared = False, arenas
 
     def _start(self, episodes: Sequence[int]) -> None:
         """Lay out arenas for these episodes in a world that has simulated nothing yet (see the module docstring)."""
-        if self._world_used:
+        if self._world_used or self._prepared not in (0, len(episodes)):
             self._new_world()
-        self._world_used = True
+        self._world_used, self._prepared = True, 0
         self._active = len(episodes)
         self._begin(episodes)
 

@@ -253,6 +253,9 @@ class CollectiveEvaluator(BatchEvaluator):
 
         return collective_drawer(self.params), view_for(self.params)
 
+    def _build(self, arenas: int) -> None:
+        self.world.ensure_arenas(arenas)
+
     def _new_world(self) -> None:
         self.world = ArenaWorld(self.params, self.agents, client=self.world.hand_over())
 

@@ -216,6 +216,9 @@ class HandEvaluator(BatchEvaluator):
 
         return hand_drawer(self.params), view_for(self.params)
 
+    def _build(self, arenas: int) -> None:
+        self.world.ensure_arenas(arenas)
+
     def _new_world(self) -> None:
         self.world = HandWorld(self.params, self.agents, client=self.world.hand_over())
 

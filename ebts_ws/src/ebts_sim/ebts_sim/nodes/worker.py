@@ -124,6 +124,9 @@ class Worker(Node):
         self._pump_every = period / 2
         self._pumped_at = 0.0
         self.evaluated = 0
+        self._next_batch: tuple[BatchEvaluator, int] | None = (
+            None  # whose world to build while idle, for how many arenas
+        )
         self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
         self.pub_status = self.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
         self.create_subscription(RunInfo, ifc.RUN_INFO.name, self._on_run_info, ifc.RUN_INFO.qos)
@@ -239,7 +242,26 @@ class Worker(Node):
         self.pub_results.publish(self.signer.sign(answer))
         while self._deferred_runs:
             self._learn_run(self._deferred_runs.popleft())
+        self._prepare_next()
         return True
+
+    def _prepare_next(self) -> None:
+        """Build the world of a next batch like the last one now, between the answer and the next request.
+
+        A generation's requests come when every worker has answered and the
+        coordinator has taken its turn; building the world meanwhile takes it
+        off the next batch's time (BatchEvaluator.prepare; no result changes).
+        """
+        if self._next_batch is None:
+            return
+        evaluator, arenas = self._next_batch
+        self._next_batch = None
+        if all(evaluator is not kept for kept in self._evaluators.values()):
+            return  # closed since: its run's parameters expired
+        try:
+            evaluator.prepare(arenas)
+        except Exception as exc:  # the next batch makes its world itself, as without this
+            self.get_logger().warning(f'could not build the next world ahead: {exc!r}')
 
     def _between_frames(self) -> None:
         """Spin the node (heartbeats, queued requests) if half a heartbeat period has passed."""
@@ -283,6 +305,7 @@ class Worker(Node):
         if valid:
             assert setup is not None and setup.evaluator is not None  # genomes are valid only then
             try:
+                self._next_batch = (setup.evaluator, sum(len(e) for _, _, e in valid[: self.slice]))
                 for start in range(0, len(valid), self.slice):
                     part = valid[start : start + self.slice]
                     batch = setup.evaluator.evaluate_episodes(
