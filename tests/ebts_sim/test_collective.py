@@ -10,6 +10,7 @@ import pytest
 from ebts_ga.core import COLLECTIVE, BehaviorTable, get_task
 from ebts_ga.core.tasks.collective import CollectiveParams
 from ebts_sim.collective import CollectiveEvaluator
+from ebts_sim.collective.evaluator import REACH_MARGIN_PX
 from ebts_sim.collective.world import ArenaWorld
 
 STOP = np.zeros(128, dtype=np.uint8)
@@ -105,10 +106,11 @@ def test_ir_sees_walls_robots_and_object_never_itself():
     p = ev.params
     ev._begin([0])
     # robot 1 facing a wall 30 px beyond its rim, robot 2 far from everything
-    ev._pos = np.array([[complex(-p.field_half_size + p.robot_radius + 50, 0), complex(0, 200)]])
+    # (positions go into the evaluator's arrays: the robots', the object's and the goal's are views of one)
+    ev._pos[:] = [[complex(-p.field_half_size + p.robot_radius + 50, 0), complex(0, 200)]]
     ev._heading = np.array([[math.pi, 0.0]])
     ev.world.reset_arena(0, np.array([[ev._pos[0, 0].real, 0], [0, 200]]), (0.0, 0.0))
-    ev._obj = np.array([0j])
+    ev._obj[:] = 0j
     bits = ev._sense()[0]
     assert list(bits[0, :3]) == [1, 0, 0] and ev.last_ir_range[0, 0, 0] == pytest.approx(50, abs=1.0)
     assert list(bits[1, :3]) == [0, 0, 0]
@@ -131,7 +133,7 @@ def test_ir_sees_walls_robots_and_object_never_itself():
 def test_photo_cannot_tell_object_from_goal():
     ev = CollectiveEvaluator(1)
     ev._begin([0])
-    ev._pos = np.array([[0j - 200]])  # object at the origin is 200 px ahead
+    ev._pos[:] = -200  # object at the origin is 200 px ahead
     ev._heading = np.array([[0.0]])
     ev.world.reset_arena(0, np.array([[-200.0, 0.0]]), (0.0, 0.0))
     both = ev._sense()[0, 0, 3:]
@@ -232,28 +234,40 @@ def test_world_arenas_are_far_apart_in_z():
 
 
 class EveryRay(CollectiveEvaluator):
-    """Casts every robot's rays, as if something were within reach of each."""
+    """Casts every ray, as if each could hit something."""
 
-    def _within_reach(self) -> np.ndarray:
-        return np.ones(self._pos.shape, dtype=bool)
+    def _may_hit(self, spans: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        return np.ones(dirs.shape, dtype=bool)
 
 
 class CountingLeftOut(CollectiveEvaluator):
-    """Counts the robots whose rays the evaluator leaves out."""
+    """Counts the rays the evaluator leaves out, and those of robots that something is within reach of."""
 
     left_out = 0
-    robots = 0
+    rays = 0
+    left_out_near = 0  # of robots within IR reach (plus the margin) of a wall, a robot or the object
+    rays_near = 0
 
-    def _within_reach(self) -> np.ndarray:
-        near = super()._within_reach()
-        self.left_out += int((~near).sum())
-        self.robots += near.size
-        return near
+    def _may_hit(self, spans: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        cast = super()._may_hit(spans, dirs)
+        self.left_out += int((~cast).sum())
+        self.rays += cast.size
+        p, pos = self.params, self._pos
+        reach = p.robot_radius + p.ir_range + REACH_MARGIN_PX
+        apart = np.abs(pos[:, :, None] - self._bodies[:, None, : self.agents + 1])
+        apart[:, np.arange(self.agents), np.arange(self.agents)] = np.inf
+        bodies = np.array([p.robot_radius] * self.agents + [p.object_radius])
+        near = (np.maximum(np.abs(pos.real), np.abs(pos.imag)) > p.field_half_size - reach) | (
+            apart < reach + bodies
+        ).any(axis=-1)
+        self.left_out_near += int((~cast[near]).sum())
+        self.rays_near += cast[near].size
+        return cast
 
 
 @pytest.mark.parametrize('agents', [2, 4])
 def test_rays_left_out_for_robots_with_nothing_in_reach_change_no_bit(agents):
-    """The evaluator casts IR rays only for robots that something could be within reach of."""
+    """The evaluator casts only the IR rays that could hit a wall or a sphere, even of a robot with something near."""
     rng = np.random.default_rng(agents)
     genomes = np.concatenate(
         [rng.integers(0, 2, size=(6, 128)), (rng.random((4, 128)) < 0.8), [FAST, braitenberg()]]
@@ -264,7 +278,8 @@ def test_rays_left_out_for_robots_with_nothing_in_reach_change_no_bit(agents):
     finally:
         culled.close()
         every_ray.close()
-    assert culled.left_out > 0.2 * culled.robots  # many robot-frames cast no ray
+    assert culled.left_out > 0.5 * culled.rays  # most rays are not cast
+    assert culled.left_out_near > 0.3 * culled.rays_near  # nor many of the robots that have something within reach
     for x, y in zip(a.evaluations, b.evaluations, strict=True):
         assert x.fitness == y.fitness and x.episodes == y.episodes
     assert np.array_equal(a.row_usage, b.row_usage)

@@ -4,8 +4,9 @@ Sensing (per robot, S1..S5 in table order):
 
 * S1..S3, IR: a ray from just outside the robot's rim, ``ir_range`` px long,
   at 0, +45 and -45 deg from the heading (rayTestBatch, all robots of all
-  arenas in one call). 1 when it hits a wall, another robot or the object;
-  it starts outside the robot, so it never sees the robot itself.
+  arenas in one call; only the rays that pass near a wall or a sphere are
+  cast, as the others miss). 1 when it hits a wall, another robot or the
+  object; it starts outside the robot, so it never sees the robot itself.
 * S4, S5, photo: 1 when a light source -- the object or the active goal, which
   the sensor cannot tell apart -- lies within ``photo_range`` px and inside
   the sensor's cone (axis heading +-30 deg, half-width 45 deg). Not occluded.
@@ -37,7 +38,7 @@ if TYPE_CHECKING:  # drawing is imported only when a picture is asked for
     from ..render import DrawFrame, View
 
 RAY_BATCH_LIMIT = 16384  # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
-REACH_MARGIN_PX = 5.0  # beyond the IR reach: a body this much farther is surely not hit (Bullet margins are 4 px)
+REACH_MARGIN_PX = 5.0  # beyond a wall or sphere: a ray this much farther surely misses it (Bullet margins are 4 px)
 
 
 class CollectiveEvaluator(BatchEvaluator):
@@ -63,10 +64,12 @@ class CollectiveEvaluator(BatchEvaluator):
         self._velocity_scale = p.metres_per_px / p.frame_seconds
         # where each IR ray starts and ends, from the robot's centre [px]: (start, end) against (2, A, k, 3)
         self._ir_radii = np.array([p.robot_radius + 0.5, p.robot_radius + p.ir_range])[:, None, None, None]
-        reach = p.robot_radius + p.ir_range + REACH_MARGIN_PX  # see _within_reach
-        self._wall_near = p.field_half_size - reach
-        self._body_near = np.array([reach + p.robot_radius] * agents + [reach + p.object_radius])  # robots, object
-        self._not_itself = np.pad(np.diag(np.full(agents, np.inf)), ((0, 0), (0, 1)))  # (k, k + 1)
+        # what a ray can hit (see _may_hit): a wall beyond this |x| or |y| [px], a body this near its line
+        self._wall_near = p.field_half_size - REACH_MARGIN_PX
+        self._body_reach = np.array([p.robot_radius] * agents + [p.object_radius]) + REACH_MARGIN_PX  # robots, object
+        # along the ray from its start, as (k, 1, k + 1) against the k robots' rays: nothing for its own robot
+        self._behind_start = np.where(np.eye(agents, agents + 1, dtype=bool), np.inf, -self._body_reach)[:, None, :]
+        self._beyond_tip = p.ir_range - 0.5 + self._body_reach
         codes = np.array([row_bits(c, 4) for c in range(16)], dtype=np.uint8)  # every actuator field value
         self._command_of_code = np.stack(wheel_speeds(codes, self._speeds), axis=-1)  # (16, 2)
         # The last _sense's measurements, turned into raw readings only when asked for (not per frame).
@@ -132,10 +135,11 @@ class CollectiveEvaluator(BatchEvaluator):
         facing = np.exp(1j * self._heading)  # (A, k)
         # IR rays of all robots of all arenas in one batch: start and end (2, A, k, 3) at once
         dirs = facing[:, :, None] * self._ir_rotations  # (A, k, 3)
-        ends = (pos[:, :, None] + self._ir_radii * dirs) * p.metres_per_px
+        spans = pos[:, :, None] + self._ir_radii * dirs  # every ray's start and end [px], (2, A, k, 3)
+        ends = spans * p.metres_per_px
         self._rays[:, :, :2] = ends.view(np.float64).reshape(2, -1, 2)  # (x, y) = (real, imag)
         fraction = self._no_hit.copy()
-        cast = self._within_reach().ravel().repeat(len(self._ir_angles))
+        cast = self._may_hit(spans, dirs).ravel()
         if cast.any():
             chosen = self._rays[:, cast]
             fraction[cast] = self._ray_fractions(chosen[0], chosen[1])
@@ -152,21 +156,25 @@ class CollectiveEvaluator(BatchEvaluator):
         bits[:, :, 3:] = seen.any(axis=-1)
         return bits
 
-    def _within_reach(self) -> np.ndarray:
-        """(A, k) bool: robots that something could be within IR reach of (the others' rays all miss).
+    def _may_hit(self, spans: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """(A, k, rays) bool: the rays that could hit something (the others all miss, so they are not cast).
 
-        A ray lies within ``robot_radius + ir_range`` of its robot's centre, so
-        it can only hit a wall that near, or a robot or the object whose sphere
-        comes that near; ``REACH_MARGIN_PX`` more keeps the test conservative.
-        A ray is a pure query, each one on its own, so leaving out rays that
-        cannot hit changes no bit of the others.
+        A wall's inner face lies at ``field_half_size``, and a segment comes
+        nearest to it at one of its ends; a sphere is hit only by a ray whose
+        line passes within its radius of the centre, between the ray's start
+        and tip. Each test allows ``REACH_MARGIN_PX`` more (Bullet's margins
+        are smaller), so it is conservative; a ray is a pure query, each one
+        on its own, so leaving out rays that cannot hit changes no bit of the
+        others. A ray starts outside its own robot and points away from it.
         """
-        pos = self._pos
-        near = np.maximum(np.abs(pos.real), np.abs(pos.imag)) > self._wall_near
-        # from each robot to every robot and the object (A, k, k + 1); a robot's own distance is made inf
-        apart = np.abs(pos[:, :, None] - self._bodies[:, None, : self.agents + 1]) + self._not_itself
-        near |= (apart < self._body_near).any(axis=-1)
-        return near
+        wall = (np.maximum(np.abs(spans.real), np.abs(spans.imag)) > self._wall_near).any(axis=0)
+        # every body (robots, object) in each ray's frame: along it from its start, and across it (A, k, rays, k + 1)
+        seen = (self._bodies[:, None, None, : self.agents + 1] - spans[0][..., None]) * dirs.conj()[..., None]
+        along = seen.real
+        near = np.abs(seen.imag) < self._body_reach
+        near &= along > self._behind_start
+        near &= along < self._beyond_tip
+        return wall | near.any(axis=-1)
 
     def _ray_fractions(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
         """Hit fraction of each ray (2.0: no hit), in batches PyBullet accepts."""
