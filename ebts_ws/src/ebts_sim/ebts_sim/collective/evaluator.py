@@ -66,9 +66,11 @@ class CollectiveEvaluator(BatchEvaluator):
         self._ir_radii = np.array([p.robot_radius + 0.5, p.robot_radius + p.ir_range])[:, None, None, None]
         # what a ray can hit (see _may_hit): a wall beyond this |x| or |y| [px], a body this near its line
         self._wall_near = p.field_half_size - REACH_MARGIN_PX
-        self._body_reach = np.array([p.robot_radius] * agents + [p.object_radius]) + REACH_MARGIN_PX  # robots, object
-        # along the ray from its start, as (k, 1, k + 1) against the k robots' rays: nothing for its own robot
-        self._behind_start = np.where(np.eye(agents, agents + 1, dtype=bool), np.inf, -self._body_reach)[:, None, :]
+        # per body (robots, object) against every ray (k + 1, A, k, rays): the body first, as _may_hit reduces over it
+        reach = np.array([p.robot_radius] * agents + [p.object_radius]) + REACH_MARGIN_PX
+        self._body_reach = reach[:, None, None, None]
+        # along the ray from its start: nothing for the ray's own robot
+        self._behind_start = np.where(np.eye(agents + 1, agents, dtype=bool), np.inf, -reach[:, None])[:, None, :, None]
         self._beyond_tip = p.ir_range - 0.5 + self._body_reach
         codes = np.array([row_bits(c, 4) for c in range(16)], dtype=np.uint8)  # every actuator field value
         self._command_of_code = np.stack(wheel_speeds(codes, self._speeds), axis=-1)  # (16, 2)
@@ -153,7 +155,7 @@ class CollectiveEvaluator(BatchEvaluator):
         dist4 = np.abs(d)[:, :, None, :]
         self._photo_dist = dist4
         self._photo_seen = seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
-        bits[:, :, 3:] = seen.any(axis=-1)
+        bits[:, :, 3:] = seen[..., 0] | seen[..., 1]  # either source (an any over 2 costs more)
         return bits
 
     def _may_hit(self, spans: np.ndarray, dirs: np.ndarray) -> np.ndarray:
@@ -168,13 +170,13 @@ class CollectiveEvaluator(BatchEvaluator):
         others. A ray starts outside its own robot and points away from it.
         """
         wall = (np.maximum(np.abs(spans.real), np.abs(spans.imag)) > self._wall_near).any(axis=0)
-        # every body (robots, object) in each ray's frame: along it from its start, and across it (A, k, rays, k + 1)
-        seen = (self._bodies[:, None, None, : self.agents + 1] - spans[0][..., None]) * dirs.conj()[..., None]
+        # every body (robots, object) in each ray's frame: along it from its start, and across it (k + 1, A, k, rays)
+        seen = (self._bodies.T[: self.agents + 1, :, None, None] - spans[0]) * dirs.conj()
         along = seen.real
         near = np.abs(seen.imag) < self._body_reach
         near &= along > self._behind_start
         near &= along < self._beyond_tip
-        return wall | near.any(axis=-1)
+        return wall | near.any(axis=0)
 
     def _ray_fractions(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
         """Hit fraction of each ray (2.0: no hit), in batches PyBullet accepts."""
