@@ -124,9 +124,8 @@ class Worker(Node):
         self._pump_every = period / 2
         self._pumped_at = 0.0
         self.evaluated = 0
-        self._next_batch: tuple[BatchEvaluator, int] | None = (
-            None  # whose world to build while idle, for how many arenas
-        )
+        # whose world to build while idle, for how many arenas (the last batch's)
+        self._next_batch: tuple[BatchEvaluator, int] | None = None
         self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
         self.pub_status = self.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
         self.create_subscription(RunInfo, ifc.RUN_INFO.name, self._on_run_info, ifc.RUN_INFO.qos)
@@ -256,7 +255,7 @@ class Worker(Node):
             return
         evaluator, arenas = self._next_batch
         self._next_batch = None
-        if all(evaluator is not kept for kept in self._evaluators.values()):
+        if not any(evaluator is kept for kept in self._evaluators.values()):
             return  # closed since: its run's parameters expired
         try:
             evaluator.prepare(arenas)
