@@ -22,6 +22,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from ebts_msgs.msg import Fitness
 
 from .run_config import RunConfig
@@ -89,19 +91,20 @@ def _check_ok(result: Any, shape: AnswerShape, asked: list[int], where: str) -> 
     summed = episode_sum(episodes)
     if not (fitness == summed or (math.isnan(fitness) and math.isnan(summed))):
         raise MalformedAnswerError(f'{where} has fitness {fitness!r}, its episodes sum to {summed!r}')
-    total = [0] * shape.rows
+    total = np.zeros(shape.rows, dtype=np.int64)
     for e in episodes:
-        usage = [int(u) for u in e.row_usage]
-        if len(usage) != shape.rows:
+        usage = np.asarray(e.row_usage, dtype=np.int64)  # a message's uint32[] is an array: no int per count
+        if usage.shape != (shape.rows,):
             raise MalformedAnswerError(
                 f'{where} episode {e.episode} has {len(usage)} row-usage counts, the table has {shape.rows} rows'
             )
-        if sum(usage) != shape.episode_usage:
+        lookups = int(usage.sum())
+        if lookups != shape.episode_usage:
             raise MalformedAnswerError(
-                f'{where} episode {e.episode} counts {sum(usage)} row lookups, an episode makes {shape.episode_usage}'
+                f'{where} episode {e.episode} counts {lookups} row lookups, an episode makes {shape.episode_usage}'
             )
-        total = [a + b for a, b in zip(total, usage, strict=True)]
-    if [int(u) for u in result.row_usage] != total:
+        total += usage
+    if not np.array_equal(np.asarray(result.row_usage, dtype=np.int64), total):
         raise MalformedAnswerError(f'{where} has a row usage that is not the sum of its episodes\' row usage')
 
 

@@ -220,6 +220,10 @@ class Scheduler:
                     events.timed_out.append(a)
         return events
 
+    def busy_workers(self) -> set[str]:
+        """Workers holding a request they have not answered yet."""
+        return {a.worker_id for a in self.outstanding.values()}
+
     def alive_workers(self) -> list[str]:
         """Workers heard from within the timeout that hold the run's parameters."""
         return sorted(w.worker_id for w in self.workers.values() if w.alive and w.holds_run)
@@ -248,7 +252,7 @@ class Scheduler:
         """
         pool = self.unassigned()
         alive = self.alive_workers()
-        busy_workers = {a.worker_id for a in self.outstanding.values()}
+        busy_workers = self.busy_workers()
         idle = [w for w in alive if w not in busy_workers]
         if not pool or not idle:
             return []

@@ -20,12 +20,15 @@ import secrets
 import sys
 import threading
 import time
+from typing import Any, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 from builtin_interfaces.msg import Time
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
+from rclpy.publisher import Publisher
+from rclpy.serialization import deserialize_message, serialize_message
 from tqdm import tqdm
 
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
@@ -41,7 +44,14 @@ from ebts_msgs.msg import (
     WorkerStatus,
 )
 
-from ..answers import AnswerShape, MalformedAnswerError, check_results, episode_difference, status_name
+from ..answers import (
+    AnswerShape,
+    MalformedAnswerError,
+    check_results,
+    episode_difference,
+    episode_sum,
+    status_name,
+)
 from ..cli import fail
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
 from ..core.evaluation_archive import BatchPlan
@@ -57,6 +67,7 @@ from ..ros.convert import (
     reused_episode_msg,
     run_info_msg,
     stats_msg,
+    summed_row_usage,
     table_msg,
     worker_event_msg,
 )
@@ -80,6 +91,16 @@ WARNED_EVENTS = (
 )
 FORGED_RECORDED = 1000  # forged messages recorded as events per session; a flood is counted, not recorded
 FAILED_STATUS = 4  # exit status of a run stopped because a genome could not be evaluated
+
+
+class Evaluated(NamedTuple):
+    """A genome whose every episode is known; its Individual message is built when it is recorded."""
+
+    generation: int
+    genome_index: int
+    bits: npt.NDArray[np.uint8]
+    episodes: list[EpisodeResult]  # in episode order, simulated or reused
+    workers: str  # who simulated them, comma-separated
 
 
 class Coordinator(Node):
@@ -129,11 +150,10 @@ class Coordinator(Node):
         self.pub_events = self.create_publisher(WorkerEvent, ifc.WORKER_EVENTS.name, ifc.WORKER_EVENTS.qos)
         self.create_subscription(WorkerStatus, ifc.WORKERS.name, self._on_heartbeat, ifc.WORKERS.qos)
         self.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._on_result, ifc.RESULTS_TOPIC.qos)
-        run_info = self.signer.sign(run_info_msg(self.config, self._stamp()))
-        self.pub_run.publish(run_info)
-        self.bag.write(ifc.RUN_INFO.name, run_info)
+        self._emit(self.pub_run, ifc.RUN_INFO.name, self.signer.sign(run_info_msg(self.config, self._stamp())))
         self.bag.flush()
         self._started_work = False
+        self._unrecorded: list[CompletedGeneration] = []  # complete, not yet recorded (see _record_when_free)
         self.started = time.monotonic()
         ga = self.evolution.ga
         self.progress = tqdm(
@@ -165,11 +185,19 @@ class Coordinator(Node):
     def _stamp(self) -> Time:
         return self.get_clock().now().to_msg()
 
+    def _emit(self, publisher: Publisher, topic: str, msg: Any) -> None:
+        """Record a message and publish it, serialized once for both."""
+        data = serialize_message(msg)
+        self.bag.write_serialized(topic, data)
+        publisher.publish(data)
+
     # -- callbacks ------------------------------------------------------------------------
     def _event(self, worker_id: str, kind: int, detail: str = '') -> None:
-        msg = worker_event_msg(self.run_id, worker_id, kind, detail, self._stamp())
-        self.pub_events.publish(msg)
-        self.bag.write(ifc.WORKER_EVENTS.name, msg)
+        self._emit(
+            self.pub_events,
+            ifc.WORKER_EVENTS.name,
+            worker_event_msg(self.run_id, worker_id, kind, detail, self._stamp()),
+        )
         if kind in WARNED_EVENTS:
             self.get_logger().warning(f'worker {worker_id}: {detail}')
 
@@ -230,6 +258,10 @@ class Coordinator(Node):
         return True
 
     def _on_result(self, msg: EvaluationResult) -> None:
+        self._take_result(msg)
+        self._record_when_free()  # an answer leaves its worker idle
+
+    def _take_result(self, msg: EvaluationResult) -> None:
         if self.evolution.batch is None or self.failure:
             return
         if msg.run_id != self.run_id and msg.request_id not in self.scheduler.outstanding:
@@ -306,11 +338,13 @@ class Coordinator(Node):
         episodes = [known[e][0] for e in range(self.episodes)]
         # who simulated them (a reused episode: who simulated its source), in episode order
         workers = list(dict.fromkeys(w for e in range(self.episodes) for w in known[e][1].split(',')))
-        individual = individual_msg(
-            self.run_id, self.scheduler.generation, index, self.evolution.batch[index], episodes, ','.join(workers)
+        # the message is built when the generation is recorded, after the next one is sent
+        evaluated = Evaluated(
+            self.scheduler.generation, index, self.evolution.batch[index], episodes, ','.join(workers)
         )
         simulated = [(e, list(known[e][0].row_usage), known[e]) for e in range(self.episodes) if not known[e][0].reused]
-        return self.evolution.report(index, individual.fitness, list(individual.row_usage), individual, simulated)
+        usage = summed_row_usage(episodes).tolist()
+        return self.evolution.report(index, episode_sum(episodes), usage, evaluated, simulated)
 
     def _retry(self, result: Fitness, episodes: list[int], worker_id: str) -> None:
         """An error answer is the worker's problem, not the genome's: evaluate it again elsewhere."""
@@ -340,15 +374,31 @@ class Coordinator(Node):
 
     # -- generations ----------------------------------------------------------------------
     def _generation_complete(self, done: CompletedGeneration) -> None:
-        later = self._dispatch(time.monotonic())  # workers start on the next generation while this one is written
-        for completed in [done, *later]:
-            self._record(completed)
+        later = self._dispatch(time.monotonic())  # workers start on the next generation before this one is written
+        self._unrecorded += [done, *later]
+
+    def _record_when_free(self) -> None:
+        """Record the completed generations once fewer than two workers are simulating.
+
+        While two or more simulate the generation in flight, on a machine
+        with a core per worker the recording would take CPU from one of them
+        and so lengthen the generation; once the first of them has answered,
+        it waits for the others, and its core is free for the recording. A
+        kill -9 before then loses one generation more than it would
+        otherwise, which a resume evaluates again (identically).
+        """
+        if len(self.scheduler.busy_workers()) < 2:
+            self._record_all()
+
+    def _record_all(self) -> None:
+        while self._unrecorded:
+            self._record(self._unrecorded.pop(0))
 
     def _record(self, done: CompletedGeneration) -> None:
         record = done.record
         for index in sorted(done.answers):
-            self.bag.write(ifc.INDIVIDUALS.name, done.answers[index])
-            self.pub_individuals.publish(done.answers[index])
+            evaluated: Evaluated = done.answers[index]
+            self._emit(self.pub_individuals, ifc.INDIVIDUALS.name, individual_msg(self.run_id, *evaluated))
         stats = stats_msg(
             self.run_id,
             record,
@@ -359,15 +409,13 @@ class Coordinator(Node):
             done.simulations,
             done.simulated_episodes,
         )
-        self.bag.write(ifc.GENERATIONS.name, stats)
-        self.pub_stats.publish(stats)
+        self._emit(self.pub_stats, ifc.GENERATIONS.name, stats)
         table = self.signer.sign(
             table_msg(
                 self.run_id, self.config.spec, done.best, done.best_fitness, record.generation, self.config.ga.seed
             )
         )
-        self.bag.write(ifc.BEST_TABLE.name, table)
-        self.pub_best.publish(table)
+        self._emit(self.pub_best, ifc.BEST_TABLE.name, table)
         self.bag.flush()
         self.evolution.save(done)  # after the flush: the bag holds this generation
         self.progress.set_postfix(
@@ -444,8 +492,8 @@ class Coordinator(Node):
         for worker_id, code in self.local.exited():
             self._event(worker_id, WorkerEvent.EXITED, f'local worker exited with status {code}')
         if not self.evolution.done and self._ready(now):
-            for done in self._dispatch(now):
-                self._record(done)
+            self._unrecorded += self._dispatch(now)
+        self._record_when_free()
         lone = bool(self._first_answers) and len(self.scheduler.alive_workers()) < 2
         if lone and not self._waiting_for_checker:
             self.get_logger().warning('evaluations to repeat wait for a second worker (verify_fraction)')
@@ -491,7 +539,8 @@ class Coordinator(Node):
         return status
 
     def finish(self) -> None:
-        """Write the outputs, close the bag, stop the local workers."""
+        """Record what is complete, write the outputs, close the bag, stop the local workers."""
+        self._record_all()  # before the outputs: what the bag holds is what they show
         self.progress.close()
         if self.options.verify_fraction > 0:
             self.get_logger().info(f'{self.checked} evaluations repeated on a second worker: all identical')

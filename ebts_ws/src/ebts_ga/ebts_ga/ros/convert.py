@@ -7,6 +7,7 @@ message's meaning (what each field holds, NaN for an unknown fitness, -1 for
 
 from __future__ import annotations
 
+import array
 import copy
 import json
 import math
@@ -41,16 +42,34 @@ from ..core.tasks import EpisodeOutcome
 from ..run_config import RunConfig
 
 
-def bits_to_msg(bits: npt.ArrayLike) -> list[int]:
-    """A genome as the uint8[] field of a message."""
-    return [int(b) for b in np.asarray(bits)]
+def bits_to_msg(bits: npt.ArrayLike) -> array.array[int]:
+    """A genome as the uint8[] field of a message (raises ValueError for a value outside 0..255)."""
+    return array.array('B', _exact(bits, np.uint8).tobytes())  # from the buffer: no Python int per bit
+
+
+def counts_to_msg(counts: npt.ArrayLike) -> array.array[int]:
+    """Counts (row usage) as a uint32[] field of a message (raises ValueError outside 0..2**32 - 1)."""
+    return array.array('I', _exact(counts, np.uint32).tobytes())
+
+
+def _exact(values: npt.ArrayLike, dtype: type[np.unsignedinteger[Any]]) -> npt.NDArray[Any]:
+    given = np.asarray(values)
+    out = given.astype(dtype)
+    if not np.array_equal(out, given):
+        raise ValueError(f'values outside the range of {np.dtype(dtype).name}')
+    return out
 
 
 def bits_from_msg(field: Any) -> npt.NDArray[np.int64] | npt.NDArray[np.uint8]:
     """A uint8[] field (array, bytes or list) as a numpy array, values unchecked."""
-    if isinstance(field, (bytes, bytearray)):
-        return np.frombuffer(bytes(field), dtype=np.uint8)
+    if isinstance(field, (bytes, bytearray)) or (isinstance(field, array.array) and field.typecode == 'B'):
+        return np.frombuffer(field, dtype=np.uint8)
     return np.asarray(list(field), dtype=np.int64)
+
+
+def summed_row_usage(episodes: Sequence[EpisodeResult]) -> npt.NDArray[np.int64]:
+    """The row usage of an evaluation: the sum of its episodes' (each as long as the table's rows)."""
+    return np.sum([np.asarray(e.row_usage, dtype=np.int64) for e in episodes], axis=0, dtype=np.int64)
 
 
 # -- coordinator -> everyone ---------------------------------------------------------------
@@ -118,7 +137,7 @@ def individual_msg(
     individual.bits = bits_to_msg(bits)
     individual.fitness = episode_sum(episodes)
     individual.episodes = list(episodes)
-    individual.row_usage = [int(u) for u in np.sum([list(e.row_usage) for e in episodes], axis=0)]
+    individual.row_usage = counts_to_msg(summed_row_usage(episodes))
     individual.worker_id = worker_ids
     if all(e.reused for e in episodes):
         individual.reused = True
@@ -191,7 +210,7 @@ def episode_msgs(
         msg.e2 = float(e.e2)
         msg.delivery_frame = -1 if e.delivery_frame is None else int(e.delivery_frame)
         msg.final_distance = float(e.final_distance)
-        msg.row_usage = [int(u) for u in np.asarray(usage)]
+        msg.row_usage = counts_to_msg(usage)
         out.append(msg)
     return out
 

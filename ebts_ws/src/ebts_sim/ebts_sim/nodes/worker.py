@@ -46,6 +46,7 @@ from rclpy.node import Node
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import (
     bits_from_msg,
+    counts_to_msg,
     episode_msgs,
     failed_result_msg,
     result_msg,
@@ -316,7 +317,7 @@ class Worker(Node):
                         f.status = Fitness.STATUS_OK
                         f.fitness = float(evaluation.fitness)
                         f.episodes = episode_msgs(evaluation.episodes, episode_usage)
-                        f.row_usage = [int(u) for u in usage]
+                        f.row_usage = counts_to_msg(usage)
                     self.evaluated += len(part)
             except Exception as exc:  # a simulation failure is reported, not fatal
                 for f, _, _ in valid:
