@@ -19,5 +19,6 @@ $py bench/distributed.py --rounds 3
 $py bench/distributed.py --rounds 3 --population 40 --generations 10
 $py bench/timeline.py
 $py bench/timeline.py --agents 4 --skip --seed 1 --generations 300
+$py bench/cpu_share.py
 $py bench/paper_run.py
 $py bench/paper_run.py --task hand --generations 1000

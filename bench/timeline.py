@@ -35,6 +35,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
 from bench_results import write_result
+from bench_runs import add_run_options, coordinator_argv
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.domains import reserved_domain_id
 from ebts_msgs.msg import EvaluationRequest, EvaluationResult
@@ -103,27 +104,9 @@ def breakdown(watcher: Watcher) -> dict[str, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--task', default='collective')
-    parser.add_argument('--agents', type=int, default=2)
-    parser.add_argument('--generations', type=int, default=60)
-    parser.add_argument('--workers', type=int, default=2)
-    parser.add_argument('--population', type=int, default=10)
-    parser.add_argument('--seed', type=int, default=11)
-    parser.add_argument('--skip', action='store_true', help='evaluation skipping on (off by default)')
+    add_run_options(parser)
     args = parser.parse_args()
-    params = {
-        'task': args.task,
-        'agents': args.agents,
-        'generations': args.generations,
-        'workers': args.workers,
-        'population': args.population,
-        'seed': args.seed,
-        'skip_evaluations': 'true' if args.skip else 'false',
-        'progress': 'false',
-    }
-    argv = ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args']
-    for key, value in params.items():
-        argv += ['-p', f'{key}:={value}']
+    argv = coordinator_argv(args)
     with tempfile.TemporaryDirectory(prefix='ebts-bench-timeline-') as out, reserved_domain_id() as domain:
         argv += ['-p', f'output_dir:={out}']
         watcher = Watcher(domain)
