@@ -268,10 +268,11 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
 
 def test_sigint_leaves_a_complete_mcap_and_sigterm_a_clean_exit(procs, tmp_path):
     start_worker(procs, 's0')
+    start_worker(procs, 's1')  # with two simulating, a generation is recorded once the first has answered the next
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=2000, workers=0, seed=1, output_dir=tmp_path, run_id='interrupted'
     )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
+    wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')  # recorded while it runs
     os.kill(coordinator.pid, signal.SIGINT)
     assert coordinator.wait(30) == 0
     out = procs.output(coordinator)
