@@ -22,13 +22,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import tempfile
 import time
 from pathlib import Path
 
 from bench_results import write_result
 from bench_runs import add_run_options, coordinator_argv
+from ebts_ga.child_processes import start_child
 from ebts_ga.ros.domains import reserved_domain_id
 
 
@@ -105,13 +105,8 @@ def main() -> None:
             except OSError:
                 return 0
 
-        proc = subprocess.Popen(
-            [*argv, '-p', f'output_dir:={out}'],
-            env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        log = Path(out) / 'coordinator.log'
+        proc = start_child([*argv, '-p', f'output_dir:={out}'], log, env=dict(os.environ, ROS_DOMAIN_ID=str(domain)))
         try:
             while completed() < args.start and proc.poll() is None:
                 time.sleep(0.2)
@@ -123,13 +118,14 @@ def main() -> None:
                 done = completed()
                 if done < args.generations:
                     last, last_done = _read(files), done
-            _, stderr = proc.communicate(timeout=60)
+            proc.wait(timeout=60)
+            output = log.read_text(errors='replace')
         finally:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
     if proc.returncode != 0:
-        raise SystemExit(f'coordinator failed:\n{stderr[-3000:]}')
+        raise SystemExit(f'coordinator failed:\n{output[-3000:]}')
     n = last_done - first_done
     if n < 1:
         raise SystemExit('no generation completed between the first and the last reading')
