@@ -231,14 +231,14 @@ def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
 
 
 def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs, tmp_path, reference):
-    start_worker(procs, 'r0')
-    start_worker(procs, 'r1')
+    start_worker(procs, 'r0')  # one worker at first: 4 generations left at the kill take long enough to be cut
     first, run_dir = start_coordinator(
         procs, 'first', generations=6, workers=0, seed=5, output_dir=tmp_path, run_id='resumed'
     )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 2, run_budget(3), what='generation 2')
+    wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
     os.kill(first.pid, signal.SIGKILL)
-    first.wait(10)
+    assert first.wait(10) == -signal.SIGKILL, 'the run ended before the kill'
+    start_worker(procs, 'r1')  # the resumed session has two
     cut = checkpoint_generation(run_dir)
     # the cut-off bag is readable up to its last complete generation
     from ebts_ga.recording.bag_files import open_bag
@@ -309,7 +309,7 @@ def test_kill9_of_a_coordinator_takes_its_local_workers_along_and_resume_starts_
     workers = children_of(first.pid)
     assert len(workers) == 2
     os.kill(first.pid, signal.SIGKILL)
-    first.wait(10)
+    assert first.wait(10) == -signal.SIGKILL, 'the run ended before the kill'
     wait_for(lambda: gone(workers), 5, what='the local workers to die with their coordinator')
     second, _ = start_coordinator(procs, 'second', workers=2, resume=run_dir)
     wait_done(procs, second, timeout=run_budget(6))
