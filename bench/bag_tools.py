@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import io
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -41,6 +40,7 @@ from ebts_ga.bag_tools.check import check_bag  # noqa: E402
 from ebts_ga.bag_tools.export import rows, write_rows  # noqa: E402
 from ebts_ga.bag_tools.info import summarize  # noqa: E402
 from ebts_ga.bag_tools.selection import Selection  # noqa: E402
+from ebts_ga.child_processes import run_child  # noqa: E402
 from ebts_ga.recording.bag_files import open_bag  # noqa: E402
 from support.bags import write_run_bag  # noqa: E402
 
@@ -96,9 +96,7 @@ def main() -> None:
             reference_s, reference_count = timed(lambda: rosbags_decode(run_dir, '/ebts/individuals'))
             stats_s, stats_count = timed(lambda: export('/ebts/generation_stats'))
             cli_s, _ = timed(
-                lambda: subprocess.run(
-                    ['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir)], check=True, capture_output=True
-                )
+                lambda: run_child(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir)]).check_returncode()
             )
             rate = count / export_s  # type: ignore[operator]
             stats_rate = stats_count / stats_s  # type: ignore[operator]

@@ -21,12 +21,12 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
 import tempfile
 import time
 from pathlib import Path
 
 from bench_results import write_result
+from ebts_ga.child_processes import run_child
 from ebts_ga.ros.domains import reserved_domain_id
 
 
@@ -37,7 +37,7 @@ def campaign_seconds(directory: Path, args: argparse.Namespace, parallel: int) -
     with reserved_domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         start = time.perf_counter()
-        done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=3600)
+        done = run_child(argv, env=env, timeout=3600)
         elapsed = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f'experiment --parallel {parallel} failed:\n{done.stderr[-3000:]}')

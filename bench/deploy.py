@@ -22,7 +22,6 @@ import argparse
 import os
 import re
 import statistics
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from bench_results import write_result
+from ebts_ga.child_processes import run_child, start_child
 from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
 from ebts_ga.ros.domains import reserved_domain_id
 from ebts_sim.evaluators import make_evaluator
@@ -40,48 +40,15 @@ RATE = re.compile(r'(\d+) frames in ([0-9.]+) s')
 def lockstep_rate(table: Path, agents: int, episodes: int, logs: Path) -> float:
     with reserved_domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-        procs = [
-            subprocess.Popen(
-                [
-                    'ros2',
-                    'run',
-                    'ebts_ga',
-                    'agent',
-                    '--ros-args',
-                    '-r',
-                    f'__ns:=/robot{i + 1}',
-                    '-p',
-                    f'table:={table}',
-                ],
-                env=env,
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,
-            )
-            for i in range(agents)
-        ]
+        agent = ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-p', f'table:={table}']
+        procs = [start_child([*agent, '-r', f'__ns:=/robot{i + 1}'], env=env) for i in range(agents)]
         try:
             log = logs / f'world{agents}.log'
-            with open(log, 'w') as out:
-                subprocess.run(
-                    [
-                        'ros2',
-                        'run',
-                        'ebts_sim',
-                        'world',
-                        '--ros-args',
-                        '-p',
-                        f'agents:={agents}',
-                        '-p',
-                        f"episodes:='{','.join(str(e) for e in range(episodes))}'",
-                        '-p',
-                        'markers:=false',
-                    ],
-                    env=env,
-                    stdout=out,
-                    stderr=subprocess.STDOUT,
-                    timeout=600,
-                    check=True,
-                )
+            world = ['ros2', 'run', 'ebts_sim', 'world', '--ros-args', '-p', f'agents:={agents}']
+            world += ['-p', f"episodes:='{','.join(str(e) for e in range(episodes))}'", '-p', 'markers:=false']
+            done = run_child(world, env=env, timeout=600)
+            log.write_text(done.stdout + done.stderr)
+            done.check_returncode()
             frames, seconds = RATE.search(log.read_text()).groups()
             return int(frames) / float(seconds)
         finally:

@@ -36,7 +36,6 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -46,7 +45,7 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 
 from bench_results import write_result
-from ebts_ga.child_processes import start_child
+from ebts_ga.child_processes import run_child, start_child
 from ebts_ga.core import GAConfig, SimpleGA
 from ebts_ga.ros.domains import reserved_domain_id
 from ebts_sim.collective import CollectiveEvaluator
@@ -83,7 +82,7 @@ def ros_rate(workers: int, generations: int, agents: int, population: int, out_d
     with reserved_domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         run_id = f'bench-{workers}w'
-        result = subprocess.run(
+        result = run_child(
             [
                 'ros2',
                 'run',
@@ -110,8 +109,6 @@ def ros_rate(workers: int, generations: int, agents: int, population: int, out_d
                 'skip_evaluations:=false',
             ],
             env=env,
-            capture_output=True,
-            text=True,
             timeout=1800,
         )
     if result.returncode != 0:

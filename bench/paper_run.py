@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ from pathlib import Path
 from rosbags.highlevel import AnyReader
 
 from bench_results import write_result
+from ebts_ga.child_processes import run_child
 from ebts_ga.ros.domains import reserved_domain_id
 
 
@@ -52,7 +52,7 @@ def run(args: argparse.Namespace, skip: bool, out_dir: Path) -> tuple[float, lis
         argv += ['-p', f'{key}:={value}']
     with reserved_domain_id() as domain:
         started = time.perf_counter()
-        done = subprocess.run(argv, env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), capture_output=True, text=True)
+        done = run_child(argv, env=dict(os.environ, ROS_DOMAIN_ID=str(domain)))
         wall = time.perf_counter() - started
     if done.returncode != 0:
         raise SystemExit(f'coordinator failed:\n{done.stderr[-3000:]}')

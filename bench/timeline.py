@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
 import tempfile
 import threading
 import time
@@ -36,6 +35,7 @@ from rclpy.executors import SingleThreadedExecutor
 
 from bench_results import write_result
 from bench_runs import add_run_options, coordinator_argv
+from ebts_ga.child_processes import run_child
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.domains import reserved_domain_id
 from ebts_msgs.msg import EvaluationRequest, EvaluationResult
@@ -111,9 +111,7 @@ def main() -> None:
         argv += ['-p', f'output_dir:={out}']
         watcher = Watcher(domain)
         try:
-            done = subprocess.run(
-                argv, env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), capture_output=True, text=True, timeout=3600
-            )
+            done = run_child(argv, env=dict(os.environ, ROS_DOMAIN_ID=str(domain)), timeout=3600)
         finally:
             watcher.close()
     if done.returncode != 0:

@@ -25,6 +25,7 @@ REPO = Path(__file__).resolve().parents[1]
 WORKSPACE = REPO / 'ebts_ws'
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from ebts_ga.child_processes import die_with_parent  # noqa: E402
 from ebts_ga.ros.domains import FIRST_ID, LAST_ID, reserved_domain_id  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
 from support.shared_memory import clean_shared_memory  # noqa: E402
@@ -74,5 +75,7 @@ def procs(ros_env, tmp_path):
 
 
 def run_cmd(argv, env=None, timeout=60, **kwargs) -> subprocess.CompletedProcess:
-    """Run a command to completion, capturing text output."""
-    return subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout, **kwargs)
+    """Run a command to completion, capturing text output; it dies with the test process, whatever kills it."""
+    return subprocess.run(
+        argv, env=env, capture_output=True, text=True, timeout=timeout, preexec_fn=die_with_parent, **kwargs
+    )

@@ -20,7 +20,6 @@ import math
 import os
 import shutil
 import statistics
-import subprocess
 import textwrap
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,7 +36,7 @@ from .campaign_results import (  # noqa: E402
     decrease_percent,
     early_share,
 )
-from .child_processes import ExecutableNotFoundError, installed_executable  # noqa: E402
+from .child_processes import ExecutableNotFoundError, installed_executable, run_child  # noqa: E402
 
 STRIP_EPISODES = (0, 2, 4, 6)
 # The paper's figures (DESIGN.md section 2: its text lost every 0 digit; these are our readings).
@@ -146,7 +145,7 @@ def replay_strips(
         argv += ['--index', str(best.best_index), '--output-dir', str(target)]
         for e in STRIP_EPISODES:
             argv += ['--episode', str(e)]
-        done = subprocess.run(argv, capture_output=True, text=True, timeout=1800, stdin=subprocess.DEVNULL)
+        done = run_child(argv, timeout=1800)
         for gif in target.glob('*.gif'):  # replay makes them again on demand
             gif.unlink()
         for world in target.glob('*_world'):

@@ -56,6 +56,25 @@ def start_child(
             out.close()
 
 
+def run_child(
+    argv: Sequence[str], env: dict[str, str] | None = None, timeout: float | None = None
+) -> subprocess.CompletedProcess[str]:
+    """Run ``argv`` to its end as a child that dies with this process; its output is captured as text.
+
+    ``subprocess.run`` with PR_SET_PDEATHSIG: a kill -9 of this process ends the child too. On
+    ``timeout`` the child is killed and ``subprocess.TimeoutExpired`` raised.
+    """
+    return subprocess.run(
+        list(argv),
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+        preexec_fn=die_with_parent,
+    )
+
+
 def stop_children(procs: Iterable[subprocess.Popen[bytes]], timeout: float = 10.0) -> None:
     """SIGINT every child still running, wait up to ``timeout`` for all, then SIGKILL the ones left."""
     procs = list(procs)
