@@ -70,7 +70,7 @@ class Watcher:
 
     def _spin(self) -> None:
         while self.running and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.01)
+            self.executor.spin_once(timeout_sec=0.25)  # messages wake it at once; a short timeout would take CPU from the run
 
     def close(self) -> None:
         """Stop spinning and release the node."""
