@@ -70,7 +70,9 @@ class Watcher:
 
     def _spin(self) -> None:
         while self.running and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.25)  # messages wake it at once; a short timeout would take CPU from the run
+            self.executor.spin_once(
+                timeout_sec=0.25
+            )  # messages wake it at once; a short timeout would take CPU from the run
 
     def close(self) -> None:
         """Stop spinning and release the node."""
