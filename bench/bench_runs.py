@@ -1,8 +1,11 @@
-"""What the benchmarks that run a real coordinator share: their options and its command line."""
+"""What the benchmarks that run a real coordinator share: their options, its command line, its rate."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from rosbags.highlevel import AnyReader
 
 
 def add_run_options(parser: argparse.ArgumentParser, generations: int = 60) -> None:
@@ -33,3 +36,17 @@ def coordinator_argv(args: argparse.Namespace, **extra: object) -> list[str]:
     for key, value in params.items():
         argv += ['-p', f'{key}:={value}']
     return argv
+
+
+def recorded_rate(run_dir: Path) -> float:
+    """Evaluations per second a run recorded, from the end of its first generation to the end of its last.
+
+    Read from its GenerationStats (rosbags), so process start-up and discovery are left out.
+    """
+    stats = []
+    with AnyReader([run_dir]) as reader:
+        for connection, _, raw in reader.messages():
+            if connection.topic == '/ebts/generation_stats':
+                stats.append(reader.deserialize(raw, connection.msgtype))
+    first, last = stats[0], stats[-1]
+    return float((last.evaluations - first.evaluations) / (last.elapsed_s - first.elapsed_s))

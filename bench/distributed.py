@@ -17,14 +17,17 @@ what two processes can give on this machine at all (on some of these shared
 given against it.
 
 Every configuration simulates every genome (``skip_evaluations:=false``),
-so the figures compare transport and scheduling, not skipping.
+so the figures compare transport and scheduling, not skipping. Two workers
+run twice per round: with shares that follow each worker's measured rate
+(the default) and with equal shares (``share_by_speed:=false``).
 
 Usage: bench/distributed.py [--generations 30] [--agents 2] [--population 10] [--rounds 3]
 Each round runs the three configurations one after the other and prints
 their rates and its ratios to in-process; the summary gives the median of
 the rounds' ratios (and rates). The last line is one JSON object with keys
-evals_per_s_1_worker, evals_per_s_2_workers, evals_per_s_in_process (medians),
-ratio_1_worker, ratio_2_workers (medians of the per-round ratios to
+evals_per_s_1_worker, evals_per_s_2_workers, evals_per_s_2_workers_equal_shares,
+evals_per_s_in_process (medians), ratio_1_worker, ratio_2_workers,
+ratio_2_workers_equal_shares (medians of the per-round ratios to
 in-process), ceiling_2_processes (median of the per-round ratios of two
 copies at once to one), ratio_2_workers_to_ceiling and rounds; a copy goes
 to bench/results/distributed.json.
@@ -42,9 +45,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rosbags.highlevel import AnyReader
 
 from bench_results import write_result
+from bench_runs import recorded_rate
 from ebts_ga.child_processes import run_child, start_child
 from ebts_ga.core import GAConfig, SimpleGA
 from ebts_ga.ros.domains import reserved_domain_id
@@ -78,48 +81,31 @@ def two_at_once_rate(generations: int, agents: int, population: int, out_dir: Pa
     return sum(json.loads(log.read_text().splitlines()[-1])['rate'] for log in logs)
 
 
-def ros_rate(workers: int, generations: int, agents: int, population: int, out_dir: Path) -> float:
+def ros_rate(
+    workers: int, generations: int, agents: int, population: int, out_dir: Path, share_by_speed: bool = True
+) -> float:
     with reserved_domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-        run_id = f'bench-{workers}w'
-        result = run_child(
-            [
-                'ros2',
-                'run',
-                'ebts_ga',
-                'coordinator',
-                '--ros-args',
-                '-p',
-                f'workers:={workers}',
-                '-p',
-                f'generations:={generations}',
-                '-p',
-                f'agents:={agents}',
-                '-p',
-                f'seed:={SEED}',
-                '-p',
-                f'population:={population}',
-                '-p',
-                f'output_dir:={out_dir}',
-                '-p',
-                f'run_id:={run_id}',
-                '-p',
-                'progress:=false',
-                '-p',
-                'skip_evaluations:=false',
-            ],
-            env=env,
-            timeout=1800,
-        )
+        run_id = f'bench-{workers}w-{"speed" if share_by_speed else "equal"}'
+        params = {
+            'workers': workers,
+            'generations': generations,
+            'agents': agents,
+            'seed': SEED,
+            'population': population,
+            'output_dir': out_dir,
+            'run_id': run_id,
+            'progress': 'false',
+            'skip_evaluations': 'false',
+            'share_by_speed': 'true' if share_by_speed else 'false',
+        }
+        argv = ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args']
+        for key, value in params.items():
+            argv += ['-p', f'{key}:={value}']
+        result = run_child(argv, env=env, timeout=1800)
     if result.returncode != 0:
         raise SystemExit(f'coordinator failed:\n{result.stderr[-3000:]}')
-    stats = []
-    with AnyReader([out_dir / run_id]) as reader:
-        for connection, _, raw in reader.messages():
-            if connection.topic == '/ebts/generation_stats':
-                stats.append(reader.deserialize(raw, connection.msgtype))
-    first, last = stats[0], stats[-1]
-    return (last.evaluations - first.evaluations) / (last.elapsed_s - first.elapsed_s)
+    return recorded_rate(out_dir / run_id)
 
 
 def main() -> None:
@@ -138,23 +124,26 @@ def main() -> None:
     if args.child_rate:
         print(json.dumps({'rate': in_process_rate(args.generations, args.agents, args.population)}), flush=True)
         return
-    ones, twos, locals_, pairs = [], [], [], []
+    ones, twos, equals, locals_, pairs = [], [], [], [], []
     for round_no in range(args.rounds):
         with tempfile.TemporaryDirectory(prefix='ebts-bench-') as tmp:
             ones.append(ros_rate(1, args.generations, args.agents, args.population, Path(tmp)))
             twos.append(ros_rate(2, args.generations, args.agents, args.population, Path(tmp)))
+            equals.append(ros_rate(2, args.generations, args.agents, args.population, Path(tmp), False))
             locals_.append(in_process_rate(args.generations, args.agents, args.population))
             pairs.append(two_at_once_rate(args.generations, args.agents, args.population, Path(tmp)))
         print(
-            f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f}, '
-            f'in-process {locals_[-1]:.2f}, two in-process copies at once {pairs[-1]:.2f} evaluations/s; '
-            f'ratios {ones[-1] / locals_[-1]:.2f}x and {twos[-1] / locals_[-1]:.2f}x in-process, '
-            f'ceiling {pairs[-1] / locals_[-1]:.2f}x',
+            f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f} '
+            f'(equal shares {equals[-1]:.2f}), in-process {locals_[-1]:.2f}, two in-process copies at once '
+            f'{pairs[-1]:.2f} evaluations/s; ratios {ones[-1] / locals_[-1]:.2f}x, {twos[-1] / locals_[-1]:.2f}x '
+            f'(equal shares {equals[-1] / locals_[-1]:.2f}x) in-process, ceiling {pairs[-1] / locals_[-1]:.2f}x',
             flush=True,
         )
     one, two, local = statistics.median(ones), statistics.median(twos), statistics.median(locals_)
     ratio_1 = statistics.median(o / m for o, m in zip(ones, locals_, strict=True))
     ratio_2 = statistics.median(t / m for t, m in zip(twos, locals_, strict=True))
+    equal = statistics.median(equals)
+    ratio_equal = statistics.median(e / m for e, m in zip(equals, locals_, strict=True))
     ceiling = statistics.median(c / m for c, m in zip(pairs, locals_, strict=True))
     to_ceiling = statistics.median(t / c for t, c in zip(twos, pairs, strict=True))
     print(
@@ -164,19 +153,28 @@ def main() -> None:
     print(f'  in-process       {local:7.2f} evaluations/s')
     print(f'  ROS, 1 worker    {one:7.2f} evaluations/s  ({ratio_1:.2f}x in-process)')
     print(f'  ROS, 2 workers   {two:7.2f} evaluations/s  ({ratio_2:.2f}x in-process)')
+    print(f'  ... equal shares {equal:7.2f} evaluations/s  ({ratio_equal:.2f}x in-process)')
     print(f'  two copies of in-process at once: {ceiling:.2f}x one (the machine\'s ceiling for 2 workers)')
     print(f'  2 workers against that ceiling: {to_ceiling:.2f}')
     result = {
         'evals_per_s_1_worker': round(one, 3),
         'evals_per_s_2_workers': round(two, 3),
+        'evals_per_s_2_workers_equal_shares': round(equal, 3),
         'evals_per_s_in_process': round(local, 3),
         'ratio_1_worker': round(ratio_1, 3),
         'ratio_2_workers': round(ratio_2, 3),
+        'ratio_2_workers_equal_shares': round(ratio_equal, 3),
         'ceiling_2_processes': round(ceiling, 3),
         'ratio_2_workers_to_ceiling': round(to_ceiling, 3),
         'rounds': args.rounds,
         'population': args.population,
-        'every_round': {'1_worker': ones, '2_workers': twos, 'in_process': locals_, 'two_in_process_at_once': pairs},
+        'every_round': {
+            '1_worker': ones,
+            '2_workers': twos,
+            '2_workers_equal_shares': equals,
+            'in_process': locals_,
+            'two_in_process_at_once': pairs,
+        },
     }
     write_result('distributed' if args.population == 10 else f'distributed_n{args.population}', result)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from ebts_ga.scheduler import Scheduler
@@ -99,3 +101,64 @@ def test_shares_hold_some_episodes_of_every_genome_and_some_genomes_of_every_epi
         held = [divmod(u, episodes) for u in share]
         assert {g for g, _ in held} == set(range(genomes))  # not whole genomes: a genome's episodes are spread
         assert {e for _, e in held} == set(range(episodes))  # and an episode's genomes
+
+
+def measured_scheduler(rates: dict[str, float | None], **kwargs) -> Scheduler:
+    """Workers heard from, each with the rate of one answer (units per second; None: not measured)."""
+    s = Scheduler(max_batch=1000, **kwargs)
+    for w, rate in rates.items():
+        s.heartbeat(w, True, 0.0)
+        if rate is not None:
+            s.measured(w, 40, 40 / rate)
+    return s
+
+
+def shares_of(s: Scheduler, units: int) -> dict[str, int]:
+    s.start_generation(s.generation + 1, list(range(units)))
+    made = s.assign(0.0)
+    assert sorted(u for a in made for u in a.indices) == list(range(units))  # every unit once
+    return {a.worker_id: len(a.indices) for a in made}
+
+
+def test_shares_follow_the_workers_rates_and_an_unmeasured_worker_counts_as_their_mean():
+    assert shares_of(measured_scheduler({'a': 40.0, 'b': 20.0}), 60) == {'a': 40, 'b': 20}
+    assert shares_of(measured_scheduler({'a': 30.0, 'b': 10.0, 'c': None}), 60) == {'a': 30, 'b': 10, 'c': 20}
+    assert shares_of(measured_scheduler({'a': 40.0, 'b': 20.0}, share_by_speed=False), 60) == {'a': 30, 'b': 30}
+    assert shares_of(measured_scheduler({'a': None, 'b': None}), 61) == {'a': 31, 'b': 30}
+
+
+def test_a_rate_is_smoothed_and_a_time_that_is_no_time_is_ignored():
+    s = measured_scheduler({'a': 20.0, 'b': 20.0})
+    s.measured('b', 40, 4.0)  # 10 units/s: half way from 20, to 15
+    assert shares_of(s, 70) == {'a': 40, 'b': 30}
+    for seconds in (0.0, -1.0, math.nan, math.inf):
+        s.measured('a', 40, seconds)
+    s.measured('a', 0, 1.0)
+    s.measured('stranger', 40, 1.0)
+    assert shares_of(s, 70) == {'a': 40, 'b': 30}
+
+
+def test_a_worker_once_measured_slow_still_gets_a_unit_to_be_measured_again():
+    assert shares_of(measured_scheduler({'a': 10_000.0, 'b': 1.0}), 40) == {'a': 39, 'b': 1}
+
+
+def simulate_generations(speeds: dict[str, float], fixed_units: float, generations: int) -> list[dict[str, int]]:
+    """Shares over generations of 80 units where a batch of k units takes (fixed_units + k) / speed seconds."""
+    s = measured_scheduler(dict.fromkeys(speeds, None))
+    history = []
+    for _ in range(generations):
+        shares = shares_of(s, 80)
+        for w, k in shares.items():
+            s.measured(w, k, (fixed_units + k) / speeds[w])
+        history.append(shares)
+    return history
+
+
+def test_shares_settle_where_workers_finish_together_even_with_work_per_batch_whatever_its_size():
+    equal = simulate_generations({'a': 1.0, 'b': 1.0}, fixed_units=4.0, generations=12)
+    assert all(h == {'a': 40, 'b': 40} for h in equal)  # equal speeds: equal shares from the start, and they stay
+    uneven = simulate_generations({'a': 2.0, 'b': 1.0}, fixed_units=4.0, generations=12)
+    assert uneven[0] == {'a': 40, 'b': 40}
+    a, b = uneven[-1]['a'], uneven[-1]['b']
+    assert abs((4.0 + a) / 2.0 - (4.0 + b) / 1.0) <= 1.0  # they finish within one unit's time of each other
+    assert (a, b) in {(54, 26), (55, 25)}  # (4 + a) / 2 = 4 + b at a = 54.7: not 2:1, the fixed part counts

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from rosbags.highlevel import AnyReader
 
+from ebts_ga.child_processes import on_core
+
 from .processes import ProcessGroup, wait_for
 
 FAST_FAILURE = {'heartbeat_timeout': 1.5}
@@ -40,9 +42,10 @@ def start_coordinator(procs: ProcessGroup, name: str, **params):
     return proc, run_dir
 
 
-def start_worker(procs: ProcessGroup, worker_id: str, **params):
+def start_worker(procs: ProcessGroup, worker_id: str, core: int | None = None, **params):
+    """A worker process (on ``core`` only, if given) with these parameters."""
     argv = ['ros2', 'run', 'ebts_sim', 'worker', *ros_args({'worker_id': worker_id, **params})]
-    return procs.start(argv, worker_id)
+    return procs.start(argv, worker_id, **({} if core is None else {'preexec_fn': on_core(core)}))
 
 
 def wait_done(procs: ProcessGroup, proc, timeout: float) -> str:

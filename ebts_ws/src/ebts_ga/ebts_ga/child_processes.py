@@ -37,6 +37,16 @@ def die_with_parent() -> None:
     _libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
 
 
+def on_core(core: int) -> Callable[[], None]:
+    """A child's set-up between fork and exec: die with its parent (:func:`die_with_parent`), run on ``core`` only."""
+
+    def setup() -> None:
+        die_with_parent()
+        os.sched_setaffinity(0, {core})
+
+    return setup
+
+
 def start_child(
     argv: Sequence[str],
     log: Path | None = None,

@@ -49,6 +49,7 @@ PARAMETERS: dict[str, tuple[object, str]] = {
         'fraction of simulated episodes repeated on a second worker; any difference stops the run',
     ),
     'skip_evaluations': (True, 'reuse every episode that agrees with a simulated one on every row it used (exact)'),
+    'share_by_speed': (True, "cut each worker's share in proportion to its measured rate (false: equal shares)"),
 }
 
 
@@ -69,6 +70,7 @@ class CoordinatorOptions:
     auth_key_file: str  # '' = no key
     verify_fraction: float
     skip_evaluations: bool
+    share_by_speed: bool
 
 
 def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig | None, CoordinatorOptions]:
@@ -100,6 +102,7 @@ def resolve_coordinator_settings(values: Mapping[str, Any]) -> tuple[RunConfig |
         auth_key_file=key_path(str(v['auth_key_file'])),
         verify_fraction=verify_fraction,
         skip_evaluations=bool(v['skip_evaluations']),
+        share_by_speed=bool(v['share_by_speed']),
     )
     if options.resume:
         return None, options

@@ -10,7 +10,8 @@ asks it what to send. The scheduler
 * keeps each worker's last heartbeat; a worker silent for longer than
   ``heartbeat_timeout`` is *lost*, and the work it held goes back to the pool;
 * hands the pool's units to the idle workers that hold the run's
-  parameters, an equal share each (at most ``max_batch`` units per request).
+  parameters, a share each in proportion to the worker's rate (at most
+  ``max_batch`` units per request; see "Shares follow speed" below).
   Where units come in rows of ``row`` (a genome's episodes: unit = genome x
   row + episode), the shares are dealt like a checkerboard (the pool ordered
   by genome + episode modulo the number of idle workers before it is cut),
@@ -22,8 +23,7 @@ asks it what to send. The scheduler
   With a generation's units all handed out at its start, shares are fixed
   per generation: a worker that finishes first gets more only from units
   that come back to the pool (retries, a lost worker's work, checks), so the
-  slowest worker sets the generation's pace (equal shares of episodes keep
-  that close to the mean);
+  slowest worker sets the generation's pace;
 * re-assigns a request that is still unanswered after ``request_timeout``;
 * accepts an answer only for a request it still waits for, from the worker
   it was sent to: :meth:`rejection` says why any other answer is not taken
@@ -33,6 +33,20 @@ asks it what to send. The scheduler
   to a worker that has not failed it, if one is alive;
 * puts a unit that is to be checked (``verify_fraction``) back in the pool
   for any worker but the one that evaluated it first.
+
+Shares follow speed. Each answer says how long its worker simulated
+(``measured``); the scheduler keeps each worker's rate (units per second,
+smoothed over its answers) and cuts the next shares in proportion to the
+rates of the idle workers (a worker not measured yet counts as their mean;
+every idle worker gets at least one unit while there are enough, so a
+worker once slow is measured again). The rate is the next share's best
+guess because a generation's units cost about the same on average: on
+machines or hosts of unequal speed, the faster worker gets more, and both
+finish at about the same time instead of the faster one waiting. A batch
+has work per frame whatever its size, so a smaller share runs at a lower
+rate; cut in proportion to the rates, unequal shares of equally fast
+workers still move towards equal ones (the smaller share's time falls less
+than its units). ``share_by_speed=False`` cuts equal shares.
 
 Which worker evaluated a genome never matters: a fitness is a pure function
 of the genome, the task parameters and the episode.
@@ -45,6 +59,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 RETIRED_KEPT = 4096  # request ids remembered after their end, to tell a duplicate from a stranger
+RATE_WEIGHT = 0.5  # weight of a worker's newest answer in its rate: one noisy batch moves its share half way
 
 
 @dataclass
@@ -55,6 +70,7 @@ class WorkerState:
     last_seen: float
     holds_run: bool = False
     alive: bool = True
+    rate: float | None = None  # units simulated per second of its own time, smoothed; None until measured
 
 
 @dataclass
@@ -103,6 +119,7 @@ class Scheduler:
         max_batch: int = 64,
         first_request_id: int = 1,
         row: int | None = None,
+        share_by_speed: bool = True,
     ):
         if row is not None and row < 1:
             raise ValueError(f'row must be >= 1, got {row}')
@@ -110,6 +127,7 @@ class Scheduler:
         self.heartbeat_timeout = heartbeat_timeout
         self.request_timeout = request_timeout
         self.max_batch = max_batch
+        self.share_by_speed = share_by_speed
         self.workers: dict[str, WorkerState] = {}
         self.outstanding: dict[int, Assignment] = {}
         self.generation = -1
@@ -144,6 +162,18 @@ class Scheduler:
         del self.outstanding[request_id]
         self._retire(request_id, 'answered')
         return assignment
+
+    def measured(self, worker_id: str, units: int, seconds: float) -> None:
+        """A worker says it simulated ``units`` in ``seconds``: its next shares follow its rate.
+
+        A time that is not a positive finite number (a faulty or forged answer)
+        is ignored; a rate only decides who simulates what, never a result.
+        """
+        state = self.workers.get(worker_id)
+        if state is None or units < 1 or not (math.isfinite(seconds) and seconds > 0.0):
+            return
+        rate = units / seconds
+        state.rate = rate if state.rate is None else (1.0 - RATE_WEIGHT) * state.rate + RATE_WEIGHT * rate
 
     def rejection(self, request_id: int, worker_id: str) -> Rejection:
         """Why an answer that ``answer`` did not take is not taken."""
@@ -256,13 +286,13 @@ class Scheduler:
         idle = [w for w in alive if w not in busy_workers]
         if not pool or not idle:
             return []
-        share = min(self.max_batch, max(1, math.ceil(len(pool) / len(idle))))
+        shares = self.shares(len(pool), idle)
         if self.row is not None and len(idle) > 1:  # the checkerboard (see the module docstring)
             n, row = len(idle), self.row
             pool.sort(key=lambda u: ((u // row + u % row) % n, u))
         everyone = set(alive)
         made = []
-        for worker_id in idle:
+        for worker_id, share in zip(idle, shares, strict=True):
             chunk = [i for i in pool if self._may_take(i, worker_id, everyone)][:share]
             if not chunk:
                 continue
@@ -273,6 +303,29 @@ class Scheduler:
             self.outstanding[assignment.request_id] = assignment
             made.append(assignment)
         return made
+
+    def shares(self, units: int, workers: list[str]) -> list[int]:
+        """How many of ``units`` each of ``workers`` gets: in proportion to their rates, at most ``max_batch``.
+
+        Largest remainders (ties to the earlier worker), and at least one unit
+        each: out of ``units`` while there are as many as workers, and in any
+        case one to offer, since a unit one worker may not take goes to the next.
+        """
+        rates = [self.workers[w].rate if w in self.workers else None for w in workers]
+        known = [r for r in rates if r is not None]
+        if not self.share_by_speed or not known:
+            weights = [1.0] * len(workers)
+        else:
+            mean = sum(known) / len(known)
+            weights = [mean if r is None else r for r in rates]
+        quotas = [units * w / sum(weights) for w in weights]
+        shares = [math.floor(q) for q in quotas]
+        for k in sorted(range(len(workers)), key=lambda k: (shares[k] - quotas[k], k))[: units - sum(shares)]:
+            shares[k] += 1
+        while units >= len(workers) and 0 in shares:
+            shares[shares.index(max(shares))] -= 1
+            shares[shares.index(0)] = 1
+        return [max(1, min(self.max_batch, share)) for share in shares]
 
     def _may_take(self, index: int, worker_id: str, alive: set[str]) -> bool:
         if self._checking.get(index) == worker_id:

@@ -141,6 +141,7 @@ class Coordinator(Node):
             max_batch=o.max_batch * self.episodes,  # units are episodes; max_batch counts genomes
             first_request_id=secrets.randbelow(1 << 40) + 1,
             row=self.episodes,
+            share_by_speed=o.share_by_speed,
         )
         self.pub_run = self.create_publisher(RunInfo, ifc.RUN_INFO.name, ifc.RUN_INFO.qos)
         self.pub_requests = self.create_publisher(EvaluationRequest, ifc.REQUESTS.name, ifc.REQUESTS.qos)
@@ -287,6 +288,8 @@ class Coordinator(Node):
         except MalformedAnswerError as exc:
             self._malformed(assignment, msg.worker_id, f'request {msg.request_id}: {exc}; rejected')
             return
+        if all(result.status == Fitness.STATUS_OK for result in msg.results):  # its time is for the whole share
+            self.scheduler.measured(msg.worker_id, len(assignment.indices), float(msg.eval_seconds))
         for result, (index, episodes) in zip(msg.results, work, strict=True):
             if result.status != Fitness.STATUS_OK:
                 if assignment.generation == self.scheduler.generation and not self.failure:
