@@ -19,7 +19,8 @@ given against it.
 Every configuration simulates every genome (``skip_evaluations:=false``),
 so the figures compare transport and scheduling, not skipping. Two workers
 run twice per round: with shares that follow each worker's measured rate
-(the default) and with equal shares (``share_by_speed:=false``).
+(the default) and with equal shares (``share_by_speed:=false``), the one or
+the other first in alternate rounds.
 
 Usage: bench/distributed.py [--generations 30] [--agents 2] [--population 10] [--rounds 3]
 Each round runs the three configurations one after the other and prints
@@ -128,8 +129,9 @@ def main() -> None:
     for round_no in range(args.rounds):
         with tempfile.TemporaryDirectory(prefix='ebts-bench-') as tmp:
             ones.append(ros_rate(1, args.generations, args.agents, args.population, Path(tmp)))
-            twos.append(ros_rate(2, args.generations, args.agents, args.population, Path(tmp)))
-            equals.append(ros_rate(2, args.generations, args.agents, args.population, Path(tmp), False))
+            for by_speed in (True, False) if round_no % 2 == 0 else (False, True):  # alternating order
+                rate = ros_rate(2, args.generations, args.agents, args.population, Path(tmp), by_speed)
+                (twos if by_speed else equals).append(rate)
             locals_.append(in_process_rate(args.generations, args.agents, args.population))
             pairs.append(two_at_once_rate(args.generations, args.agents, args.population, Path(tmp)))
         print(

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every benchmark PERFORMANCE.md reports, one after the other, on a quiet machine (they take both cores;
-# about 45 minutes on this workplace's 2-core machines, most of it the two paper-scale runs).
+# about 50 minutes on this workplace's 2-core machines, most of it the two paper-scale runs).
 # Each prints every round; the JSON results land in bench/results/. Usage: bash bench/run_all.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,5 +20,6 @@ $py bench/distributed.py --rounds 3 --population 40 --generations 10
 $py bench/timeline.py
 $py bench/timeline.py --agents 4 --skip --seed 1 --generations 300
 $py bench/cpu_share.py
+$py bench/slow_worker.py --rounds 3
 $py bench/paper_run.py
 $py bench/paper_run.py --task hand --generations 1000
