@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from bench_results import write_result
-from bench_runs import recorded_rate
+from bench_runs import coordinator_argv, recorded_rate
 from ebts_ga.child_processes import run_child, start_child
 from ebts_ga.core import GAConfig, SimpleGA
 from ebts_ga.ros.domains import reserved_domain_id
@@ -88,21 +88,17 @@ def ros_rate(
     with reserved_domain_id() as domain:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
         run_id = f'bench-{workers}w-{"speed" if share_by_speed else "equal"}'
-        params = {
-            'workers': workers,
-            'generations': generations,
-            'agents': agents,
-            'seed': SEED,
-            'population': population,
-            'output_dir': out_dir,
-            'run_id': run_id,
-            'progress': 'false',
-            'skip_evaluations': 'false',
-            'share_by_speed': 'true' if share_by_speed else 'false',
-        }
-        argv = ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args']
-        for key, value in params.items():
-            argv += ['-p', f'{key}:={value}']
+        run = argparse.Namespace(
+            task='collective',
+            agents=agents,
+            generations=generations,
+            workers=workers,
+            population=population,
+            seed=SEED,
+            skip=False,
+        )
+        share = 'true' if share_by_speed else 'false'
+        argv = coordinator_argv(run, output_dir=out_dir, run_id=run_id, share_by_speed=share)
         result = run_child(argv, env=env, timeout=1800)
     if result.returncode != 0:
         raise SystemExit(f'coordinator failed:\n{result.stderr[-3000:]}')

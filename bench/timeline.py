@@ -70,9 +70,8 @@ class Watcher:
 
     def _spin(self) -> None:
         while self.running and self.context.ok():
-            self.executor.spin_once(
-                timeout_sec=0.25
-            )  # messages wake it at once; a short timeout would take CPU from the run
+            # messages wake it at once; a short timeout would take CPU from the run it measures
+            self.executor.spin_once(timeout_sec=0.25)
 
     def close(self) -> None:
         """Stop spinning and release the node."""

@@ -311,7 +311,7 @@ class Scheduler:
         each: out of ``units`` while there are as many as workers, and in any
         case one to offer, since a unit one worker may not take goes to the next.
         """
-        rates = [self.workers[w].rate if w in self.workers else None for w in workers]
+        rates = [self.workers[w].rate for w in workers]  # idle workers: all heard from
         known = [r for r in rates if r is not None]
         if not self.share_by_speed or not known:
             weights = [1.0] * len(workers)
