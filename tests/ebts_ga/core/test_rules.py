@@ -3,18 +3,17 @@
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sympy import symbols, sympify
 
 from ebts_ga.core import COLLECTIVE, HAND, BehaviorTable, readable_rules
 
 
-def evaluate(expr: str, spec, row: int) -> bool:
+def evaluate(expr: str, spec) -> np.ndarray:
+    """The expression's value on every row, by Python's own operators on numpy bool arrays (not sympy)."""
     if expr in ('True', 'False'):  # a constant rule (every or no used row)
-        return expr == 'True'
-    names = spec.sensors.names
-    env = {s: bool((row >> (spec.n - 1 - i)) & 1) for i, s in enumerate(names)}
-    value = sympify(expr, locals={n: symbols(n) for n in names}).subs({symbols(k): v for k, v in env.items()})
-    return bool(value)
+        return np.full(spec.rows, expr == 'True')
+    rows = np.arange(spec.rows)
+    bits = {s: ((rows >> (spec.n - 1 - i)) & 1).astype(bool) for i, s in enumerate(spec.sensors.names)}
+    return np.asarray(eval(expr, {'__builtins__': {}}, bits))  # & | ~ on bool arrays: and, or, not
 
 
 @settings(max_examples=15, deadline=None)
@@ -26,8 +25,9 @@ def test_rules_reproduce_every_used_row(spec, seed, unused_share):
     rules = readable_rules(table, usage)
     values = spec.actuators.field_values(table.rows)
     for f in spec.actuators.fields:
+        holds = {label: evaluate(expr, spec) for label, expr in rules[f.name].items()}
         for row in np.flatnonzero(usage):
-            chosen = [label for label, expr in rules[f.name].items() if evaluate(expr, spec, row)]
+            chosen = [label for label, value in holds.items() if value[row]]
             want = f.label(int(values[f.name][row]))
             if f.bits == 1:
                 assert (want == f.label(1)) == bool(chosen)

@@ -6,16 +6,17 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use('Agg')  # files only: nodes and CI have no display
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .core import GenerationRecord  # noqa: E402
+from .core import GenerationRecord
 
 
 def plot_fitness(history: Sequence[GenerationRecord], path: str | os.PathLike[str], title: str) -> Path:
     """Best and mean fitness against generation, written as PNG to ``path``."""
+    # matplotlib takes over a second to import: a node pays it when it draws, not when it starts
+    import matplotlib
+
+    matplotlib.use('Agg')  # files only: nodes and CI have no display
+    import matplotlib.pyplot as plt
+
     gens = [r.generation for r in history]
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
     ax.plot(gens, [r.best for r in history], label='best', color='tab:red', lw=1.8)

@@ -12,8 +12,6 @@ Notation of the expressions: ``&`` and, ``|`` or, ``~`` not.
 from __future__ import annotations
 
 import numpy as np
-from sympy import symbols
-from sympy.logic import SOPform
 
 from .table import BehaviorTable, row_bits
 
@@ -25,6 +23,10 @@ def readable_rules(table: BehaviorTable, row_usage: np.ndarray | None = None) ->
     the used rows). A value no used row chooses is left out. ``True`` means
     every used row chooses the value.
     """
+    # sympy takes most of a second to import: only the processes that write rules pay it
+    from sympy import symbols
+    from sympy.logic import SOPform
+
     spec = table.spec
     sensor_symbols = symbols(list(spec.sensors.names))
     if spec.n == 1:
