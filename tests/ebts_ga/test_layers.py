@@ -81,3 +81,14 @@ def test_importing_loads_nothing_from_a_lower_layer(module, forbidden):
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == '[]'
+
+
+@pytest.mark.parametrize(
+    'module', ['ebts_ga.nodes.coordinator', 'ebts_ga.nodes.agent', 'ebts_sim.nodes.worker', 'ebts_sim.nodes.world']
+)
+def test_a_node_starts_without_the_libraries_of_its_last_outputs(module):
+    # sympy (rules) and matplotlib (the fitness plot) cost over a second each to import: paid when written
+    code = f'import sys, {module}; print(sorted({{m.split(".")[0] for m in sys.modules}} & {{"sympy", "matplotlib"}}))'
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == '[]'
