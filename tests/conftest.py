@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ebts_ga.child_processes import die_with_parent  # noqa: E402
 from ebts_ga.ros.domains import FIRST_ID, LAST_ID, reserved_domain_id  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
+from support.references import prefetch, stop_helper, unmarked  # noqa: E402
 from support.shared_memory import clean_shared_memory  # noqa: E402
 
 # domain ids of the last tests: a test must not inherit the domain (and any stray participant) of a recent one
@@ -39,10 +40,26 @@ def pytest_sessionstart(session):
 
 
 def pytest_sessionfinish(session, exitstatus):
+    stop_helper()
     clean_shared_memory()
 
 
+def pytest_terminal_summary(terminalreporter):
+    if unmarked():  # correct, only slower: name them in the test's reference marks
+        terminalreporter.write_line(f'reference runs asked for without a mark: {unmarked()}')
+
+
+def pytest_collection_finish(session):
+    # the reference runs of the selected tests, computed beside the tests in the order they will be asked for
+    for item in session.items:
+        for mark in item.iter_markers('reference'):
+            prefetch(*mark.args, **mark.kwargs)
+
+
 def pytest_configure(config):
+    config.addinivalue_line(
+        'markers', 'reference(seed, generations, agents=2, population=10, task=...): an in-process run the test checks'
+    )
     if 'ebts_ga' not in os.environ.get('AMENT_PREFIX_PATH', ''):
         raise pytest.UsageError(
             'the EBTS workspace is not sourced: run scripts/test.sh, or source ebts_ws/install/setup.bash first'

@@ -6,6 +6,8 @@ import os
 import re
 import signal
 
+import pytest
+
 from ebts_msgs.msg import WorkerEvent
 from support.processes import wait_for
 from support.rogue_nodes import MALFORMATIONS, FaultyWorker, Forger
@@ -29,6 +31,7 @@ def events_of(run_dir):
     return read_bag(run_dir)['/ebts/worker_events']
 
 
+@pytest.mark.reference(7, len(MALFORMATIONS) + 3)
 def test_malformed_answers_are_rejected_as_events_and_change_nothing(procs, ros_env, tmp_path):
     generations = len(MALFORMATIONS) + 3
     forger = Forger(int(ros_env['ROS_DOMAIN_ID']), rows=32, usage_total=2 * 270 * 8)
@@ -57,6 +60,7 @@ def test_malformed_answers_are_rejected_as_events_and_change_nothing(procs, ros_
     assert 'Traceback' not in out
 
 
+@pytest.mark.reference(8, 6)
 def test_error_answers_are_retried_on_another_worker_at_once(procs, ros_env, tmp_path):
     start_worker(procs, 'honest')
     faulty = FaultyWorker(int(ros_env['ROS_DOMAIN_ID']))
@@ -79,6 +83,7 @@ def test_error_answers_are_retried_on_another_worker_at_once(procs, ros_env, tmp
     assert {i.worker_id for i in individuals} == {'honest'}
 
 
+@pytest.mark.reference(9, 8)
 def test_a_genome_no_worker_can_evaluate_stops_the_run_resumably(procs, ros_env, tmp_path):
     max_attempts = 4
     honest = start_worker(procs, 'honest')

@@ -34,6 +34,14 @@ PLAN = [
 BUDGET = len(CONDITIONS) * len(SEEDS) * run_budget(GENERATIONS, population=POPULATION)
 
 
+def plan_references(test):
+    """Marks the test with the in-process runs of the plan's conditions and seeds (support.references)."""
+    for task, agents in CONDITIONS:
+        for seed in SEEDS:
+            test = pytest.mark.reference(seed, GENERATIONS, agents=agents, population=POPULATION, task=task)(test)
+    return test
+
+
 def experiment(directory, *args) -> list[str]:
     return ['ros2', 'run', 'ebts_ga', 'experiment', str(directory), *map(str, args), '--no-progress']
 
@@ -47,6 +55,7 @@ def descendants(pid: int) -> list[int]:
     return out
 
 
+@plan_references
 def test_a_killed_campaign_continues_where_it_stopped_and_every_run_is_as_if_uninterrupted(procs, tmp_path):
     campaign = tmp_path / 'campaign'
     runs = campaign / 'runs'
@@ -119,6 +128,8 @@ def test_a_run_that_cannot_be_continued_is_reported_and_the_others_go_on(procs, 
     assert failure['run'] == 'collective-2a-s1' and 'checkpoint.json is damaged' in failure['reason']
 
 
+@pytest.mark.reference(1, 4, population=4)
+@pytest.mark.reference(2, 4, population=4)
 def test_a_worker_that_dies_is_replaced_and_the_campaign_ends_as_if_it_had_not(procs, tmp_path):
     campaign = tmp_path / 'campaign'
     plan = ['--conditions', 'collective:2', '--seeds', '1-2', '--generations', 4, '--set', 'population=4']
@@ -182,6 +193,7 @@ def test_another_plan_on_an_existing_campaign_is_refused(tmp_path):
     assert json.loads((directory / 'campaign.json').read_text()) == plan
 
 
+@pytest.mark.reference(1, 20, population=4)
 def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets_none_of_its_work(procs, tmp_path):
     key = tmp_path / 'run.key'
     made = run_cmd(['ros2', 'run', 'ebts_ga', 'keygen', str(key)], env=procs.env)

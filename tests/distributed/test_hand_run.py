@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from ebts_ga.core import HAND, load_table
 from support.runs import history, read_bag, reference_history, run_budget, start_coordinator, wait_done
 
 
+@pytest.mark.reference(3, 4, task='hand')
 def test_hand_run_over_ros_matches_the_in_process_run(procs, tmp_path):
     coordinator, run_dir = start_coordinator(
         procs,

@@ -86,6 +86,7 @@ def multicast_groups(pid: int) -> set[str]:
     return groups
 
 
+@pytest.mark.reference(3, 4)
 def test_a_coordinator_and_two_workers_on_three_hosts_by_unicast_peers(ros_env, tmp_path, hosts):
     env = dict(ros_env)
     env['EBTS_DDS_PEERS'] = ','.join(hosts.address(i) for i in range(3))

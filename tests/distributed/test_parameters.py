@@ -10,6 +10,7 @@ import pytest
 from support.runs import history, reference_history, run_budget, wait_done
 
 
+@pytest.mark.reference(4, 6)
 def test_params_file_configures_a_run(procs, tmp_path):
     params = tmp_path / 'run.yaml'
     params.write_text(f"""ebts_coordinator:

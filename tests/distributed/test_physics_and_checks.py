@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import re
 
+import pytest
+
 from conftest import run_cmd
 from ebts_msgs.msg import WorkerEvent
 from support.processes import wait_for
@@ -14,6 +16,7 @@ from support.runs import history, read_bag, reference_history, run_budget, start
 FAILED_STATUS = 4
 
 
+@pytest.mark.reference(21, 4)
 def test_a_worker_with_other_physics_is_refused_and_the_history_stays_identical(procs, ros_env, tmp_path):
     start_worker(procs, 'same')
     # min_workers 2: work waits (worker_wait) for a second worker, which comes but is refused
@@ -52,6 +55,7 @@ def test_a_worker_with_other_physics_is_refused_and_the_history_stays_identical(
     assert shown['run']['workers']['odd'] == {'REFUSED': 1}
 
 
+@pytest.mark.reference(22, 4)
 def test_verified_evaluations_are_identical_on_two_workers_and_the_history_is_unchanged(procs, ros_env, tmp_path):
     start_worker(procs, 'w1')
     start_worker(procs, 'w2')

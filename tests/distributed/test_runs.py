@@ -34,26 +34,14 @@ from support.sockets import bound_sockets
 DETERMINISTIC_TOPICS = ('/ebts/individuals', '/ebts/best_table')  # the others carry wall times
 
 
-@pytest.fixture(scope='module')
-def reference():
-    """In-process histories by seed (6 generations), the ground truth of every distributed run."""
-    cache = {}
-
-    def get(seed, generations=6):
-        if (seed, generations) not in cache:
-            cache[seed, generations] = reference_history(seed, generations)
-        return cache[seed, generations]
-
-    return get
-
-
-def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path, reference):
+@pytest.mark.reference(4, 6)
+def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path):
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=6, workers=2, seed=4, output_dir=tmp_path / 'runs', run_id='short'
     )
     out = wait_done(procs, coordinator, timeout=run_budget(6))
     assert out.strip().splitlines()[-1] == str(run_dir.resolve())
-    assert history(run_dir) == reference(4)
+    assert history(run_dir) == reference_history(4, 6)
     bag = read_bag(run_dir)  # rosbags, not our reader
     stats = bag['/ebts/generation_stats']
     assert [(s.generation, s.best, s.mean, s.worst, s.std, s.evaluations) for s in stats] == history(run_dir)
@@ -86,8 +74,9 @@ def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path
         assert (run_dir / name).is_file()
 
 
+@pytest.mark.reference(4, 6)
 @pytest.mark.parametrize('workers', [1, 3])
-def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, workers):
+def test_same_history_with_one_or_three_workers(procs, tmp_path, workers):
     for i in range(workers):
         start_worker(procs, f'w{i}')
     coordinator, run_dir = start_coordinator(
@@ -101,7 +90,7 @@ def test_same_history_with_one_or_three_workers(procs, tmp_path, reference, work
         run_id=f'n{workers}',
     )
     wait_done(procs, coordinator, timeout=run_budget(6))
-    assert history(run_dir) == reference(4)
+    assert history(run_dir) == reference_history(4, 6)
     used = {w for i in read_bag(run_dir)['/ebts/individuals'] for w in i.worker_id.split(',')}
     assert used == {f'w{i}' for i in range(workers)}
 
@@ -152,7 +141,8 @@ def _kill_when_assigned(ros_env, victim_id, action):
     return probe, fired
 
 
-def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path, reference):
+@pytest.mark.reference(4, 14)
+def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path):
     victim = start_worker(procs, 'victim')
     start_worker(procs, 'survivor')
     probe, fired = _kill_when_assigned(ros_env, 'victim', lambda: os.kill(victim.pid, signal.SIGKILL))
@@ -165,12 +155,13 @@ def test_worker_killed_mid_generation_changes_nothing(procs, ros_env, tmp_path, 
     finally:
         probe.close()
     assert fired and victim.poll() == -signal.SIGKILL
-    assert history(run_dir) == reference(4, 14)
+    assert history(run_dir) == reference_history(4, 14)
     events = read_bag(run_dir)['/ebts/worker_events']
     assert any(e.worker_id == 'victim' and e.event == 1 for e in events)  # LOST
 
 
-def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, tmp_path, reference):
+@pytest.mark.reference(5, 14)
+def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, tmp_path):
     sleeper = start_worker(procs, 'sleeper')
     start_worker(procs, 'steady')
     probe, fired = _kill_when_assigned(ros_env, 'sleeper', lambda: os.kill(sleeper.pid, signal.SIGSTOP))
@@ -191,13 +182,14 @@ def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, 
         wait_done(procs, coordinator, timeout=run_budget(14))
     finally:
         probe.close()
-    assert history(run_dir) == reference(5, 14)
+    assert history(run_dir) == reference_history(5, 14)
     kinds = [e.event for e in read_bag(run_dir)['/ebts/worker_events'] if e.worker_id == 'sleeper']
     assert 1 in kinds and 2 in kinds and 3 in kinds  # LOST, RETURNED, LATE_RESULT (ignored)
     assert sleeper.poll() is None  # it carries on
 
 
-def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path, reference):
+@pytest.mark.reference(4, 6)
+def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path):
     start_worker(procs, 'early')
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=14, workers=0, seed=4, output_dir=tmp_path, run_id='late'
@@ -205,14 +197,16 @@ def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path, reference
     wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
     start_worker(procs, 'late')  # the RunInfo is latched: it learns the run now
     wait_done(procs, coordinator, timeout=run_budget(14))
-    assert history(run_dir)[:6] == reference(4)
+    assert history(run_dir)[:6] == reference_history(4, 6)
     bag = read_bag(run_dir)
     assert any(e.worker_id == 'late' and e.event == 0 for e in bag['/ebts/worker_events'])
     # an individual names every worker that simulated some of its episodes (a share mixes genomes)
     assert any('late' in i.worker_id.split(',') for i in bag['/ebts/individuals'])
 
 
-def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
+@pytest.mark.reference(4, 6)
+@pytest.mark.reference(6, 6)
+def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path):
     start_worker(procs, 'shared0')
     start_worker(procs, 'shared1')
     a, dir_a = start_coordinator(
@@ -223,14 +217,15 @@ def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path, reference):
     )
     wait_done(procs, a, timeout=run_budget(12))
     wait_done(procs, b, timeout=run_budget(6))
-    assert history(dir_a) == reference(4)
-    assert history(dir_b) == reference(6)
+    assert history(dir_a) == reference_history(4, 6)
+    assert history(dir_b) == reference_history(6, 6)
     for run_dir, run_id in ((dir_a, 'A'), (dir_b, 'B')):
         bag = read_bag(run_dir)
         assert {m.run_id for topic in bag.values() for m in topic} == {run_id}
 
 
-def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs, tmp_path, reference):
+@pytest.mark.reference(5, 6)
+def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs, tmp_path):
     start_worker(procs, 'r0')  # one worker at first: 4 generations left at the kill take long enough to be cut
     first, run_dir = start_coordinator(
         procs, 'first', generations=6, workers=0, seed=5, output_dir=tmp_path, run_id='resumed'
@@ -252,7 +247,7 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     assert info['state']['complete'] is False and info['run']['last_generation'] >= cut
     second, _ = start_coordinator(procs, 'second', workers=0, resume=run_dir)
     wait_done(procs, second, timeout=run_budget(6))
-    assert history(run_dir) == reference(5)
+    assert history(run_dir) == reference_history(5, 6)
     bag = read_bag(run_dir)
     assert [s.generation for s in bag['/ebts/generation_stats']] == list(range(6))  # each exactly once
     # the resumed session refilled the skipping archive from the record: it skips exactly what one session would
@@ -301,7 +296,8 @@ def test_every_node_exits_cleanly_on_signals(procs, tmp_path, signum):
     assert 'Traceback' not in local_log
 
 
-def test_kill9_of_a_coordinator_takes_its_local_workers_along_and_resume_starts_new_ones(procs, tmp_path, reference):
+@pytest.mark.reference(4, 6)
+def test_kill9_of_a_coordinator_takes_its_local_workers_along_and_resume_starts_new_ones(procs, tmp_path):
     first, run_dir = start_coordinator(
         procs, 'first', generations=6, workers=2, seed=4, output_dir=tmp_path, run_id='orphans'
     )
@@ -313,7 +309,7 @@ def test_kill9_of_a_coordinator_takes_its_local_workers_along_and_resume_starts_
     wait_for(lambda: gone(workers), 5, what='the local workers to die with their coordinator')
     second, _ = start_coordinator(procs, 'second', workers=2, resume=run_dir)
     wait_done(procs, second, timeout=run_budget(6))
-    assert history(run_dir) == reference(4)
+    assert history(run_dir) == reference_history(4, 6)
     events = read_bag(run_dir)['/ebts/worker_events']
     spawned = [e.worker_id for e in events if e.event == 5]  # SPAWNED, two per coordinator session
     assert len(spawned) == 4 and len(set(spawned)) == 4  # a resumed run's workers have new ids

@@ -56,6 +56,7 @@ def test_local_workers_without_ebts_sim_fail_with_one_line_and_write_nothing(ros
     assert not runs.exists()  # no run directory: nothing was started or written
 
 
+@pytest.mark.reference(2, 4)
 def test_a_coordinator_only_host_runs_with_workers_elsewhere(procs, ros_env, tmp_path):
     start_worker(procs, 'remote')  # the worker's host has ebts_sim; the coordinator's has not
     proc = procs.start(

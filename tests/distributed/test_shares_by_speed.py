@@ -6,6 +6,8 @@ import os
 import sys
 from collections import Counter
 
+import pytest
+
 from ebts_ga.child_processes import on_core
 from support.processes import wait_for
 from support.ros_probe import Probe
@@ -15,6 +17,7 @@ GENERATIONS = 10
 SEED = 3
 
 
+@pytest.mark.reference(SEED, GENERATIONS)
 def test_a_worker_slowed_by_a_busy_loop_on_its_core_gets_a_smaller_share_and_the_result_is_the_same(
     procs, ros_env, tmp_path
 ):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 from conftest import run_cmd
 from ebts_msgs.msg import WorkerEvent
 from support.processes import wait_for
@@ -18,6 +20,7 @@ def make_key(ros_env, path: Path) -> Path:
     return path
 
 
+@pytest.mark.reference(11, 5)
 def test_a_forger_without_the_key_changes_nothing_and_every_forgery_is_an_event(procs, ros_env, tmp_path):
     key = make_key(ros_env, tmp_path / 'run.key')
     generations = 5
@@ -69,6 +72,7 @@ def test_a_forger_without_the_key_changes_nothing_and_every_forgery_is_an_event(
     assert 'Traceback' not in out
 
 
+@pytest.mark.reference(12, 4)
 def test_a_worker_with_another_key_is_never_given_work_and_the_coordinator_says_why_once(procs, ros_env, tmp_path):
     key = make_key(ros_env, tmp_path / 'run.key')
     other = make_key(ros_env, tmp_path / 'other.key')
@@ -98,6 +102,7 @@ def test_a_worker_with_another_key_is_never_given_work_and_the_coordinator_says_
     assert len(re.findall(r'worker stranger: its heartbeats are not signed with the run key', out)) == 1
 
 
+@pytest.mark.reference(13, 3)
 def test_an_unsigned_worker_is_refused_by_a_signed_run_and_a_keyed_worker_ignores_an_unsigned_run(
     procs, ros_env, tmp_path
 ):

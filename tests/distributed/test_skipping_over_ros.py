@@ -5,11 +5,13 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from conftest import run_cmd
 from support.runs import history, read_bag, reference_history, run_budget, start_coordinator, wait_done
 
 
+@pytest.mark.reference(5, 12)
 def test_skipping_on_and_off_give_the_same_history_and_reused_episodes_name_their_source(procs, ros_env, tmp_path):
     generations = 12
     runs = {}

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from ebts_ga.child_processes import die_with_parent
 from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, load_table, save_table
 
 
@@ -57,43 +58,43 @@ def test_render_from_a_genome_and_bad_input(tmp_path):
     assert 'Traceback' not in bad.stderr
 
 
-@pytest.mark.parametrize('seed', [0, 1, 2])
-def test_thirty_generations_beat_the_initial_population(tmp_path, seed):
-    out = tmp_path / f'seed{seed}'
-    result = subprocess.run(
-        [
-            'ros2',
-            'run',
-            'ebts_sim',
-            'evolve',
-            '--task',
-            'collective',
-            '--agents',
-            '2',
-            '--generations',
-            '30',
-            '--seed',
-            str(seed),
-            '--output-dir',
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
-    assert result.returncode == 0, result.stderr[-2000:]
-    assert result.stdout.strip().splitlines()[-1] == str(out.resolve())
-    history = [line.split(',') for line in (out / 'history.csv').read_text().splitlines()[1:]]
-    assert len(history) == 30
-    initial_best, final_best = float(history[0][1]), float(history[-1][1])
-    assert final_best > initial_best
-    record = load_table(out / 'best_table.json', expect=COLLECTIVE)
-    assert record.fitness == pytest.approx(final_best)
-    assert record.provenance['seed'] == seed and record.row_usage is not None
-    assert (out / 'fitness.png').stat().st_size > 5000 and (out / 'best_table.md').is_file()
-    assert '%|' in result.stderr  # the progress bar was shown
-    doc = json.loads((out / 'best_table.json').read_text())
-    assert doc['provenance']['generation'] == 29
+SEEDS = (0, 1, 2)
+
+
+def evolve_seeds(task: str, tmp_path, *args: str, timeout: float) -> dict[int, tuple[subprocess.Popen, str, str]]:
+    """``ros2 run ebts_sim evolve`` of 30 generations for each seed, all at once (each is one process on one core)."""
+    procs = {}
+    for seed in SEEDS:
+        argv = ['ros2', 'run', 'ebts_sim', 'evolve', '--task', task, '--agents', '2', '--generations', '30']
+        argv += ['--seed', str(seed), '--output-dir', str(tmp_path / f'{task}{seed}'), *args]
+        procs[seed] = subprocess.Popen(
+            argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=die_with_parent
+        )
+    try:
+        return {seed: (proc, *proc.communicate(timeout=timeout)) for seed, proc in procs.items()}
+    finally:  # a hung one fails the test and takes no process along
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+
+def test_thirty_generations_beat_the_initial_population(tmp_path):
+    for seed, (proc, stdout, stderr) in evolve_seeds('collective', tmp_path, timeout=400).items():
+        out = tmp_path / f'collective{seed}'
+        assert proc.returncode == 0, stderr[-2000:]
+        assert stdout.strip().splitlines()[-1] == str(out.resolve())
+        history = [line.split(',') for line in (out / 'history.csv').read_text().splitlines()[1:]]
+        assert len(history) == 30
+        initial_best, final_best = float(history[0][1]), float(history[-1][1])
+        assert final_best > initial_best, seed
+        record = load_table(out / 'best_table.json', expect=COLLECTIVE)
+        assert record.fitness == pytest.approx(final_best)
+        assert record.provenance['seed'] == seed and record.row_usage is not None
+        assert (out / 'fitness.png').stat().st_size > 5000 and (out / 'best_table.md').is_file()
+        assert '%|' in stderr  # the progress bar was shown
+        doc = json.loads((out / 'best_table.json').read_text())
+        assert doc['provenance']['generation'] == 29
 
 
 def test_render_draws_the_hand_task(tmp_path):
@@ -112,34 +113,12 @@ def test_render_draws_the_hand_task(tmp_path):
     assert strip.width > 6 * strip.height and len(strip.convert('RGB').getcolors(maxcolors=1 << 20)) > 20
 
 
-@pytest.mark.parametrize('seed', [0, 1, 2])
-def test_thirty_hand_generations_beat_the_initial_population(tmp_path, seed):
-    out = tmp_path / f'hand{seed}'
-    result = subprocess.run(
-        [
-            'ros2',
-            'run',
-            'ebts_sim',
-            'evolve',
-            '--task',
-            'hand',
-            '--agents',
-            '2',
-            '--generations',
-            '30',
-            '--seed',
-            str(seed),
-            '--output-dir',
-            str(out),
-            '--no-progress',
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert result.returncode == 0, result.stderr[-2000:]
-    history = [line.split(',') for line in (out / 'history.csv').read_text().splitlines()[1:]]
-    assert len(history) == 30 and float(history[-1][1]) > float(history[0][1])
+def test_thirty_hand_generations_beat_the_initial_population(tmp_path):
     from ebts_ga.core import HAND
 
-    assert load_table(out / 'best_table.json', expect=HAND).provenance['ga']['mutation_rate'] == 0.1
+    for seed, (proc, _, stderr) in evolve_seeds('hand', tmp_path, '--no-progress', timeout=500).items():
+        out = tmp_path / f'hand{seed}'
+        assert proc.returncode == 0, stderr[-2000:]
+        history = [line.split(',') for line in (out / 'history.csv').read_text().splitlines()[1:]]
+        assert len(history) == 30 and float(history[-1][1]) > float(history[0][1]), seed
+        assert load_table(out / 'best_table.json', expect=HAND).provenance['ga']['mutation_rate'] == 0.1

@@ -10,6 +10,8 @@ from rosbags.highlevel import AnyReader
 from ebts_ga.child_processes import on_core
 
 from .processes import ProcessGroup, wait_for
+from .references import reference_history as reference_history  # the reference runs live there
+from .references import reference_simulations as reference_simulations
 
 FAST_FAILURE = {'heartbeat_timeout': 1.5}
 STARTUP_S = 60.0  # processes start, DDS discovery, workers build their worlds (on a loaded 2-core machine)
@@ -79,35 +81,6 @@ def checkpoint_generation(run_dir: Path) -> int:
         return int(json.loads((run_dir / 'checkpoint.json').read_text())['ga']['generation'])
     except (OSError, ValueError, KeyError):
         return -1
-
-
-def reference_history(
-    seed: int, generations: int, agents: int = 2, population: int = 10, task: str = 'collective'
-) -> list[tuple]:
-    """The same run computed in this process, without ROS (paper GA settings of the task)."""
-    from ebts_ga.run_config import resolve_run_config
-    from ebts_sim.local_evolution import evolve_locally
-
-    config = resolve_run_config(task=task, agents=agents, generations=generations, population=population, seed=seed)
-    ga, _ = evolve_locally(config)
-    return [(r.generation, r.best, r.mean, r.worst, r.std, r.evaluations) for r in ga.history]
-
-
-def reference_simulations(seed: int, generations: int, agents: int = 2) -> list[int]:
-    """Simulations so far after each generation of the same run in this process, with evaluation skipping."""
-    from ebts_ga.core import evolve
-    from ebts_ga.run_config import resolve_run_config
-    from ebts_sim.evaluators import make_evaluator
-    from ebts_sim.local_evolution import SkippingFitness
-
-    config = resolve_run_config(task='collective', agents=agents, generations=generations, seed=seed)
-    fitness = SkippingFitness(make_evaluator(config.task, config.agents, config.task_params))
-    counts: list[int] = []
-    try:
-        evolve(fitness, config.ga, generations, lambda ga, record: counts.append(fitness.simulations))
-    finally:
-        fitness.evaluator.close()
-    return counts
 
 
 def read_bag(run_dir: Path) -> dict[str, list]:

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ebts_ga.core import GAConfig, SimpleGA, evolve
+from ebts_ga.core import GAConfig, SimpleGA, advance, evolve
 
 
 def onemax(batch):
@@ -92,6 +92,15 @@ def test_fitness_arrival_order_does_not_matter(seed):
                 assert shuffled.report(int(i), 999.0) is None  # a duplicate answer is ignored
         assert done is not None
     assert in_order.to_dict() == shuffled.to_dict()
+
+
+def test_a_run_carried_on_equals_one_run_to_the_end_and_a_shorter_one_is_its_prefix():
+    cfg = GAConfig(genome_length=48, population=10, mutation_rate=0.03, seed=5)
+    whole = evolve(onemax, cfg, 30)
+    ga = evolve(onemax, cfg, 12)
+    assert ga.history == whole.history[:12]
+    assert advance(ga, onemax, 12) is ga and len(ga.history) == 12  # that far already: left as it is
+    assert advance(ga, onemax, 30).to_dict() == whole.to_dict()
 
 
 @pytest.mark.parametrize('cut_mid_batch', [False, True])

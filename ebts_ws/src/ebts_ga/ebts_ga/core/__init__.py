@@ -16,7 +16,7 @@ are stored most significant bit first as well.
 from .genome import genome_from_string, genome_to_string, validate_genome
 from .rules import readable_rules
 from .search_space import SearchSpace
-from .sga import GAConfig, GenerationRecord, SimpleGA, evolve
+from .sga import GAConfig, GenerationRecord, SimpleGA, advance, evolve
 from .spec import BitField, BitLayout, TableSpec
 from .table import BehaviorTable, row_bits, row_counts, row_indices, row_usage
 from .table_io import TableFileError, TableRecord, load_table, save_table
@@ -41,6 +41,7 @@ __all__ = [
     'GAConfig',
     'GenerationRecord',
     'SimpleGA',
+    'advance',
     'evolve',
     'SearchSpace',
     'readable_rules',

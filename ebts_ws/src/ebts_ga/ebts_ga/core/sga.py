@@ -307,7 +307,21 @@ def evolve(
     """
     if generations < 1:
         raise ValueError(f'generations must be >= 1, got {generations}')
-    ga = SimpleGA(config)
+    return advance(SimpleGA(config), fitness_fn, generations, on_generation)
+
+
+def advance(
+    ga: SimpleGA,
+    fitness_fn: Callable[[Genomes], npt.ArrayLike],
+    generations: int,
+    on_generation: Callable[[SimpleGA, GenerationRecord], None] | None = None,
+) -> SimpleGA:
+    """Carry ``ga`` on in-process until it has ``generations`` generations; one that far already is left as it is.
+
+    A run carried on from generation g computes what one run of ``generations``
+    computes (nothing in the GA depends on where a run will stop), so a
+    shorter history is a prefix of a longer one of the same seed.
+    """
     while ga.generation + 1 < generations:
         batch = ga.ask()
         record = ga.tell(np.asarray(fitness_fn(batch), dtype=np.float64))
