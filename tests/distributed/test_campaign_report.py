@@ -88,7 +88,8 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
         strips = sorted((out / 'strips' / f'collective-{name}').glob('*.png'))
         assert [p.name.split('_')[-1] for p in strips] == [f'episode{e}.png' for e in (0, 2, 4, 6)]
         assert all(image.imread(p).std() > 0.01 for p in strips)
-        assert not list((out / 'strips' / f'collective-{name}').glob('*_world'))
+        assert not list((out / 'strips' / f'collective-{name}').glob('*_world'))  # replay --no-world
+        assert not list((out / 'strips' / f'collective-{name}').glob('*.gif'))  # and --no-gif
     assert text.count('(replayed; identical to the record)') == 3
     assert not stale.exists() and 'g99_i9' not in text
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import statistics
 import textwrap
 from collections.abc import Callable, Sequence
@@ -142,14 +141,10 @@ def replay_strips(
         for stale in target.glob('g*_i*_episode*.png'):  # an earlier report's best: not this one's
             stale.unlink()
         argv = [executable, str(run_dir(best)), '--generation', str(best.best_generation)]
-        argv += ['--index', str(best.best_index), '--output-dir', str(target)]
+        argv += ['--index', str(best.best_index), '--output-dir', str(target), '--no-gif', '--no-world']
         for e in STRIP_EPISODES:
             argv += ['--episode', str(e)]
-        done = run_child(argv, timeout=1800)
-        for gif in target.glob('*.gif'):  # replay makes them again on demand
-            gif.unlink()
-        for world in target.glob('*_world'):
-            shutil.rmtree(world)
+        done = run_child(argv, timeout=1800)  # the strips only: replay makes the rest on demand
         pictures = tuple(sorted(target.glob(f'g{best.best_generation}_i{best.best_index}_episode*.png')))
         if done.returncode == 0:
             note = 'replayed; identical to the record'

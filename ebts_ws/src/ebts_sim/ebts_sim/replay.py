@@ -187,8 +187,15 @@ def replay(
     index: int | None,
     episodes: list[int] | None,
     output_dir: str | Path,
+    *,
+    gifs: bool = True,
+    world: bool = True,
 ) -> ReplayResult:
-    """Re-simulate one recorded individual, compare it with its record, and draw and record its episodes."""
+    """Re-simulate one recorded individual, compare it with its record, and draw and record its episodes.
+
+    Without ``gifs`` only the strips are drawn; without ``world`` no world bag
+    is recorded (and its episodes are not scored a second time).
+    """
     run = read_run(path)
     chosen = choose(run, generation, index)
     genome = np.frombuffer(bytes(chosen['bits']), dtype=np.uint8).copy()
@@ -217,13 +224,16 @@ def replay(
                 f'episode {trace.episode}: E1 {outcome.e1:.1f}, E2 {outcome.e2:.1f}'
             )
             written.append(render_strip(trace, draw, view, out / f'{stem}_episode{trace.episode}.png', title=title))
-            written.append(render_gif(trace, draw, view, out / f'{stem}_episode{trace.episode}.gif'))
+            if gifs:
+                written.append(render_gif(trace, draw, view, out / f'{stem}_episode{trace.episode}.gif'))
     finally:
         evaluator.close()
-    world = out / f'{stem}_world'
-    if world.exists():
-        raise ReplayError(f'{world} exists already; choose another --output-dir')
-    bag_dir, outcomes = _world_bag(run, genome, episodes, world)
+    if not world:
+        return ReplayResult(chosen, evaluation.fitness, difference, written)
+    world_dir = out / f'{stem}_world'
+    if world_dir.exists():
+        raise ReplayError(f'{world_dir} exists already; choose another --output-dir')
+    bag_dir, outcomes = _world_bag(run, genome, episodes, world_dir)
     written.append(bag_dir)
     if difference is None:
         for outcome in outcomes:

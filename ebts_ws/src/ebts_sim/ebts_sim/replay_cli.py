@@ -3,9 +3,10 @@
 Re-simulates one recorded individual of a run (a run directory, or any bag
 of it: filtered, recovered, a single .mcap), checks that its fitness,
 per-episode results and row usage equal the recorded ones bit for bit, and
-writes ``g<G>_i<I>_episode<E>.png`` (a strip of frames), ``.gif`` and the
-world bag ``g<G>_i<I>_world/`` (clock, sensors, odometry, markers, commands,
-traces, episode results) for Foxglove. The episodes drawn default to the
+writes ``g<G>_i<I>_episode<E>.png`` (a strip of frames), ``.gif`` (unless
+``--no-gif``) and the world bag ``g<G>_i<I>_world/`` (clock, sensors,
+odometry, markers, commands, traces, episode results) for Foxglove (unless
+``--no-world``). The episodes drawn default to the
 individual's best one. Exit status: 0 identical; 4 the replay differs (the
 first difference is printed); 1 the run or individual cannot be replayed;
 2 bad arguments.
@@ -35,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--index', type=int, metavar='I', help='its index in that generation')
     parser.add_argument('--episode', type=int, action='append', metavar='E', help='episode to draw (repeatable)')
     parser.add_argument('--output-dir', default='.', help='where the pictures and the world bag go')
+    parser.add_argument('--no-gif', dest='gifs', action='store_false', help='draw the strips only')
+    parser.add_argument('--no-world', dest='world', action='store_false', help='record no world bag')
     return parser
 
 
@@ -45,7 +48,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if (args.generation is None) != (args.index is None):
         parser.error('--generation and --index go together')
     try:
-        result = replay(args.run, args.generation, args.index, args.episode, args.output_dir)
+        result = replay(
+            args.run, args.generation, args.index, args.episode, args.output_dir, gifs=args.gifs, world=args.world
+        )
     except (ReplayError, ValueError) as exc:
         return fail(PROG, exc, 1)
     except OSError as exc:
