@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from ebts_ga.scheduler import Scheduler
+from ebts_ga.scheduler import SPEED_BAND, Scheduler
 
 
 def scheduler_with(*workers: str) -> Scheduler:
@@ -125,6 +125,13 @@ def test_shares_follow_the_workers_rates_and_an_unmeasured_worker_counts_as_thei
     assert shares_of(measured_scheduler({'a': 30.0, 'b': 10.0, 'c': None}), 60) == {'a': 30, 'b': 10, 'c': 20}
     assert shares_of(measured_scheduler({'a': 40.0, 'b': 20.0}, share_by_speed=False), 60) == {'a': 30, 'b': 30}
     assert shares_of(measured_scheduler({'a': None, 'b': None}), 61) == {'a': 31, 'b': 30}
+
+
+def test_rates_within_the_speed_band_are_taken_as_equal():
+    assert SPEED_BAND == 0.15
+    assert shares_of(measured_scheduler({'a': 22.0, 'b': 20.0}), 80) == {'a': 40, 'b': 40}  # 10 %: noise
+    assert shares_of(measured_scheduler({'a': 20.0, 'b': 22.0, 'c': 21.0}), 90) == {'a': 30, 'b': 30, 'c': 30}
+    assert shares_of(measured_scheduler({'a': 24.0, 'b': 20.0}), 88) == {'a': 48, 'b': 40}  # 20 %: speed
 
 
 def test_a_rate_is_smoothed_and_a_time_that_is_no_time_is_ignored():

@@ -46,7 +46,11 @@ finish at about the same time instead of the faster one waiting. A batch
 has work per frame whatever its size, so a smaller share runs at a lower
 rate; cut in proportion to the rates, unequal shares of equally fast
 workers still move towards equal ones (the smaller share's time falls less
-than its units). ``share_by_speed=False`` cuts equal shares.
+than its units). Rates within ``SPEED_BAND`` (15 %) of each other give
+equal shares: two halves of one generation differ in cost by several per
+cent on equal workers, and shares that followed that noise would only move
+the wait from one worker to the other. ``share_by_speed=False`` cuts equal
+shares.
 
 Which worker evaluated a genome never matters: a fitness is a pure function
 of the genome, the task parameters and the episode.
@@ -60,6 +64,9 @@ from dataclasses import dataclass, field
 
 RETIRED_KEPT = 4096  # request ids remembered after their end, to tell a duplicate from a stranger
 RATE_WEIGHT = 0.5  # weight of a worker's newest answer in its rate: one noisy batch moves its share half way
+# Rates within this fraction of each other are taken as equal: two halves of a generation differ in cost by
+# several per cent whatever the workers' speeds, and following that noise only moves the wait around.
+SPEED_BAND = 0.15
 
 
 @dataclass
@@ -307,6 +314,7 @@ class Scheduler:
     def shares(self, units: int, workers: list[str]) -> list[int]:
         """How many of ``units`` each of ``workers`` gets: in proportion to their rates, at most ``max_batch``.
 
+        Equal shares while the rates are within ``SPEED_BAND`` of each other.
         Largest remainders (ties to the earlier worker), and at least one unit
         each: out of ``units`` while there are as many as workers, and in any
         case one to offer, since a unit one worker may not take goes to the next.
@@ -318,6 +326,8 @@ class Scheduler:
         else:
             mean = sum(known) / len(known)
             weights = [mean if r is None else r for r in rates]
+            if max(weights) <= (1.0 + SPEED_BAND) * min(weights):
+                weights = [1.0] * len(workers)
         quotas = [units * w / sum(weights) for w in weights]
         shares = [math.floor(q) for q in quotas]
         for k in sorted(range(len(workers)), key=lambda k: (shares[k] - quotas[k], k))[: units - sum(shares)]:
