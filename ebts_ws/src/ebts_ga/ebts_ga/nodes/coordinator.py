@@ -20,6 +20,7 @@ import secrets
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -91,6 +92,8 @@ WARNED_EVENTS = (
 )
 FORGED_RECORDED = 1000  # forged messages recorded as events per session; a flood is counted, not recorded
 FAILED_STATUS = 4  # exit status of a run stopped because a genome could not be evaluated
+RECORD_STEP_INDIVIDUALS = 5  # Individual messages per recording step (about 1 ms; see _record_when_free)
+_DONE = object()  # what a finished recording's next step gives
 
 
 class Evaluated(NamedTuple):
@@ -155,6 +158,7 @@ class Coordinator(Node):
         self.bag.flush()
         self._started_work = False
         self._unrecorded: list[CompletedGeneration] = []  # complete, not yet recorded (see _record_when_free)
+        self._recording: Iterator[None] | None = None  # the steps left of the generation being recorded
         self.started = time.monotonic()
         ga = self.evolution.ga
         self.progress = tqdm(
@@ -259,8 +263,7 @@ class Coordinator(Node):
         return True
 
     def _on_result(self, msg: EvaluationResult) -> None:
-        self._take_result(msg)
-        self._record_when_free()  # an answer leaves its worker idle
+        self._take_result(msg)  # the recording this answer may free a core for goes on in run()'s loop
 
     def _take_result(self, msg: EvaluationResult) -> None:
         if self.evolution.batch is None or self.failure:
@@ -380,8 +383,8 @@ class Coordinator(Node):
         later = self._dispatch(time.monotonic())  # workers start on the next generation before this one is written
         self._unrecorded += [done, *later]
 
-    def _record_when_free(self) -> None:
-        """Record the completed generations once fewer than two workers are simulating.
+    def _may_record(self) -> bool:
+        """Whether a completed generation waits to be recorded and fewer than two workers are simulating.
 
         While two or more simulate the generation in flight, on a machine
         with a core per worker the recording would take CPU from one of them
@@ -390,18 +393,39 @@ class Coordinator(Node):
         kill -9 before then loses one generation more than it would
         otherwise, which a resume evaluates again (identically).
         """
-        if len(self.scheduler.busy_workers()) < 2:
-            self._record_all()
+        waiting = self._recording is not None or bool(self._unrecorded)
+        return waiting and len(self.scheduler.busy_workers()) < 2
+
+    def _record_when_free(self) -> None:
+        """Take one step of the recording (see _may_record), so that an answer waits for one step at most.
+
+        A generation's recording takes several milliseconds (its messages,
+        the bag's flush and fsync, the checkpoint). Done in one go, the last
+        answer of the next generation often came in meanwhile and waited for
+        all of it, with every worker idle; run()'s loop spins the node
+        between steps instead.
+        """
+        if self._may_record():
+            self._record_step()
+
+    def _record_step(self) -> None:
+        if self._recording is None:
+            self._recording = self._record(self._unrecorded.pop(0))
+        if next(self._recording, _DONE) is _DONE:
+            self._recording = None
 
     def _record_all(self) -> None:
-        while self._unrecorded:
-            self._record(self._unrecorded.pop(0))
+        while self._recording is not None or self._unrecorded:
+            self._record_step()
 
-    def _record(self, done: CompletedGeneration) -> None:
+    def _record(self, done: CompletedGeneration) -> Iterator[None]:
+        """Record a completed generation, in steps (each yield lets answers in), in the order a resume reads."""
         record = done.record
-        for index in sorted(done.answers):
+        for count, index in enumerate(sorted(done.answers), 1):
             evaluated: Evaluated = done.answers[index]
             self._emit(self.pub_individuals, ifc.INDIVIDUALS.name, individual_msg(self.run_id, *evaluated))
+            if count % RECORD_STEP_INDIVIDUALS == 0:
+                yield
         stats = stats_msg(
             self.run_id,
             record,
@@ -419,7 +443,9 @@ class Coordinator(Node):
             )
         )
         self._emit(self.pub_best, ifc.BEST_TABLE.name, table)
+        yield
         self.bag.flush()
+        yield
         self.evolution.save(done)  # after the flush: the bag holds this generation
         self.progress.set_postfix(
             best=f'{record.best:.1f}',
@@ -458,9 +484,18 @@ class Coordinator(Node):
         batch = self.evolution.batch
         if batch is None:
             return completed  # the run's last generation is complete
-        for a in self.scheduler.assign(now):
-            request = request_msg(self.run_id, a.worker_id, a.request_id, a.generation, self._work(a.indices), batch)
-            self.pub_requests.publish(self.signer.sign(request))
+        requests = [
+            serialize_message(
+                self.signer.sign(
+                    request_msg(self.run_id, a.worker_id, a.request_id, a.generation, self._work(a.indices), batch)
+                )
+            )
+            for a in self.scheduler.assign(now)
+        ]
+        # All made before any is sent: the first request wakes its worker, which then competes for a core
+        # with this process, and on two cores the next request waited for it by milliseconds.
+        for data in requests:
+            self.pub_requests.publish(data)
         return completed
 
     def _start_generation(self, generation: int, plan: BatchPlan) -> CompletedGeneration | None:
@@ -519,7 +554,8 @@ class Coordinator(Node):
         status = 0
         try:
             while not self.evolution.done and not self._stop.is_set() and not self.failure:
-                executor.spin_once(timeout_sec=0.1)  # callbacks wake it at once; 0.1 s bounds timeout checks
+                # callbacks wake it at once; 0.1 s bounds timeout checks; no wait between recording steps
+                executor.spin_once(timeout_sec=0.0 if self._may_record() else 0.1)
                 self._tick()
                 if not self.scheduler.alive_workers():
                     if time.monotonic() - waiting_since > self.options.worker_wait:
