@@ -193,7 +193,7 @@ def test_another_plan_on_an_existing_campaign_is_refused(tmp_path):
     assert json.loads((directory / 'campaign.json').read_text()) == plan
 
 
-@pytest.mark.reference(1, 20, population=4)
+@pytest.mark.reference(1, 60, population=4)
 def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets_none_of_its_work(procs, tmp_path):
     key = tmp_path / 'run.key'
     made = run_cmd(['ros2', 'run', 'ebts_ga', 'keygen', str(key)], env=procs.env)
@@ -210,8 +210,9 @@ def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets
     finally:
         probe.close()
     campaign = tmp_path / 'campaign'
-    # 20 generations: with a new world per batch, 4 of them ended before the coordinator heard the stranger
-    plan = ['--conditions', 'collective:2', '--seeds', '1', '--generations', 20, '--set', 'population=4']
+    # 60 generations: 4 ended before the coordinator heard the stranger once worlds were made per batch, and
+    # 20 did once, in a full suite on a fast AMD EPYC (a run of 2-3 s; the stranger's discovery took longer)
+    plan = ['--conditions', 'collective:2', '--seeds', '1', '--generations', 60, '--set', 'population=4']
     first = procs.start(experiment(campaign, *plan, '--set', f'auth_key_file={key}', '--workers', 1), 'experiment1')
     run_dir = campaign / 'runs' / 'collective-2a-s1'
     log_file = campaign / 'logs' / 'collective-2a-s1.log'
@@ -231,12 +232,12 @@ def test_a_signed_campaign_stays_signed_when_continued_and_a_keyless_worker_gets
     )
     os.kill(first.pid, signal.SIGKILL)
     first.wait(10)
-    assert checkpoint_generation(run_dir) < 19  # cut: the second session has generations to run
+    assert checkpoint_generation(run_dir) < 59  # cut: the second session has generations to run
 
     second = procs.start(experiment(campaign, '--workers', 1), 'experiment2')  # the key comes from the plan
     wait_for(lambda: second.poll() is not None, BUDGET, what='the continued campaign')
     assert second.returncode == 0, procs.output(second)[-3000:]
-    assert history(run_dir) == reference_history(1, 20, population=4)
+    assert history(run_dir) == reference_history(1, 60, population=4)
     log = log_file.read_text()
     assert log.count('traffic signed with key') == 2 and 'traffic unsigned' not in log  # both sessions
     workers = {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']}
