@@ -15,6 +15,7 @@ for task_agents in "collective 2" "collective 4" "hand 2" "hand 4"; do
 done
 $py bench/scaling.py --rounds 3
 $py bench/frame_cost.py --rounds 5
+$py bench/split_cost.py --rounds 3
 $py bench/distributed.py --rounds 3
 $py bench/distributed.py --rounds 3 --population 40 --generations 10
 $py bench/timeline.py
