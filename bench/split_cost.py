@@ -32,14 +32,17 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import TypeVar
 
 import numpy as np
 
 from bench_results import write_result
 from ebts_ga.core.sga import GAConfig, SimpleGA
-from ebts_ga.scheduler import Scheduler
+from ebts_ga.scheduler import Scheduler, by_genome
 from ebts_sim.collective import CollectiveEvaluator
+
+T = TypeVar('T')
 
 
 def halves(genomes: int, episodes: int) -> list[list[tuple[int, list[int]]]]:
@@ -48,19 +51,13 @@ def halves(genomes: int, episodes: int) -> list[list[tuple[int, list[int]]]]:
     for worker in ('a', 'b'):
         scheduler.heartbeat(worker, True, 0.0)
     scheduler.start_generation(0, list(range(genomes * episodes)))
-    shares = []
-    for assignment in scheduler.assign(0.0):
-        work: dict[int, list[int]] = {}
-        for unit in sorted(assignment.indices):
-            work.setdefault(unit // episodes, []).append(unit % episodes)
-        shares.append(list(work.items()))
-    return shares
+    return [by_genome(assignment.indices, episodes) for assignment in scheduler.assign(0.0)]
 
 
-def timed(call: object, *args: object) -> tuple[float, object]:
+def timed(call: Callable[..., T], *args: object) -> tuple[float, T]:
     """(process time in ms, result) of call(*args)."""
     started = time.process_time()
-    result = call(*args)  # type: ignore[operator]
+    result = call(*args)
     return (time.process_time() - started) * 1e3, result
 
 
@@ -79,14 +76,14 @@ def one_round(args: argparse.Namespace) -> dict[str, float]:
             prepare_ms, _ = timed(half_evaluator.prepare, sum(len(e) for _, e in share))
             genomes: Sequence[np.ndarray] = [batch[g] for g, _ in share]
             half_ms, result = timed(half_evaluator.evaluate_episodes, genomes, [e for _, e in share])
-            for (g, _), evaluation in zip(share, result.evaluations, strict=True):  # type: ignore[attr-defined]
+            for (g, _), evaluation in zip(share, result.evaluations, strict=True):
                 for outcome in evaluation.episodes:  # each episode as the whole batch simulated it
-                    if outcome != whole.evaluations[g].episodes[outcome.episode]:  # type: ignore[attr-defined]
+                    if outcome != whole.evaluations[g].episodes[outcome.episode]:
                         raise SystemExit(f'genome {g} episode {outcome.episode}: the halves and the whole differ')
             row[f'half{k}'] = half_ms
             row['prepare'] += prepare_ms / len(shares)
         rows.append(row)
-        ga.tell(np.array([e.fitness for e in whole.evaluations]))  # type: ignore[attr-defined]
+        ga.tell(np.array([e.fitness for e in whole.evaluations]))
     whole_evaluator.close()
     half_evaluator.close()
     kept = rows[2:]  # the first generations warm up

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ebts_ga.recording.bag_files import open_bag
+from ebts_ga.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
 
 
@@ -59,9 +60,7 @@ def main() -> None:
     for generation in range(max(simulated_units) + 1):
         units = sorted(simulated_units.get(generation, []))
         half = math.ceil(len(units) / 2)
-        share: dict[int, list[int]] = {}
-        for unit in units[half:] if args.second else units[:half]:
-            share.setdefault(unit // per_genome, []).append(unit % per_genome)
+        share = dict(by_genome(units[half:] if args.second else units[:half], per_genome))
         genomes = list(share)
         for start in range(0, len(genomes), 10):  # the worker's slice_genomes
             part = genomes[start : start + 10]

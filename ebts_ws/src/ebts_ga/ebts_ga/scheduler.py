@@ -69,6 +69,14 @@ RATE_WEIGHT = 0.5  # weight of a worker's newest answer in its rate: one noisy b
 SPEED_BAND = 0.15
 
 
+def by_genome(units: list[int], row: int) -> list[tuple[int, list[int]]]:
+    """Units (genome x ``row`` + episode) as (genome, its episodes), genome by genome, in order."""
+    work: dict[int, list[int]] = {}
+    for unit in sorted(units):
+        work.setdefault(unit // row, []).append(unit % row)
+    return list(work.items())
+
+
 @dataclass
 class WorkerState:
     """What the scheduler knows of a worker."""

@@ -79,7 +79,7 @@ from ..ros.signing import Signer
 from ..run_config import SettingsError
 from ..run_key import RunKeyError, key_id, load_key
 from ..run_store import RunStore, RunStoreError
-from ..scheduler import Assignment, Scheduler
+from ..scheduler import Assignment, Scheduler, by_genome
 
 RECORDED = (ifc.RUN_INFO, ifc.INDIVIDUALS, ifc.GENERATIONS, ifc.BEST_TABLE, ifc.WORKER_EVENTS)
 WARNED_EVENTS = (
@@ -305,10 +305,7 @@ class Coordinator(Node):
 
     def _work(self, units: list[int]) -> list[tuple[int, list[int]]]:
         """Units as (genome index, its episodes), genome by genome, in order."""
-        work: dict[int, list[int]] = {}
-        for unit in sorted(units):
-            work.setdefault(unit // self.episodes, []).append(unit % self.episodes)
-        return list(work.items())
+        return by_genome(units, self.episodes)
 
     def _accept(self, index: int, episode: EpisodeResult, worker_id: str) -> None:
         assert self.evolution.batch is not None
