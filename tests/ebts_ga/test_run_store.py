@@ -35,9 +35,10 @@ def test_a_create_killed_before_run_json_is_written_leaves_no_run_and_the_run_ca
     killed = subprocess.run([sys.executable, '-c', KILLED_WHILE_WRITING_RUN_JSON, str(tmp_path)], timeout=60)
     assert killed.returncode == -signal.SIGKILL
     assert not (tmp_path / 'r').exists()  # not a directory without run.json, that neither create nor resume takes
-    store = RunStore.create(tmp_path, config())
+    created = config()  # one config: its 'created' stamp is the clock's second, and a second call may fall in the next
+    store = RunStore.create(tmp_path, created)
     store.bag.close()
-    assert RunStore.resume(tmp_path / 'r').config.to_dict() == config().to_dict()
+    assert RunStore.resume(tmp_path / 'r').config.to_dict() == created.to_dict()
     assert sorted(p.name for p in tmp_path.iterdir()) == ['r']  # what the killed create left is gone
 
 
