@@ -22,16 +22,26 @@ run twice per round: with shares that follow each worker's measured rate
 (the default) and with equal shares (``share_by_speed:=false``), the one or
 the other first in alternate rounds.
 
+The in-process loop runs before the first configuration of a round and
+after each one, and each configuration is compared with the mean of the
+in-process runs just before and just after it. These shared machines change
+speed by tens of per cent within minutes; a reference taken once per round
+then lands in another speed than the phases it is compared with (a
+"ceiling" of 2.5x, that two processes cannot give, was seen so), while the
+mean of its two neighbours follows a drift that is slow against one phase.
+
 Usage: bench/distributed.py [--generations 30] [--agents 2] [--population 10] [--rounds 3]
-Each round runs the three configurations one after the other and prints
-their rates and its ratios to in-process; the summary gives the median of
-the rounds' ratios (and rates). The last line is one JSON object with keys
-evals_per_s_1_worker, evals_per_s_2_workers, evals_per_s_2_workers_equal_shares,
+Each round runs the configurations one after the other and prints their
+rates, the in-process runs between them, and each configuration's ratio to
+its neighbours; the summary gives the median of the rounds' ratios (and
+rates). The last line is one JSON object with keys evals_per_s_1_worker,
+evals_per_s_2_workers, evals_per_s_2_workers_equal_shares,
 evals_per_s_in_process (medians), ratio_1_worker, ratio_2_workers,
 ratio_2_workers_equal_shares (medians of the per-round ratios to
 in-process), ceiling_2_processes (median of the per-round ratios of two
-copies at once to one), ratio_2_workers_to_ceiling and rounds; a copy goes
-to bench/results/distributed.json.
+copies at once to one), ratio_2_workers_to_ceiling, rounds and every_round
+(every rate, and every in-process run in the order run); a copy goes to
+bench/results/distributed.json.
 """
 
 from __future__ import annotations
@@ -43,6 +53,8 @@ import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -121,29 +133,46 @@ def main() -> None:
     if args.child_rate:
         print(json.dumps({'rate': in_process_rate(args.generations, args.agents, args.population)}), flush=True)
         return
-    ones, twos, equals, locals_, pairs = [], [], [], [], []
+    ones, twos, equals, pairs = [], [], [], []
+    ratios: dict[str, list[float]] = {'1': [], 'speed': [], 'equal': [], 'pair': []}
+    references: list[list[float]] = []  # per round, every in-process run in order: before and after each phase
+
+    def in_process() -> float:
+        references[-1].append(in_process_rate(args.generations, args.agents, args.population))
+        return references[-1][-1]
+
+    def phase(key: str, measure: Callable[[], float]) -> float:
+        """Run one configuration and the in-process loop after it; its ratio is to the runs either side."""
+        before = references[-1][-1]
+        rate = measure()
+        ratios[key].append(rate / ((before + in_process()) / 2))
+        return rate
+
     for round_no in range(args.rounds):
+        references.append([])
         with tempfile.TemporaryDirectory(prefix='ebts-bench-') as tmp:
-            ones.append(ros_rate(1, args.generations, args.agents, args.population, Path(tmp)))
+            run = (args.generations, args.agents, args.population, Path(tmp))
+            in_process()
+            ones.append(phase('1', partial(ros_rate, 1, *run)))
             for by_speed in (True, False) if round_no % 2 == 0 else (False, True):  # alternating order
-                rate = ros_rate(2, args.generations, args.agents, args.population, Path(tmp), by_speed)
+                rate = phase('speed' if by_speed else 'equal', partial(ros_rate, 2, *run, by_speed))
                 (twos if by_speed else equals).append(rate)
-            locals_.append(in_process_rate(args.generations, args.agents, args.population))
-            pairs.append(two_at_once_rate(args.generations, args.agents, args.population, Path(tmp)))
+            pairs.append(phase('pair', partial(two_at_once_rate, *run)))
         print(
             f'round {round_no + 1}: 1 worker {ones[-1]:.2f}, 2 workers {twos[-1]:.2f} '
-            f'(equal shares {equals[-1]:.2f}), in-process {locals_[-1]:.2f}, two in-process copies at once '
-            f'{pairs[-1]:.2f} evaluations/s; ratios {ones[-1] / locals_[-1]:.2f}x, {twos[-1] / locals_[-1]:.2f}x '
-            f'(equal shares {equals[-1] / locals_[-1]:.2f}x) in-process, ceiling {pairs[-1] / locals_[-1]:.2f}x',
+            f'(equal shares {equals[-1]:.2f}), two in-process copies at once {pairs[-1]:.2f}, in-process before, '
+            f'between and after them {", ".join(f"{r:.2f}" for r in references[-1])} evaluations/s; ratios to '
+            f'the in-process runs around each: {ratios["1"][-1]:.2f}x, {ratios["speed"][-1]:.2f}x '
+            f'(equal shares {ratios["equal"][-1]:.2f}x), ceiling {ratios["pair"][-1]:.2f}x',
             flush=True,
         )
-    one, two, local = statistics.median(ones), statistics.median(twos), statistics.median(locals_)
-    ratio_1 = statistics.median(o / m for o, m in zip(ones, locals_, strict=True))
-    ratio_2 = statistics.median(t / m for t, m in zip(twos, locals_, strict=True))
-    equal = statistics.median(equals)
-    ratio_equal = statistics.median(e / m for e, m in zip(equals, locals_, strict=True))
-    ceiling = statistics.median(c / m for c, m in zip(pairs, locals_, strict=True))
-    to_ceiling = statistics.median(t / c for t, c in zip(twos, pairs, strict=True))
+    one, two = statistics.median(ones), statistics.median(twos)
+    local = statistics.median(r for runs in references for r in runs)
+    ratio_1, ratio_2 = statistics.median(ratios['1']), statistics.median(ratios['speed'])
+    equal, ratio_equal = statistics.median(equals), statistics.median(ratios['equal'])
+    ceiling = statistics.median(ratios['pair'])
+    # each against its own neighbours, so the machine's drift between the two phases cancels as far as it can
+    to_ceiling = statistics.median(t / c for t, c in zip(ratios['speed'], ratios['pair'], strict=True))
     print(
         f'collective, {args.agents} agents, N = {args.population}, {args.generations} generations (seed {SEED}), '
         f'medians of {args.rounds} rounds:'
@@ -170,8 +199,8 @@ def main() -> None:
             '1_worker': ones,
             '2_workers': twos,
             '2_workers_equal_shares': equals,
-            'in_process': locals_,
             'two_in_process_at_once': pairs,
+            'in_process_before_between_after': references,
         },
     }
     write_result('distributed' if args.population == 10 else f'distributed_n{args.population}', result)
