@@ -17,27 +17,32 @@ from collections.abc import Iterator
 PORT_BASE = 32768
 FIRST_ID, LAST_ID = 1, 100  # 101..232 are valid too, but keep clear of user domains
 
-# Each process walks its own shuffled round of the ids, so two processes
-# rarely collide and one process gives out every id once before any again:
-# a test never inherits the domain (and stray participants) of the last one.
+# Each process gives the free id it gave least recently (those never given in
+# its own shuffled order), so two processes rarely collide, and one process
+# gives out every free id once before any again: a test never inherits the
+# domain (and stray participants) of a recent one. An id that is busy for a
+# moment (another process's reservation, or a TCP port of the ephemeral range
+# taken by a connection) is given as soon as it is free again, instead of
+# only in the next round as a fixed walk would, which then repeated an id
+# after fewer than 100 reservations.
 _ORDER = list(range(FIRST_ID, LAST_ID + 1))
 random.Random(os.getpid()).shuffle(_ORDER)
-_next = [0]  # position in _ORDER where the next reservation starts looking
+_last_given: dict[int, int] = {}  # id -> number of this process's reservation that last gave it
+_reservations = [0]
 
 
 @contextlib.contextmanager
 def reserved_domain_id() -> Iterator[int]:
     """Yield a ROS_DOMAIN_ID no other process on this machine holds until exit, and this one not lately."""
-    for step in range(len(_ORDER)):
-        position = (_next[0] + step) % len(_ORDER)
-        domain = _ORDER[position]
+    for domain in sorted(_ORDER, key=lambda d: _last_given.get(d, 0)):  # stable: the never given keep their order
         lock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         try:
             lock.bind(('127.0.0.1', PORT_BASE + domain))
         except OSError:
             lock.close()
             continue
-        _next[0] = position + 1
+        _reservations[0] += 1
+        _last_given[domain] = _reservations[0]
         try:
             yield domain
         finally:
