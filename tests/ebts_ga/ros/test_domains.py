@@ -1,4 +1,4 @@
-"""Every test gets its own ROS domain: held ids are never given, and one process gives every free id before any again."""
+"""Every test gets its own ROS domain: held ids are never given; a process gives every free id before any again."""
 
 from __future__ import annotations
 
