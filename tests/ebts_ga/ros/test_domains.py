@@ -1,11 +1,18 @@
-"""Every test gets its own ROS domain: held ids are never given; a process gives every free id before any again."""
+"""Every test gets its own ROS domain: held ids are never given; a process gives every free id before any again.
+
+The reservations run in a child process: made in the test process, they would reorder the ids its ``ros_env``
+fixture is given next (and the fixture checks that a test never gets the domain of a recent one).
+"""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
-from ebts_ga.ros.domains import FIRST_ID, LAST_ID, PORT_BASE, reserved_domain_id
+from ebts_ga.ros.domains import FIRST_ID, LAST_ID, PORT_BASE
+
+IDS = LAST_ID - FIRST_ID + 1
 
 HOLDER = '''
 import sys
@@ -15,31 +22,16 @@ with reserved_domain_id() as domain:
     sys.stdin.read()
 '''
 
-
-def test_successive_reservations_of_one_process_differ_and_a_held_id_is_never_given():
-    holder = subprocess.Popen([sys.executable, '-c', HOLDER], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        held = int(holder.stdout.readline())
-        given = []
-        for _ in range(LAST_ID - FIRST_ID):  # every other id once
-            with reserved_domain_id() as domain:
-                given.append(domain)
-    finally:
-        holder.communicate('', timeout=10)
-    assert held not in given
-    assert len(set(given)) == len(given) == LAST_ID - FIRST_ID
-    assert set(given) | {held} == set(range(FIRST_ID, LAST_ID + 1))
-
-
 # Holds the first ten free ids of a shuffled order by their ports, as other processes' reservations (or
 # connections that took those ports from the ephemeral range) would, until its stdin closes.
 PORT_HOLDER = '''
 import random, socket, sys
+first, last, base = map(int, sys.argv[1:])
 held = []
-for domain in random.sample(range(int(sys.argv[1]), int(sys.argv[2]) + 1), int(sys.argv[2]) - int(sys.argv[1]) + 1):
+for domain in random.sample(range(first, last + 1), last - first + 1):
     lock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     try:
-        lock.bind(('127.0.0.1', int(sys.argv[3]) + domain))
+        lock.bind(('127.0.0.1', base + domain))
     except OSError:
         lock.close()
         continue
@@ -50,25 +42,48 @@ print(' '.join(str(domain) for domain, _ in held), flush=True)
 sys.stdin.read()
 '''
 
+# Reserves argv[1] times and prints the ids as JSON; with argv[2], waits for a line, then reserves that many more.
+RESERVER = '''
+import json, sys
+from ebts_ga.ros.domains import reserved_domain_id
 
-def reserve() -> int:
+def reserve():
     with reserved_domain_id() as domain:
         return domain
 
+print(json.dumps([reserve() for _ in range(int(sys.argv[1]))]), flush=True)
+if len(sys.argv) > 2:
+    sys.stdin.readline()
+    print(json.dumps([reserve() for _ in range(int(sys.argv[2]))]), flush=True)
+'''
 
-def test_an_id_busy_for_a_while_is_given_as_soon_as_it_is_free_before_any_other_again():
-    holder = subprocess.Popen(
-        [sys.executable, '-c', PORT_HOLDER, str(FIRST_ID), str(LAST_ID), str(PORT_BASE)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
+
+def start(script: str, *args: object) -> subprocess.Popen[str]:
+    argv = [sys.executable, '-c', script, *map(str, args)]
+    return subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+
+def test_successive_reservations_of_one_process_differ_and_a_held_id_is_never_given():
+    holder = start(HOLDER)
     try:
-        busy = [int(d) for d in holder.stdout.readline().split()]
-        while_busy = [reserve() for _ in range(LAST_ID - FIRST_ID + 1 - len(busy))]
+        held = int(holder.stdout.readline())
+        given = json.loads(start(RESERVER, IDS - 1).communicate(timeout=60)[0])  # every other id once
     finally:
         holder.communicate('', timeout=10)
-    once_free = [reserve() for _ in busy]
+    assert held not in given
+    assert len(set(given)) == len(given) == IDS - 1
+    assert set(given) | {held} == set(range(FIRST_ID, LAST_ID + 1))
+
+
+def test_an_id_busy_for_a_while_is_given_as_soon_as_it_is_free_before_any_other_again():
+    holder = start(PORT_HOLDER, FIRST_ID, LAST_ID, PORT_BASE)
+    try:
+        busy = [int(d) for d in holder.stdout.readline().split()]
+        reserver = start(RESERVER, IDS - len(busy), len(busy))
+        while_busy = json.loads(reserver.stdout.readline())
+    finally:
+        holder.communicate('', timeout=10)
+    once_free = json.loads(reserver.communicate('\n', timeout=60)[0])
     assert len(busy) == 10
     assert not set(busy) & set(while_busy)
     assert len(set(while_busy)) == len(while_busy)  # every free id once
