@@ -10,36 +10,18 @@ import json
 import subprocess
 import sys
 
-from ebts_ga.ros.domains import FIRST_ID, LAST_ID, PORT_BASE
+from ebts_ga.ros.domains import FIRST_ID, LAST_ID
 
 IDS = LAST_ID - FIRST_ID + 1
 
+# Holds argv[1] reservations (default 1), as other processes would, prints their ids, and waits for stdin to close.
 HOLDER = '''
-import sys
+import contextlib, sys
 from ebts_ga.ros.domains import reserved_domain_id
-with reserved_domain_id() as domain:
-    print(domain, flush=True)
+with contextlib.ExitStack() as stack:
+    held = [stack.enter_context(reserved_domain_id()) for _ in range(int(sys.argv[1]) if len(sys.argv) > 1 else 1)]
+    print(' '.join(map(str, held)), flush=True)
     sys.stdin.read()
-'''
-
-# Holds the first ten free ids of a shuffled order by their ports, as other processes' reservations (or
-# connections that took those ports from the ephemeral range) would, until its stdin closes.
-PORT_HOLDER = '''
-import random, socket, sys
-first, last, base = map(int, sys.argv[1:])
-held = []
-for domain in random.sample(range(first, last + 1), last - first + 1):
-    lock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    try:
-        lock.bind(('127.0.0.1', base + domain))
-    except OSError:
-        lock.close()
-        continue
-    held.append((domain, lock))
-    if len(held) == 10:
-        break
-print(' '.join(str(domain) for domain, _ in held), flush=True)
-sys.stdin.read()
 '''
 
 # Reserves argv[1] times and prints the ids as JSON; with argv[2], waits for a line, then reserves that many more.
@@ -76,7 +58,7 @@ def test_successive_reservations_of_one_process_differ_and_a_held_id_is_never_gi
 
 
 def test_an_id_busy_for_a_while_is_given_as_soon_as_it_is_free_before_any_other_again():
-    holder = start(PORT_HOLDER, FIRST_ID, LAST_ID, PORT_BASE)
+    holder = start(HOLDER, 10)
     try:
         busy = [int(d) for d in holder.stdout.readline().split()]
         reserver = start(RESERVER, IDS - len(busy), len(busy))

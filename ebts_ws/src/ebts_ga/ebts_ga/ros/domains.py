@@ -9,6 +9,7 @@ the other on this machine).
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import random
 import socket
@@ -28,7 +29,7 @@ FIRST_ID, LAST_ID = 1, 100  # 101..232 are valid too, but keep clear of user dom
 _ORDER = list(range(FIRST_ID, LAST_ID + 1))
 random.Random(os.getpid()).shuffle(_ORDER)
 _last_given: dict[int, int] = {}  # id -> number of this process's reservation that last gave it
-_reservations = [0]
+_reservations = itertools.count(1)
 
 
 @contextlib.contextmanager
@@ -41,8 +42,7 @@ def reserved_domain_id() -> Iterator[int]:
         except OSError:
             lock.close()
             continue
-        _reservations[0] += 1
-        _last_given[domain] = _reservations[0]
+        _last_given[domain] = next(_reservations)
         try:
             yield domain
         finally:
