@@ -31,10 +31,8 @@ from support.processes import ProcessGroup  # noqa: E402
 from support.references import prefetch, stop_helper, unmarked  # noqa: E402
 from support.shared_memory import clean_shared_memory  # noqa: E402
 
-# domain ids of the last tests: a test must not inherit the domain (and any stray participant) of a recent one.
-# An id held elsewhere at the moment is skipped, so a process can give an id again after fewer reservations
-# than there are ids: four fifths of them allows a fifth held at once.
-RECENT_DOMAINS: deque[int] = deque(maxlen=(LAST_ID - FIRST_ID + 1) * 4 // 5)
+# domain ids of the last tests: a test must not inherit the domain (and any stray participant) of a recent one
+RECENT_DOMAINS: deque[int] = deque(maxlen=LAST_ID - FIRST_ID)
 
 
 def pytest_sessionstart(session):
