@@ -236,8 +236,7 @@ def test_world_arenas_are_far_apart_in_z():
 class EveryRay(CollectiveEvaluator):
     """Casts every ray, as if each could hit something."""
 
-    def _may_hit(self, spans: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        return np.ones(dirs.shape, dtype=bool)
+    cast_every_ray = True
 
 
 class CountingLeftOut(CollectiveEvaluator):
@@ -248,8 +247,9 @@ class CountingLeftOut(CollectiveEvaluator):
     left_out_near = 0  # of robots within IR reach (plus the margin) of a wall, a robot or the object
     rays_near = 0
 
-    def _may_hit(self, spans: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        cast = super()._may_hit(spans, dirs)
+    def _sense(self) -> np.ndarray:
+        bits = super()._sense()
+        cast = self._cast.reshape(*self._pos.shape, -1)  # (A, k, rays): the rays this frame cast
         self.left_out += int((~cast).sum())
         self.rays += cast.size
         p, pos = self.params, self._pos
@@ -262,7 +262,7 @@ class CountingLeftOut(CollectiveEvaluator):
         ).any(axis=-1)
         self.left_out_near += int((~cast[near]).sum())
         self.rays_near += cast[near].size
-        return cast
+        return bits
 
 
 @pytest.mark.parametrize('agents', [2, 4])

@@ -4,7 +4,8 @@ Floating-point results can differ between hosts (CPU features, libm, another
 PyBullet or numpy build). A worker therefore evaluates a fixed canary genome
 under the run's task parameters when it learns the run, and hashes every
 number of that evaluation by its exact bits, together with the versions of
-PyBullet, numpy and Python. Coordinators give work only to workers whose
+PyBullet, numpy, numba (which compiles the collective task's arithmetic) and
+Python. Coordinators give work only to workers whose
 fingerprint is the run's (the first one they heard).
 """
 
@@ -35,15 +36,19 @@ def canary_genomes(length: int) -> list[np.ndarray]:
 
 def versions() -> str:
     """The versions of what computes the physics, as the fingerprint names them."""
+    pybullet, numba = (_version(name) for name in ('pybullet', 'numba'))
+    return f'pybullet {pybullet}, numpy {np.__version__}, numba {numba}, python {platform.python_version()}'
+
+
+def _version(distribution: str) -> str:
     try:
-        pybullet = metadata.version('pybullet')
+        return metadata.version(distribution)
     except metadata.PackageNotFoundError:
-        pybullet = 'unknown'
-    return f'pybullet {pybullet}, numpy {np.__version__}, python {platform.python_version()}'
+        return 'unknown'
 
 
 def physics_fingerprint(evaluator: BatchEvaluator) -> str:
-    """'<16 hex digits> (pybullet X, numpy Y, python Z)' for the evaluator's run.
+    """'<16 hex digits> (pybullet X, numpy Y, numba Z, python W)' for the evaluator's run.
 
     The digits hash, by their exact bits, every number of the canaries'
     evaluations and every pose of every frame of their episodes.

@@ -5,8 +5,9 @@ Sensing (per robot, S1..S5 in table order):
 * S1..S3, IR: a ray from just outside the robot's rim, ``ir_range`` px long,
   at 0, +45 and -45 deg from the heading (rayTestBatch, all robots of all
   arenas in one call; only the rays that pass near a wall or a sphere are
-  cast, as the others miss). 1 when it hits a wall, another robot or the
-  object; it starts outside the robot, so it never sees the robot itself.
+  cast, as the others miss: see :func:`frame_numerics.ir_rays`). 1 when it
+  hits a wall, another robot or the object; it starts outside the robot, so
+  it never sees the robot itself.
 * S4, S5, photo: 1 when a light source -- the object or the active goal, which
   the sensor cannot tell apart -- lies within ``photo_range`` px and inside
   the sensor's cone (axis heading +-30 deg, half-width 45 deg). Not occluded.
@@ -22,7 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from itertools import chain
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import pybullet as pb
@@ -32,6 +33,7 @@ from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_sp
 
 from ..batch_evaluator import BatchEvaluator
 from ..layered_world import ZERO3
+from .frame_numerics import drive, ir_rays, sensor_bits, store_positions
 from .world import ArenaWorld
 
 if TYPE_CHECKING:  # drawing is imported only when a picture is asked for
@@ -45,6 +47,7 @@ class CollectiveEvaluator(BatchEvaluator):
     """Evaluates genomes on the collective task; one PyBullet world, many arenas."""
 
     spec = COLLECTIVE
+    cast_every_ray: ClassVar[bool] = False  # True: cast every IR ray, even those that cannot hit (a test's reference)
 
     def __init__(self, agents: int = 2, params: CollectiveParams | None = None):
         self.params = params or CollectiveParams()
@@ -62,22 +65,19 @@ class CollectiveEvaluator(BatchEvaluator):
         self._photo_cos = math.cos(math.radians(p.photo_half_width_deg))
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
-        # where each IR ray starts and ends, from the robot's centre [px]: (start, end) against (2, A, k, 3)
-        self._ir_radii = np.array([p.robot_radius + 0.5, p.robot_radius + p.ir_range])[:, None, None, None]
-        # what a ray can hit (see _may_hit): a wall beyond this |x| or |y| [px], a body this near its line
+        # where each IR ray starts and ends, from the robot's centre [px]
+        self._ray_start, self._ray_end = p.robot_radius + 0.5, p.robot_radius + p.ir_range
+        # what a ray can hit (frame_numerics.ir_rays): a wall beyond this |x| or |y| [px], a body this near its line
         self._wall_near = p.field_half_size - REACH_MARGIN_PX
-        # per body (robots, object) against every ray (k + 1, A, k, rays): the body first, as _may_hit reduces over it
-        reach = np.array([p.robot_radius] * agents + [p.object_radius]) + REACH_MARGIN_PX
-        self._body_reach = reach[:, None, None, None]
-        # along the ray from its start: nothing for the ray's own robot
-        self._behind_start = np.where(np.eye(agents + 1, agents, dtype=bool), np.inf, -reach[:, None])[:, None, :, None]
+        self._body_reach = np.array([p.robot_radius] * agents + [p.object_radius]) + REACH_MARGIN_PX  # (k + 1,)
+        # along the ray from its start, per body and robot (k + 1, k): nothing for the ray's own robot
+        self._behind_start = np.where(np.eye(agents + 1, agents, dtype=bool), np.inf, -self._body_reach[:, None])
         self._beyond_tip = p.ir_range - 0.5 + self._body_reach
         codes = np.array([row_bits(c, 4) for c in range(16)], dtype=np.uint8)  # every actuator field value
         self._command_of_code = np.stack(wheel_speeds(codes, self._speeds), axis=-1)  # (16, 2)
-        # The last _sense's measurements, turned into raw readings only when asked for (not per frame).
+        # The last _sense's measurements (the IR hit fractions become ranges only when asked for).
         self._fraction: np.ndarray = np.zeros(0)
-        self._photo_seen: np.ndarray = np.zeros(0)
-        self._photo_dist: np.ndarray = np.zeros(0)
+        self._photo_distance: np.ndarray = np.zeros(0)
 
     @property
     def last_ir_range(self) -> np.ndarray:
@@ -90,17 +90,14 @@ class CollectiveEvaluator(BatchEvaluator):
     @property
     def last_photo_distance(self) -> np.ndarray:
         """Raw photo of the last ``_sense``: nearest light source in each cone [px] (inf = none)."""
-        if not len(self._photo_seen):
-            return np.zeros(0)
-        return np.where(self._photo_seen, self._photo_dist, np.inf).min(axis=-1)
+        return self._photo_distance
 
     # -- BatchEvaluator ---------------------------------------------------------------------
-    # Positions are complex numbers x + iy [px] and directions unit complex
-    # numbers: rotating and offsetting every ray of every robot is then one
-    # multiplication and one addition over all arenas. Per frame the fixed
-    # cost (numpy calls, whatever the arenas) is paid once per batch and
-    # frame, so it is kept to few calls: a worker's half of a generation pays
-    # it as often as the whole generation in one process (PERFORMANCE.md).
+    # Positions are complex numbers x + iy [px]. A frame's arithmetic (the
+    # rays, the bits, the drive) is compiled (frame_numerics): as numpy calls
+    # on small arrays it had a fixed cost per frame, whatever the arenas,
+    # which a worker's half of a generation pays as often as the whole
+    # generation in one process (PERFORMANCE.md).
     def _begin(self, episodes: Sequence[int]) -> None:
         p, w = self.params, self.world
         a, k = len(episodes), self.agents
@@ -120,7 +117,10 @@ class CollectiveEvaluator(BatchEvaluator):
         self._heading: np.ndarray = np.repeat(starts[None, :, 2], a, axis=0).copy()
         for arena in range(a):
             w.reset_arena(arena, starts[:, :2], (0.0, 0.0))
-        self._fraction = self._photo_seen = self._photo_dist = np.zeros(0)
+        self._fraction = self._photo_distance = np.zeros(0)
+        self._facing = np.empty((a, k), dtype=np.complex128)  # each robot's unit direction at the last _sense
+        self._cast = np.empty(a * k * len(self._ir_angles), dtype=bool)  # the rays the last _sense cast
+        self._vx, self._vy = np.empty(a * k), np.empty(a * k)  # each robot's velocity in the last frame [m/s]
         self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
         # arena by arena, its robots then its object: the order of self._bodies
         self._body_ids = np.concatenate([w.robots[:a], w.objects[:a, None]], axis=1).ravel().tolist()
@@ -132,51 +132,43 @@ class CollectiveEvaluator(BatchEvaluator):
 
     def _sense(self) -> np.ndarray:
         p = self.params
-        pos = self._pos
-        a, k = pos.shape
-        facing = np.exp(1j * self._heading)  # (A, k)
-        # IR rays of all robots of all arenas in one batch: start and end (2, A, k, 3) at once
-        dirs = facing[:, :, None] * self._ir_rotations  # (A, k, 3)
-        spans = pos[:, :, None] + self._ir_radii * dirs  # every ray's start and end [px], (2, A, k, 3)
-        ends = spans * p.metres_per_px
-        self._rays[:, :, :2] = ends.view(np.float64).reshape(2, -1, 2)  # (x, y) = (real, imag)
+        a, k = self._pos.shape
+        cast = self._cast
+        chosen = ir_rays(
+            self._heading,
+            self._bodies,
+            self._ir_rotations,
+            self._ray_start,
+            self._ray_end,
+            p.metres_per_px,
+            self._wall_near,
+            self._body_reach,
+            self._behind_start,
+            self._beyond_tip,
+            self.cast_every_ray,
+            self._rays,
+            self._facing,
+            cast,
+        )
         fraction = self._no_hit.copy()
-        cast = self._may_hit(spans, dirs).ravel()
-        if cast.any():
-            chosen = self._rays[:, cast]
-            fraction[cast] = self._ray_fractions(chosen[0], chosen[1])
+        if chosen:
+            rays = self._rays[:, cast]
+            fraction[cast] = self._ray_fractions(rays[0], rays[1])
         self._fraction = fraction.reshape(a, k, -1)
+        # new arrays each frame: a caller may keep the bits or the readings of the last one
         bits = np.empty((a, k, 5), dtype=np.uint8)
-        bits[:, :, :3] = self._fraction <= 1.0
-        # photo sensors: the sources are the object and the goal
-        d = self._sources[:, None, :] - pos[:, :, None]  # (A, k, src)
-        axes = facing[:, :, None] * self._photo_rotations  # (A, k, sensor)
-        along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real  # (A, k, sensor, src)
-        dist4 = np.abs(d)[:, :, None, :]
-        self._photo_dist = dist4
-        self._photo_seen = seen = (dist4 <= p.photo_range) & (along >= self._photo_cos * dist4)
-        bits[:, :, 3:] = seen[..., 0] | seen[..., 1]  # either source (an any over 2 costs more)
+        self._photo_distance = np.empty((a, k, len(self._photo_rotations)))
+        sensor_bits(
+            self._fraction,
+            self._facing,
+            self._bodies,
+            self._photo_rotations,
+            p.photo_range,
+            self._photo_cos,
+            bits,
+            self._photo_distance,
+        )
         return bits
-
-    def _may_hit(self, spans: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        """(A, k, rays) bool: the rays that could hit something (the others all miss, so they are not cast).
-
-        A wall's inner face lies at ``field_half_size``, and a segment comes
-        nearest to it at one of its ends; a sphere is hit only by a ray whose
-        line passes within its radius of the centre, between the ray's start
-        and tip. Each test allows ``REACH_MARGIN_PX`` more (Bullet's margins
-        are smaller), so it is conservative; a ray is a pure query, each one
-        on its own, so leaving out rays that cannot hit changes no bit of the
-        others. A ray starts outside its own robot and points away from it.
-        """
-        wall = (np.maximum(np.abs(spans.real), np.abs(spans.imag)) > self._wall_near).any(axis=0)
-        # every body (robots, object) in each ray's frame: along it from its start, and across it (k + 1, A, k, rays)
-        seen = (self._bodies.T[: self.agents + 1, :, None, None] - spans[0]) * dirs.conj()
-        along = seen.real
-        near = np.abs(seen.imag) < self._body_reach
-        near &= along > self._behind_start
-        near &= along < self._beyond_tip
-        return wall | near.any(axis=0)
 
     def _ray_fractions(self, ray_from: np.ndarray, ray_to: np.ndarray) -> np.ndarray:
         """Hit fraction of each ray (2.0: no hit), in batches PyBullet accepts."""
@@ -213,23 +205,20 @@ class CollectiveEvaluator(BatchEvaluator):
         return self._motion(self.row_commands(tables))
 
     def _act_rows(self, actions: np.ndarray) -> None:
-        # actions: each robot's _motion (turn, half turn, speed)
-        turn, half_turn, speed = actions[..., 0], actions[..., 1], actions[..., 2]
-        velocity = (speed * np.exp(1j * (self._heading + half_turn))).ravel()
+        # actions: each robot's _motion (turn, half turn, speed); drive turns the headings too
+        drive(np.ascontiguousarray(actions, dtype=np.float64), self._heading, self._vx, self._vy)
         c = self.world.client
         reset_velocity = pb.resetBaseVelocity
-        for body, x, y in zip(self._robot_ids, velocity.real.tolist(), velocity.imag.tolist(), strict=True):
+        for body, x, y in zip(self._robot_ids, self._vx.tolist(), self._vy.tolist(), strict=True):
             reset_velocity(body, (x, y, 0.0), ZERO3, c)
         pb.stepSimulation(c)
-        self._heading += turn
         pose = pb.getBasePositionAndOrientation
         xyz = np.fromiter(
             chain.from_iterable([pose(body, c)[0] for body in self._body_ids]),
             dtype=np.float64,
             count=3 * len(self._body_ids),
         ).reshape(-1, 3)
-        a, k = self._pos.shape
-        self._bodies[:, : k + 1] = ((xyz[:, 0] + 1j * xyz[:, 1]) * self._px_per_m).reshape(a, k + 1)
+        store_positions(xyz, self._px_per_m, self._bodies)
 
     def raw_readings(self) -> dict[str, np.ndarray]:
         """The IR and photo measurements.

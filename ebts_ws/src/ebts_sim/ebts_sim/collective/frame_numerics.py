@@ -1,0 +1,202 @@
+"""The collective task's per-frame arithmetic, compiled (numba): the rays to cast, the sensor bits, the drive.
+
+Why compiled: a frame of a batch did about 65 numpy calls on arrays of a
+few hundred numbers, and each costs microseconds whatever its size. A worker
+that simulates half of a generation pays that fixed work as often as one
+process that simulates all of it, so it bounded how far two workers could
+get from twice one process (PERFORMANCE.md). Here each step is one call
+whose cost grows with the robots alone.
+
+Every number is the one the numpy formulation it replaced gave on these
+machines (x86-64 with FMA, where numpy's complex loops use fused
+multiply-adds): a direction ``exp(1j h)`` is ``(cos h, sin h)``; a product
+of complex numbers a b is ``(fma(ar, br, -(ai bi)), fma(ar, bi, ai br))``
+(:func:`_times`), also where one of them is real (numpy makes it complex,
+so even the signs of zeros are numpy's); ``abs`` of a complex number is
+numpy's ``larger * sqrt(fma(ratio, ratio, 1))`` (:func:`_cabs`). So every
+bit of every trajectory and reading is as before, and the same on any host,
+as an FMA is exactly rounded wherever it runs;
+``tests/ebts_sim/test_frame_numerics.py`` checks each against numpy.
+
+Positions are complex numbers x + iy [px], as in the evaluator.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import cast
+
+import numpy as np
+from llvmlite import ir  # type: ignore[import-untyped]
+from numba import njit, types
+from numba.extending import intrinsic
+
+
+@intrinsic
+def _llvm_fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
+    """The fused multiply-add a b + c, rounded once (llvm.fma: exact on every host, in hardware or not)."""
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        double = ir.DoubleType()
+        fma = builder.module.declare_intrinsic('llvm.fma', [double], ir.FunctionType(double, [double] * 3))
+        return builder.call(fma, args)
+
+    return types.float64(types.float64, types.float64, types.float64), codegen
+
+
+_fma = cast(Callable[[float, float, float], float], _llvm_fma)  # how compiled code calls it
+
+
+@njit(cache=True, inline='always')
+def _times(ar: float, ai: float, br: float, bi: float) -> tuple[float, float]:
+    """(ar + i ai)(br + i bi) as numpy's complex multiply computes it."""
+    return _fma(ar, br, -(ai * bi)), _fma(ar, bi, ai * br)
+
+
+@njit(cache=True, inline='always')
+def _cabs(re: float, im: float) -> float:
+    """abs(re + i im) as numpy's complex absolute computes it (finite numbers)."""
+    re, im = abs(re), abs(im)
+    larger, smaller = max(re, im), min(re, im)
+    ratio = smaller / larger if larger != 0.0 else 0.0
+    return math.sqrt(_fma(ratio, ratio, 1.0)) * larger
+
+
+@njit(cache=True, nogil=True)
+def ir_rays(
+    heading: np.ndarray,
+    bodies: np.ndarray,
+    ir_rotations: np.ndarray,
+    ray_start: float,
+    ray_end: float,
+    metres_per_px: float,
+    wall_near: float,
+    body_reach: np.ndarray,
+    behind_start: np.ndarray,
+    beyond_tip: np.ndarray,
+    cast_every_ray: bool,
+    rays: np.ndarray,
+    facing: np.ndarray,
+    cast: np.ndarray,
+) -> int:
+    """Every IR ray's start and end, and whether it could hit anything; returns how many could.
+
+    ``heading`` (A, k) [rad]; ``bodies`` (A, >= k + 1) complex: the robots,
+    then the object. Writes ``facing`` (A, k), each robot's unit direction;
+    ``rays`` (2, A k r, >= 2), the (x, y) [m] of each ray's start and end, in
+    (arena, robot, ray) order; and ``cast`` (A k r,): the rays that could hit
+    a wall or a sphere (all of them with ``cast_every_ray``). A ray ``ray_start``
+    to ``ray_end`` px from its robot's centre can hit a wall only if one of
+    its ends is beyond ``wall_near`` in x or y, and a body b only if its
+    centre lies within ``body_reach[b]`` of the ray's line, more than
+    ``behind_start[b, robot]`` and less than ``beyond_tip[b]`` along it from
+    the start. Each limit allows a margin beyond Bullet's own, so the rule is
+    conservative; a ray is a pure query, each one on its own, so leaving out
+    rays that cannot hit changes no bit of the others.
+    """
+    arenas, k = heading.shape
+    per_robot = ir_rotations.shape[0]
+    chosen = 0
+    for a in range(arenas):
+        for i in range(k):
+            fr = math.cos(heading[a, i])
+            fi = math.sin(heading[a, i])
+            facing[a, i] = complex(fr, fi)
+            pr = bodies[a, i].real
+            pi = bodies[a, i].imag
+            for j in range(per_robot):
+                dr, di = _times(fr, fi, ir_rotations[j].real, ir_rotations[j].imag)
+                sr, si = _times(ray_start, 0.0, dr, di)
+                sr, si = pr + sr, pi + si
+                er, ei = _times(ray_end, 0.0, dr, di)
+                er, ei = pr + er, pi + ei
+                n = (a * k + i) * per_robot + j
+                rays[0, n, 0], rays[0, n, 1] = _times(sr, si, metres_per_px, 0.0)
+                rays[1, n, 0], rays[1, n, 1] = _times(er, ei, metres_per_px, 0.0)
+                hit = cast_every_ray or max(abs(sr), abs(si)) > wall_near or max(abs(er), abs(ei)) > wall_near
+                b = 0
+                while not hit and b <= k:
+                    # the body seen from the ray's start, turned into the ray's frame: times conj(direction)
+                    along, across = _times(bodies[a, b].real - sr, bodies[a, b].imag - si, dr, -di)
+                    hit = abs(across) < body_reach[b] and behind_start[b, i] < along < beyond_tip[b]
+                    b += 1
+                cast[n] = hit
+                chosen += hit
+    return chosen
+
+
+@njit(cache=True, nogil=True)
+def sensor_bits(
+    fraction: np.ndarray,
+    facing: np.ndarray,
+    bodies: np.ndarray,
+    photo_rotations: np.ndarray,
+    photo_range: float,
+    photo_cos: float,
+    bits: np.ndarray,
+    photo_distance: np.ndarray,
+) -> None:
+    """Each robot's sensor bits (A, k, r + s) uint8: its IR rays' hits, then its photo sensors.
+
+    ``fraction`` (A, k, r): each IR ray's hit fraction (above 1: no hit).
+    ``bodies`` (A, k + 2) complex: the robots, the object, the goal. A photo
+    sensor (axis: ``facing`` turned by its rotation) sees a light source, the
+    object or the goal, that lies within ``photo_range`` and at most the
+    angle whose cosine is ``photo_cos`` off its axis. Writes
+    ``photo_distance`` (A, k, s), the nearest source each sensor sees [px]
+    (inf: none).
+    """
+    arenas, k, per_robot = fraction.shape
+    sensors = photo_rotations.shape[0]
+    for a in range(arenas):
+        for i in range(k):
+            for j in range(per_robot):
+                bits[a, i, j] = fraction[a, i, j] <= 1.0
+            fr = facing[a, i].real
+            fi = facing[a, i].imag
+            pr = bodies[a, i].real
+            pi = bodies[a, i].imag
+            for s in range(sensors):
+                ar, ai = _times(fr, fi, photo_rotations[s].real, photo_rotations[s].imag)
+                seen = False
+                nearest = math.inf
+                for source in (k, k + 1):
+                    dr = bodies[a, source].real - pr
+                    di = bodies[a, source].imag - pi
+                    distance = _cabs(dr, di)
+                    along = _times(dr, di, ar, -ai)[0]  # the source along the axis: d times conj(axis)
+                    if distance <= photo_range and along >= photo_cos * distance:
+                        seen = True
+                        nearest = min(nearest, distance)
+                bits[a, i, per_robot + s] = seen
+                photo_distance[a, i, s] = nearest
+
+
+@njit(cache=True, nogil=True)
+def drive(actions: np.ndarray, heading: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> None:
+    """Each robot's velocity for this frame (vx, vy: (A k,) [m/s]), then its heading after it.
+
+    ``actions`` (A, k, 3): the turn [rad], half of it, and the speed [m/s] of
+    each robot's row. A robot moves along the mean of its heading before and
+    after the turn, and turns by all of it.
+    """
+    arenas, k = heading.shape
+    for a in range(arenas):
+        for i in range(k):
+            angle = heading[a, i] + actions[a, i, 1]
+            vx[a * k + i], vy[a * k + i] = _times(actions[a, i, 2], 0.0, math.cos(angle), math.sin(angle))
+            heading[a, i] += actions[a, i, 0]
+
+
+@njit(cache=True, nogil=True)
+def store_positions(xyz: np.ndarray, px_per_m: float, bodies: np.ndarray) -> None:
+    """The bodies' positions read back (xyz: (A (k + 1), 3) [m]) into ``bodies`` (A, >= k + 1) [px], in order."""
+    arenas = bodies.shape[0]
+    per_arena = xyz.shape[0] // arenas
+    for a in range(arenas):
+        for b in range(per_arena):
+            n = a * per_arena + b
+            # (x + 1j y) * px_per_m, as numpy does it
+            yr, yi = _times(0.0, 1.0, xyz[n, 1], 0.0)
+            bodies[a, b] = complex(*_times(xyz[n, 0] + yr, 0.0 + yi, px_per_m, 0.0))
