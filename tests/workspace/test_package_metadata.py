@@ -19,6 +19,8 @@ PROVIDERS = {
     'matplotlib': 'python3-matplotlib',
     'tqdm': 'python3-tqdm',
     'PIL': 'python3-pil',
+    'numba': 'python3-numba',
+    'llvmlite': 'python3-llvmlite',
     'pybullet': 'pip:pybullet',
     'mcap': 'pip:mcap',
     'zstandard': 'python3-zstandard',
