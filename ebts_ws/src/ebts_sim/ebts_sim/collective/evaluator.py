@@ -103,14 +103,12 @@ class CollectiveEvaluator(BatchEvaluator):
         a, k = len(episodes), self.agents
         w.ensure_arenas(a)
         starts = np.array(p.start_poses(k))  # (k, 3)
-        # One array of every arena's robots, object and goal, in that order: the photo
-        # sensors' sources (object, goal) are then a view of it, as are the positions
-        # the pose read writes each frame.
+        # One array of every arena's robots, object and goal, in that order, as the
+        # kernels read it (frame_numerics); the positions are views of it.
         self._bodies = np.empty((a, k + 2), dtype=np.complex128)
         self._pos: np.ndarray = self._bodies[:, :k]
         self._obj: np.ndarray = self._bodies[:, k]
         self._goal: np.ndarray = self._bodies[:, k + 1]
-        self._sources = self._bodies[:, k:]  # (A, 2): the photo sensors' light sources
         self._pos[:] = starts[:, 0] + 1j * starts[:, 1]
         self._obj[:] = 0.0
         self._goal[:] = [complex(*p.goal(e)) for e in episodes]
@@ -119,12 +117,12 @@ class CollectiveEvaluator(BatchEvaluator):
             w.reset_arena(arena, starts[:, :2], (0.0, 0.0))
         self._fraction = self._photo_distance = np.zeros(0)
         self._facing = np.empty((a, k), dtype=np.complex128)  # each robot's unit direction at the last _sense
-        self._cast = np.empty(a * k * len(self._ir_angles), dtype=bool)  # the rays the last _sense cast
         self._vx, self._vy = np.empty(a * k), np.empty(a * k)  # each robot's velocity in the last frame [m/s]
         self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
         # arena by arena, its robots then its object: the order of self._bodies
         self._body_ids = np.concatenate([w.robots[:a], w.objects[:a, None]], axis=1).ravel().tolist()
         rays = a * k * len(self._ir_angles)
+        self._cast = np.empty(rays, dtype=bool)  # the rays the last _sense cast
         z = np.repeat(np.array([w.layer_z(i) for i in range(a)]), k * len(self._ir_angles))
         self._rays = np.empty((2, rays, 3))  # every ray's start and end [m]
         self._rays[:, :, 2] = z
