@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import time
@@ -11,7 +12,7 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from ebts_ga.core import COLLECTIVE, HAND, BehaviorTable, TableRecord, save_table
-from ebts_ga.core.tasks import CollectiveParams, HandParams
+from ebts_ga.core.tasks import CollectiveParams, HandParams, get_task
 from ebts_ga.core.tasks.collective import drive_command
 from ebts_ga.core.tasks.hand import finger_joint_velocities
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
@@ -23,9 +24,12 @@ from support.processes import wait_for
 MAX_RANGE = CollectiveParams().ir_range * CollectiveParams().metres_per_px  # 0.6 m
 
 
-def table_file(tmp_path, spec, seed, name='table.json'):
+def table_file(tmp_path, spec, seed, name='table.json', readings=None):
+    """A random table file, evolved (it says) under ``readings`` (default: the task model's default ones)."""
     genome = np.random.default_rng(seed).integers(0, 2, spec.genome_length)
-    return save_table(tmp_path / name, TableRecord(BehaviorTable(spec, genome), 1.0, {})), BehaviorTable(spec, genome)
+    readings = get_task(spec.task).params().readings() if readings is None else readings
+    record = TableRecord(BehaviorTable(spec, genome), 1.0, {}, None, readings)
+    return save_table(tmp_path / name, record), BehaviorTable(spec, genome)
 
 
 def start_agent(procs, name, ns, **params):
@@ -119,18 +123,23 @@ def test_a_table_on_a_latched_topic_is_followed_between_steps(procs, ros_env, tm
         probe.wait_connected()
         first, second = (BehaviorTable(COLLECTIVE, np.full(128, v, dtype=np.uint8)) for v in (0, 1))
         wrong = BehaviorTable(HAND, np.ones(256, dtype=np.uint8))
-        for n, table in enumerate((first, wrong, second)):
+        ours = CollectiveParams().readings()
+        other = {**ours, 'photo_occlusion': not ours['photo_occlusion']}  # evolved under another model
+        sent = [(first, ours), (wrong, ours), (second, other), (second, ours)]
+        for n, (table, readings) in enumerate(sent):
             msg = BehaviorTableMsg()
             msg.task = table.spec.task
             msg.sensors, msg.actuators = list(table.spec.sensors.names), list(table.spec.actuators.names)
             msg.genome = table.genome.tolist()
             msg.fitness = float(n)
+            msg.readings_json = json.dumps(readings)
             probe.table_pub.publish(msg)
             time.sleep(0.5)
             probe.publish(collective_readings([0, 0, 1, 0, 1], 0), sec=n + 1)
             probe.wait_messages('trace', n + 1)
         bits = [list(t.actuator_bits) for t in probe.messages('trace')]
-        assert bits == [[0, 0, 0, 0], [0, 0, 0, 0], [1, 1, 1, 1]]  # the hand table was refused
+        # the hand table and the table of another model were refused
+        assert bits == [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0], [1, 1, 1, 1]]
     finally:
         probe.close()
 
@@ -184,3 +193,26 @@ def test_a_table_or_setting_that_does_not_fit_ends_the_agent_before_it_publishes
         assert probe.messages('trace') == [] and probe.messages('command') == []
     finally:
         probe.close()
+
+
+@pytest.mark.parametrize(
+    'table_readings,task_params',
+    [
+        ({'robot_contact': 'shove', 'photo_occlusion': False}, {'robot_contact': 'block'}),
+        ({}, {'robot_contact': 'block', 'photo_occlusion': True}),  # a file from before readings: shove, unoccluded
+    ],
+)
+def test_a_table_evolved_under_other_readings_ends_the_agent_with_one_line(
+    ros_env, tmp_path, table_readings, task_params
+):
+    path, _ = table_file(tmp_path, COLLECTIVE, 1, readings=table_readings)
+    if not table_readings:  # no "readings" key at all
+        doc = json.loads(path.read_text())
+        del doc['readings']
+        path.write_text(json.dumps(doc))
+    args = ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', '__ns:=/robot1', '-p', f'table:={path}']
+    args += ['-p', f'task_params:={json.dumps(json.dumps(task_params))}']
+    result = subprocess.run(args, env=ros_env, capture_output=True, text=True, timeout=60)
+    line = one_error_line('agent', result)
+    assert result.returncode == 2 and 'was evolved under other readings of the task model' in line
+    assert 'robot_contact "shove" (this model: "block")' in line

@@ -44,16 +44,34 @@ def deploy(env, target, out, *args, timeout=120):  # agents and world start, the
     )
 
 
+BLOCK = {'robot_contact': 'block', 'photo_occlusion': False}
+FINGER = {'direction_frame': 'finger'}
+
+
 @pytest.mark.parametrize(
-    'task,agents,episodes',
-    [('collective', 2, ['1', '4']), ('collective', 4, ['6']), ('hand', 2, ['0', '5']), ('hand', 4, ['3'])],
+    'task,agents,episodes,readings',
+    [
+        ('collective', 2, ['1', '4'], BLOCK),
+        ('collective', 4, ['6'], BLOCK),
+        ('collective', 4, ['2'], {'robot_contact': 'shove', 'photo_occlusion': False}),
+        ('collective', 4, ['5'], {'robot_contact': 'block', 'photo_occlusion': True}),
+        ('hand', 2, ['0', '5'], FINGER),
+        ('hand', 4, ['3'], FINGER),
+        ('hand', 4, ['6'], {'direction_frame': 'world'}),
+    ],
 )
-def test_lockstep_deployment_reproduces_the_evaluator(ros_env, tmp_path, evolved_tables, task, agents, episodes):
+def test_lockstep_deployment_reproduces_the_evaluator(
+    ros_env, tmp_path, evolved_tables, task, agents, episodes, readings
+):
+    """Every reading of the task model, deployed, gives the evaluator's numbers: the table says which it needs."""
+    table = tmp_path / 'table.json'
+    doc = json.loads(evolved_tables[task].read_text())
+    table.write_text(json.dumps({**doc, 'readings': readings}))
     out = tmp_path / 'deployment'
     args = ['--agents', str(agents)]
     for e in episodes:
         args += ['--episode', e]
-    result = deploy(ros_env, evolved_tables[task], out, *args)
+    result = deploy(ros_env, table, out, *args)
     assert result.returncode == 0, result.stdout + result.stderr[-3000:]
     assert 'reproduces the evaluator exactly' in result.stdout
     lines = [line for line in result.stdout.splitlines() if line.startswith('episode ')]
@@ -68,7 +86,9 @@ def test_lockstep_deployment_reproduces_the_evaluator(ros_env, tmp_path, evolved
     for i in range(1, agents + 1):
         assert counts[f'/{kind}{i}/trace'] == frames and counts[f'/{kind}{i}/odom'] == frames
     assert [r.stale_frames for r in results] == [0] * len(episodes)
-    reference = reference_run(resolve_target(evolved_tables[task], agents), [int(e) for e in episodes])
+    target = resolve_target(table, agents)
+    assert target.params.readings() == readings
+    reference = reference_run(target, [int(e) for e in episodes])
     assert [(r.result.e1, r.result.e2) for r in results] == [(ref.e1, ref.e2) for ref in reference]
     # the bag tools read the deployment bag: every message decodes, and info shows its episodes
     check = subprocess.run(['ros2', 'run', 'ebts_ga', 'bag', 'check', str(out)], capture_output=True, text=True)

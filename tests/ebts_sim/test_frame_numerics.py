@@ -89,7 +89,9 @@ def test_rays_bits_drive_and_positions_have_the_bits_of_the_numpy_formulas(agent
         fraction = np.where(rng.random((arenas, agents, 3)) < 0.3, rng.random((arenas, agents, 3)), 2.0)
         bits = np.empty((arenas, agents, 5), dtype=np.uint8)
         photo = np.empty((arenas, agents, 2))
-        sensor_bits(fraction, facing, bodies, ev._photo_rotations, ev.params.photo_range, ev._photo_cos, bits, photo)
+        sensor_bits(
+            fraction, facing, bodies, ev._photo_rotations, ev.params.photo_range, ev._photo_cos, 0.0, bits, photo
+        )
         want_bits, want_photo = numpy_bits(ev, fraction, facing, bodies)
         assert np.array_equal(bits, want_bits) and photo.tobytes() == want_photo.tobytes()
         assert 0.05 < want_bits[..., 3:].mean() < 0.95

@@ -89,7 +89,7 @@ class RunConfig:
             ga = _ga_config(dict(data['ga']))
             task = get_task(data['task'])
             agents = int(data['agents'])
-            params = task.checked_params(agents, data['task_params']).to_dict()
+            params = task.recorded_params(agents, data['task_params']).to_dict()
             return cls(
                 run_id=_checked_run_id(str(data['run_id'])),
                 task=task.name,

@@ -51,6 +51,7 @@ def write_run_outputs(
         fitness,
         {'ebts_version': __version__, **provenance(config, ga, **extra)},
         usage,
+        config.params().readings(),
     )
     paths = {'table': save_table(directory / 'best_table.json', record)}
     markdown = directory / 'best_table.md'

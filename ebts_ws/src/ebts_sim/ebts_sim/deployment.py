@@ -71,11 +71,18 @@ def resolve_target(path: str | Path, agents: int | None = None) -> Target:
         except (OSError, ValueError) as exc:
             raise DeploymentError(f'{path} is not a run directory: {exc}') from None
         record = load_table(path / 'best_table.json', expect=config.spec)
-        return Target(record, agents or config.agents, config.params(), path)
+        params = config.params()
+        mismatch = params.reading_mismatch(record.readings)
+        if mismatch:
+            raise DeploymentError(f'{path}: best_table.json was evolved under other readings than run.json: {mismatch}')
+        return Target(record, agents or config.agents, params, path)
     record = load_table(path)
     task = get_task(record.spec.task)
     count = agents or int(record.provenance.get('agents', 2))
-    return Target(record, count, task.checked_params(count), path)
+    # the table's own readings: a deployment reproduces the model it was evolved under
+    return Target(
+        record, count, task.checked_params(count, task.params_type.readings_from_record(record.readings)), path
+    )
 
 
 def executable(package: str, name: str) -> str:

@@ -73,7 +73,7 @@ def read_run(path: str | Path) -> RecordedRun:
     info = infos[0]
     try:
         task = get_task(info['task'])
-        params = task.checked_params(int(info['agents']), json.loads(info['task_params_json'] or '{}'))
+        params = task.recorded_params(int(info['agents']), json.loads(info['task_params_json'] or '{}'))
     except ValueError as exc:
         raise ReplayError(f'the run cannot be simulated here: {exc}') from None
     return RecordedRun(task.name, int(info['agents']), params, individuals)

@@ -11,6 +11,7 @@ JSON layout (``format: ebts-table``, ``format_version: 1``)::
      "genome": "0110...",                   # 2^n * m characters, rows in index order
      "fitness": 512.3,                      # or null
      "provenance": {"run_id": ..., "generation": ..., "seed": ..., "ebts_version": ...},
+     "readings": {"direction_frame": "finger"},  # the task model's readings it was evolved under
      "row_usage": [12, 0, ...]}             # optional: visits per row
 
 Every problem with a file raises :class:`TableFileError`, whose message names
@@ -49,6 +50,9 @@ class TableRecord:
     fitness: float | None = None
     provenance: dict[str, Any] = field(default_factory=dict)
     row_usage: np.ndarray | None = None
+    # the structural readings of the task model it was evolved under (TaskParams.readings);
+    # None: not recorded (a file from before readings, evolved under their first values)
+    readings: dict[str, Any] | None = None
 
     @property
     def spec(self) -> TableSpec:
@@ -70,6 +74,8 @@ class TableRecord:
             'fitness': (None if self.fitness is None or not math.isfinite(self.fitness) else float(self.fitness)),
             'provenance': dict(self.provenance),
         }
+        if self.readings is not None:
+            doc['readings'] = dict(self.readings)
         if self.row_usage is not None:
             doc['row_usage'] = [int(x) for x in self.row_usage]
         return doc
@@ -146,6 +152,11 @@ def table_from_dict(doc: Any, source: str = '<table>', expect: TableSpec | None 
     provenance = doc.get('provenance', {})
     if not isinstance(provenance, dict):
         raise _fail(source, '"provenance" must be an object')
+    readings = doc.get('readings')
+    if readings is not None and (
+        not isinstance(readings, dict) or not all(isinstance(v, (str, bool, int, float)) for v in readings.values())
+    ):
+        raise _fail(source, '"readings" must be an object of names and plain values')
     usage = doc.get('row_usage')
     if usage is not None:
         if (
@@ -156,7 +167,7 @@ def table_from_dict(doc: Any, source: str = '<table>', expect: TableSpec | None 
             raise _fail(source, f'"row_usage" must list {spec.rows} non-negative counts')
         usage = np.asarray(usage, dtype=np.int64)
     table = BehaviorTable(spec, bits)
-    return TableRecord(table, None if fitness is None else float(fitness), provenance, usage)
+    return TableRecord(table, None if fitness is None else float(fitness), provenance, usage, readings)
 
 
 def load_table(path: str | os.PathLike[str], expect: TableSpec | None = None) -> TableRecord:
@@ -223,6 +234,8 @@ def to_markdown(record: TableRecord, rules: dict[str, dict[str, str]] | None = N
     lines.append(f'- fitness: {fit}')
     for key, value in record.provenance.items():
         lines.append(f'- {key}: {value}')
+    for key, value in (record.readings or {}).items():
+        lines.append(f'- reading {key}: {json.dumps(value)}')
     lines.append(
         f'- {spec.n} sensor bits, {spec.m} actuator bits, {spec.rows} rows, genome length {spec.genome_length}'
     )

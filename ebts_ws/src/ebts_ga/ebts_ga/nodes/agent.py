@@ -8,8 +8,10 @@ the actuators, and publishes each step as ``trace`` (ebts_msgs/AgentStep).
 A lifecycle node: *configure* loads and checks the table (a file, or the
 first table on a latched topic), *activate* starts acting, *deactivate*
 commands a stop. With ``autostart`` (default) it configures and activates
-itself; a table for another task or bit layout ends it with one line and
-status 2 before anything is published.
+itself; a table for another task or bit layout, or one evolved under other
+readings of the task model than ``task_params`` gives (``direction_frame``,
+``robot_contact``, ``photo_occlusion``), ends it with one line and status 2
+before anything is published.
 
 Steps: with ``sync:=stamp`` (simulation, lockstep) one step per stamp at
 which every input has a reading; with ``sync:=latest`` (a real robot) one
@@ -23,6 +25,7 @@ the user's own and need no signature).
 from __future__ import annotations
 
 import functools
+import json
 import sys
 import threading
 import time
@@ -38,7 +41,7 @@ from ebts_msgs.msg import AgentStep
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 
 from ..core import BehaviorTable, TableFileError, TableSpec, get_task, load_table
-from ..core.tasks import Task
+from ..core.tasks import Task, TaskParams
 from ..ros import interfaces as ifc
 from ..ros.convert import agent_step_msg, bits_from_msg
 from ..ros.node_main import node_main
@@ -74,7 +77,7 @@ class AgentError(ValueError):
     """The agent cannot run: bad parameters or a table that does not fit; the message says why."""
 
 
-def _table_from_msg(msg: BehaviorTableMsg, spec: TableSpec) -> BehaviorTable:
+def _table_from_msg(msg: BehaviorTableMsg, spec: TableSpec, params: TaskParams) -> BehaviorTable:
     if (
         msg.task != spec.task
         or list(msg.sensors) != list(spec.sensors.names)
@@ -84,7 +87,25 @@ def _table_from_msg(msg: BehaviorTableMsg, spec: TableSpec) -> BehaviorTable:
             f'a table for task {msg.task!r} with sensors {list(msg.sensors)} does not fit '
             f'task {spec.task!r} with sensors {list(spec.sensors.names)}'
         )
+    try:
+        readings = json.loads(msg.readings_json) if msg.readings_json else None
+    except json.JSONDecodeError:
+        raise AgentError(f'a table whose readings_json is not JSON: {msg.readings_json[:80]!r}') from None
+    if readings is not None and not isinstance(readings, dict):
+        raise AgentError(f'a table whose readings_json is not a JSON object: {msg.readings_json[:80]!r}')
+    _check_readings(params, readings, f'a table of run {msg.run_id!r}')
     return BehaviorTable(spec, bits_from_msg(msg.genome))
+
+
+def _check_readings(params: TaskParams, readings: dict[str, Any] | None, what: str) -> None:
+    """AgentError unless a table recorded with ``readings`` was evolved under this agent's model."""
+    mismatch = params.reading_mismatch(readings)
+    if mismatch:
+        theirs = params.readings_from_record(readings)
+        raise AgentError(
+            f'{what} was evolved under other readings of the task model: {mismatch}; '
+            f"run it with -p \"task_params:='{json.dumps(theirs)}'\" to apply it as evolved"
+        )
 
 
 class Agent(LifecycleNode):
@@ -96,6 +117,7 @@ class Agent(LifecycleNode):
         self.table: BehaviorTable | None = None
         self.codec: Codec | None = None
         self.task: Task | None = None
+        self.params: TaskParams | None = None
         self.readings: dict[str, Any] = {}  # newest reading per input (sync:=latest)
         self.received_at: dict[str, float] = {}
         self.pending: dict[tuple[int, int], dict[str, Any]] = {}  # readings by stamp (sync:=stamp)
@@ -133,16 +155,21 @@ class Agent(LifecycleNode):
         for name in ('rate', 'sensor_timeout'):
             if not float(v[name]) > 0:
                 raise AgentError(f'{name} must be > 0, got {v[name]}')
+        record = None
         if v['task']:
             self.task = get_task(str(v['task']))
             if table_file:  # one line naming the file and how it does not fit the task
-                self.table = load_table(table_file, expect=self.task.spec).table
+                record = load_table(table_file, expect=self.task.spec)
         elif table_file:
-            self.table = load_table(table_file).table
-            self.task = get_task(self.table.spec.task)
+            record = load_table(table_file)
+            self.task = get_task(record.spec.task)
         else:
             raise AgentError('table_topic needs task (collective or hand)')
         params = self.task.params(parse_task_params(str(v['task_params'])))
+        if record is not None:
+            _check_readings(params, record.readings, f'table {table_file}')
+            self.table = record.table
+        self.params = params
         self.codec = codec_for(
             params,
             int(v['finger']) - 1,
@@ -186,7 +213,8 @@ class Agent(LifecycleNode):
             self._reject('table', f'a table on {self.values["table_topic"]} is {why}; the table in use stays')
             return
         try:
-            table = _table_from_msg(msg, self.task.spec)
+            assert self.params is not None
+            table = _table_from_msg(msg, self.task.spec, self.params)
         except ValueError as exc:
             self._reject('table', f'{exc}; the table in use stays')
             return

@@ -118,6 +118,7 @@ class Coordinator(Node):
         key = load_key(o.auth_key_file)
         self.store = RunStore.resume(o.resume) if config is None else RunStore.create(o.output_dir, config)
         self.config = self.store.config
+        self.readings = self.config.params().readings()  # what the best table says it was evolved under
         self.run_id = self.config.run_id
         self.evolution = Evolution(
             self.store, skip=o.skip_evaluations, recorded=_recorded_simulations(self.store) if o.resume else ()
@@ -436,7 +437,13 @@ class Coordinator(Node):
         self._emit(self.pub_stats, ifc.GENERATIONS.name, stats)
         table = self.signer.sign(
             table_msg(
-                self.run_id, self.config.spec, done.best, done.best_fitness, record.generation, self.config.ga.seed
+                self.run_id,
+                self.config.spec,
+                done.best,
+                done.best_fitness,
+                record.generation,
+                self.config.ga.seed,
+                self.readings,
             )
         )
         self._emit(self.pub_best, ifc.BEST_TABLE.name, table)

@@ -11,7 +11,7 @@ import array
 import copy
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -181,9 +181,15 @@ def stats_msg(
 
 
 def table_msg(
-    run_id: str, spec: TableSpec, genome: npt.ArrayLike, fitness: float, generation: int, seed: int
+    run_id: str,
+    spec: TableSpec,
+    genome: npt.ArrayLike,
+    fitness: float,
+    generation: int,
+    seed: int,
+    readings: Mapping[str, Any] | None = None,
 ) -> BehaviorTableMsg:
-    """A behavior table as a BehaviorTable message."""
+    """A behavior table as a BehaviorTable message (``readings``: the model's it was evolved under)."""
     msg = BehaviorTableMsg()
     msg.run_id = run_id
     msg.task = spec.task
@@ -193,6 +199,7 @@ def table_msg(
     msg.fitness = float(fitness) if math.isfinite(fitness) else math.nan
     msg.generation = int(generation)
     msg.seed = int(seed)
+    msg.readings_json = '' if readings is None else json.dumps(dict(readings), sort_keys=True)
     return msg
 
 

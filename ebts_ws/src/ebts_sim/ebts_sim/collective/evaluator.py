@@ -10,12 +10,16 @@ Sensing (per robot, S1..S5 in table order):
   it never sees the robot itself.
 * S4, S5, photo: 1 when a light source -- the object or the active goal, which
   the sensor cannot tell apart -- lies within ``photo_range`` px and inside
-  the sensor's cone (axis heading +-30 deg, half-width 45 deg). Not occluded.
+  the sensor's cone (axis heading +-30 deg, half-width 45 deg); with
+  ``photo_occlusion``, only if no other robot lies across the line to it.
 
 Actuation: the two 2-bit wheel fields select wheel speeds (px/frame); the
 robot moves as a differential drive (forward speed = mean of the wheels,
 turn rate = difference / axle, axle = robot diameter), its velocity set each
-frame and collisions resolved by PyBullet.
+frame and collisions resolved by PyBullet. With ``robot_contact`` block, a
+move is first cut where it would run into another robot
+(:func:`frame_numerics.block_robots`), so robots push the object and stop
+at each other; with shove, PyBullet resolves robot-robot contacts too.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_sp
 
 from ..batch_evaluator import BatchEvaluator
 from ..layered_world import ZERO3
-from .frame_numerics import drive, ir_rays, sensor_bits, store_positions
+from .frame_numerics import block_robots, drive, ir_rays, sensor_bits, store_positions
 from .world import ArenaWorld
 
 if TYPE_CHECKING:  # drawing is imported only when a picture is asked for
@@ -65,6 +69,10 @@ class CollectiveEvaluator(BatchEvaluator):
         self._photo_cos = math.cos(math.radians(p.photo_half_width_deg))
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
+        self._block = p.robot_contact == 'block'
+        self._contact = 2.0 * p.robot_radius  # robots' centres when they touch [px]
+        self._px_per_velocity = p.frame_seconds / p.metres_per_px  # a frame's move [px] per m/s
+        self._occluder_radius = p.robot_radius if p.photo_occlusion else 0.0
         # where each IR ray starts and ends, from the robot's centre [px]
         self._ray_start, self._ray_end = p.robot_radius + 0.5, p.robot_radius + p.ir_range
         # what a ray can hit (frame_numerics.ir_rays): a wall beyond this |x| or |y| [px], a body this near its line
@@ -118,6 +126,7 @@ class CollectiveEvaluator(BatchEvaluator):
         self._fraction = self._photo_distance = np.zeros(0)
         self._facing = np.empty((a, k), dtype=np.complex128)  # each robot's unit direction at the last _sense
         self._vx, self._vy = np.empty(a * k), np.empty(a * k)  # each robot's velocity in the last frame [m/s]
+        self.last_blocked = np.zeros((a, k), dtype=bool)  # whether another robot stopped a robot's last move
         self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
         # arena by arena, its robots then its object: the order of self._bodies
         self._body_ids = np.concatenate([w.robots[:a], w.objects[:a, None]], axis=1).ravel().tolist()
@@ -163,6 +172,7 @@ class CollectiveEvaluator(BatchEvaluator):
             self._photo_rotations,
             p.photo_range,
             self._photo_cos,
+            self._occluder_radius,
             bits,
             self._photo_distance,
         )
@@ -205,6 +215,8 @@ class CollectiveEvaluator(BatchEvaluator):
     def _act_rows(self, actions: np.ndarray) -> None:
         # actions: each robot's _motion (turn, half turn, speed); drive turns the headings too
         drive(np.ascontiguousarray(actions, dtype=np.float64), self._heading, self._vx, self._vy)
+        if self._block:
+            block_robots(self._bodies, self._vx, self._vy, self._px_per_velocity, self._contact, self.last_blocked)
         c = self.world.client
         reset_velocity = pb.resetBaseVelocity
         for body, x, y in zip(self._robot_ids, self._vx.tolist(), self._vy.tolist(), strict=True):

@@ -134,6 +134,7 @@ def sensor_bits(
     photo_rotations: np.ndarray,
     photo_range: float,
     photo_cos: float,
+    occluder_radius: float,
     bits: np.ndarray,
     photo_distance: np.ndarray,
 ) -> None:
@@ -143,9 +144,11 @@ def sensor_bits(
     ``bodies`` (A, k + 2) complex: the robots, the object, the goal. A photo
     sensor (axis: ``facing`` turned by its rotation) sees a light source, the
     object or the goal, that lies within ``photo_range`` and at most the
-    angle whose cosine is ``photo_cos`` off its axis. Writes
-    ``photo_distance`` (A, k, s), the nearest source each sensor sees [px]
-    (inf: none).
+    angle whose cosine is ``photo_cos`` off its axis, and, when
+    ``occluder_radius`` > 0, that no other robot hides: none of their disks
+    of that radius crosses the line from the sensor's robot to the source.
+    Writes ``photo_distance`` (A, k, s), the nearest source each sensor sees
+    [px] (inf: none).
     """
     arenas, k, per_robot = fraction.shape
     sensors = photo_rotations.shape[0]
@@ -167,10 +170,143 @@ def sensor_bits(
                     distance = _cabs(dr, di)
                     along = _times(dr, di, ar, -ai)[0]  # the source along the axis: d times conj(axis)
                     if distance <= photo_range and along >= photo_cos * distance:
+                        if occluder_radius > 0.0 and _hidden(bodies, a, i, k, dr, di, occluder_radius):
+                            continue
                         seen = True
                         nearest = min(nearest, distance)
                 bits[a, i, per_robot + s] = seen
                 photo_distance[a, i, s] = nearest
+
+
+@njit(cache=True, inline='always')
+def _hidden(bodies: np.ndarray, a: int, i: int, k: int, dr: float, di: float, radius: float) -> bool:
+    """Whether a robot of arena ``a`` other than ``i`` lies across the line from robot i to i + (dr, di)."""
+    length2 = dr * dr + di * di
+    for j in range(k):
+        if j == i:
+            continue
+        rr = bodies[a, j].real - bodies[a, i].real
+        ri = bodies[a, j].imag - bodies[a, i].imag
+        along = rr * dr + ri * di  # |line| times how far along it robot j's centre is
+        across = dr * ri - di * rr  # |line| times how far from it
+        if 0.0 < along < length2 and across * across < radius * radius * length2:
+            return True
+    return False
+
+
+@njit(cache=True, inline='always')
+def _sweep(gr: float, gi: float, dr: float, di: float, contact: float) -> float:
+    """How much (0..1) of the move (dr, di) a robot can make from (gr, gi) off another before they touch.
+
+    (gr, gi): the robot's centre minus the other's. A move that does not bring
+    the centres closer is free; one that does stops where they are ``contact``
+    apart (at once, if they already are or overlap).
+    """
+    closing = gr * dr + gi * di
+    if closing >= 0.0:
+        return 1.0
+    gap2 = gr * gr + gi * gi
+    reach2 = contact * contact
+    if gap2 <= reach2:
+        return 0.0
+    move2 = dr * dr + di * di
+    discriminant = closing * closing - move2 * (gap2 - reach2)
+    if discriminant <= 0.0:
+        return 1.0
+    return min(1.0, (-closing - math.sqrt(discriminant)) / move2)
+
+
+@njit(cache=True, inline='always')
+def _meet(
+    bodies: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    scale: float,
+    contact: float,
+    share: np.ndarray,
+    a: int,
+    i: int,
+    j: int,
+) -> bool:
+    """Whether robots i and j of arena ``a``, each making its ``share`` of its move, end closer than they may.
+
+    They may end no closer than ``contact``, or than they are now if that is
+    closer (overlap that the physics made); ``scale``: px moved per m/s.
+    """
+    k = share.shape[0]
+    g = bodies[a, i] - bodies[a, j]
+    end_r = g.real + (vx[a * k + i] * share[i] - vx[a * k + j] * share[j]) * scale
+    end_i = g.imag + (vy[a * k + i] * share[i] - vy[a * k + j] * share[j]) * scale
+    limit = min(contact * contact, g.real * g.real + g.imag * g.imag)
+    return end_r * end_r + end_i * end_i < limit * (1.0 - 1e-9)
+
+
+@njit(cache=True, nogil=True)
+def block_robots(
+    bodies: np.ndarray, vx: np.ndarray, vy: np.ndarray, px_per_velocity: float, contact: float, blocked: np.ndarray
+) -> None:
+    """Cut each robot's move of this frame where it would run into another robot (``robot_contact`` block).
+
+    ``bodies`` (A, >= k) complex: the robots' centres now [px]; ``vx``, ``vy``
+    (A k,) [m/s]: their velocities for the frame, which move a robot
+    ``px_per_velocity`` times as many px. First each robot keeps the largest
+    share of its move that never brings it closer than ``contact`` to another
+    robot where that one is now (:func:`_sweep`): a robot never moves into a
+    robot that stays. Then two robots whose moves still meet (both move into
+    the same place) both make the same, smaller share of their moves, up to
+    where they touch, again until no two meet (after ``k`` rounds, those that
+    still meet stay). Every share is decided from the shares of the round
+    before, so the result does not depend on the robots' order, and every
+    robot ends on its own path at a place no other robot's path reaches: no
+    robot moves another, and none overlap by their moves. Writes ``blocked``
+    (A, k): whether another robot cut the robot's move; the velocities are
+    scaled in place (those of uncut moves keep their bits).
+    """
+    arenas, k = blocked.shape
+    share = np.empty(k)  # each robot's share of its move
+    cut = np.empty(k)
+    for a in range(arenas):
+        for i in range(k):
+            n = a * k + i
+            dr, di = vx[n] * px_per_velocity, vy[n] * px_per_velocity
+            s = 1.0
+            if dr != 0.0 or di != 0.0:
+                for j in range(k):
+                    if j != i:
+                        g = bodies[a, i] - bodies[a, j]
+                        s = min(s, _sweep(g.real, g.imag, dr, di, contact))
+            share[i] = s
+        for rounds in range(k + 1):
+            met = False
+            for i in range(k):
+                cut[i] = share[i]
+            for i in range(k):
+                for j in range(i + 1, k):
+                    if (
+                        share[i] == 0.0
+                        and share[j] == 0.0
+                        or not _meet(bodies, vx, vy, px_per_velocity, contact, share, a, i, j)
+                    ):
+                        continue
+                    met = True
+                    if rounds == k:  # still meeting after k rounds: both stay
+                        cut[i] = cut[j] = 0.0
+                        continue
+                    g = bodies[a, i] - bodies[a, j]
+                    mr = (vx[a * k + i] - vx[a * k + j]) * px_per_velocity
+                    mi = (vy[a * k + i] - vy[a * k + j]) * px_per_velocity
+                    both = min(share[i], share[j], _sweep(g.real, g.imag, mr, mi, contact))
+                    cut[i] = min(cut[i], both)
+                    cut[j] = min(cut[j], both)
+            for i in range(k):
+                share[i] = cut[i]
+            if not met:
+                break
+        for i in range(k):
+            blocked[a, i] = share[i] < 1.0
+            if share[i] != 1.0:
+                vx[a * k + i] *= share[i]
+                vy[a * k + i] *= share[i]
 
 
 @njit(cache=True, nogil=True)

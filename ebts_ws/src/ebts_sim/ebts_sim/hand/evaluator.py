@@ -10,8 +10,9 @@ normal force is graded 0 none / 1 light / 2 medium / 3 strong by
 fingertip) are not felt.
 
 Actuation: A1 = 1 moves the fingertip at ``fingertip_speed`` px/frame in the
-direction A2..A4 (000 = +x, then counter-clockwise in 45 deg steps: our
-reading of the paper's Table 2); A1 = 0 holds it. The fingertip velocity
+direction A2..A4 (000, then counter-clockwise in 45 deg steps: our reading
+of the paper's Table 2; 000 is the finger's mounting direction or +x, as
+``direction_frame`` says); A1 = 0 holds it. The fingertip velocity
 becomes joint steps through the Jacobian within the joint limits and the
 fingertip speed (``limited_joint_step``), and the joints' velocity motors
 drive the fingers. A finger that touches nothing then stays within its
@@ -65,6 +66,7 @@ class HandEvaluator(BatchEvaluator):
         self._element_angles = np.radians(np.array(p.element_angles_deg))
         self._half_width = math.radians(p.element_half_width_deg)
         self._thresholds = np.array(p.force_thresholds)
+        self._direction_units = p.direction_units(agents)  # (k, 8): each fingertip's directions, world frame
         self.last_forces: np.ndarray = np.zeros(0)  # raw: summed normal force per element (A, k, 3) [N]
         self.last_overshoot: np.ndarray = np.zeros(0)  # rad past a limit after the last step, before the stop (A, k, 2)
 
@@ -122,7 +124,7 @@ class HandEvaluator(BatchEvaluator):
     def commands(self, actuators: np.ndarray) -> np.ndarray:
         """Joint rates [rad/s] of each finger, (A, k, 2): the chosen fingertip velocity through DLS, within limits."""
         p = self.params
-        velocity = fingertip_velocity(actuators, p.fingertip_speed)  # px/frame
+        velocity = fingertip_velocity(actuators, p.fingertip_speed, self._direction_units)  # px/frame
         qdot = limited_joint_step(
             self._mounts, self._l1, self._l2, self._q, velocity, p.dls_damping, self.q_low, self.q_high
         )  # rad/frame, never past a limit

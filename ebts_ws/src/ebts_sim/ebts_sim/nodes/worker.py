@@ -43,6 +43,7 @@ import numpy as np
 from rclpy.executors import ShutdownException, SingleThreadedExecutor, TimeoutException
 from rclpy.node import Node
 
+from ebts_ga.core import get_task
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import (
     bits_from_msg,
@@ -158,7 +159,9 @@ class Worker(Node):
             setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'this worker cannot simulate task {msg.task!r}'
         else:
             try:
-                params = {**json.loads(msg.task_params_json or '{}'), **self.override}
+                # a RunInfo without a reading is from before it existed: the reading's first value (READINGS)
+                recorded = {**get_task(msg.task).params_type.READINGS, **json.loads(msg.task_params_json or '{}')}
+                params = {**recorded, **self.override}
                 key = (msg.task, int(msg.agents), json.dumps(params, sort_keys=True))
                 evaluator = self._evaluators.get(key)
                 if evaluator is None:

@@ -42,6 +42,16 @@ class Task:
         params.check_agents(agents)
         return params
 
+    def recorded_params(self, agents: int, recorded: Mapping[str, Any]) -> TaskParams:
+        """The parameters a record holds (run.json, a bag's RunInfo), checked for ``agents`` agents.
+
+        A reading the record lacks was not a parameter when it was written:
+        it takes the value every run had then (``TaskParams.READINGS``), not today's default.
+        """
+        params = self.params_type.from_record(recorded)
+        params.check_agents(agents)
+        return params
+
 
 TASKS: dict[str, Task] = {
     'collective': Task(

@@ -4,6 +4,29 @@ Table (n = 5, m = 4, G = 128): IR S1 front, S2 at +45 deg (left), S3 at
 -45 deg (right), photo S4 left, S5 right; each wheel a 2-bit speed 00 stop,
 01 slow, 10 medium, 11 fast.
 
+Two structural readings of the paper are parameters too (the text does not
+settle them by numbers, and each decides a behaviour it describes):
+
+* ``robot_contact``: ``block`` (the default) -- a robot cannot move another
+  robot: a move that would run into one stops at contact, and two robots
+  that would meet both stay, so robots meeting head-on stall; robots still
+  push the object. Chosen because the IR sensors "detect walls and other
+  objects" (robots are obstacles), "the agents sometimes obstruct each
+  other", and the team conveys the object "through cooperative work", none
+  of which can happen where one robot shoves another aside. A move that
+  stops at contact, rather than a finite motor force: the paper's simulator
+  is a planar field of pixels whose robots move by speed levels (its wheels
+  are "stop, slow, medium and fast", not forces), and it gives no force or
+  mass from which a force model could take its numbers. ``shove``: each
+  robot's velocity is set every frame and the physics resolves robot-robot
+  contacts, so a robot shoves another with unlimited force (the model
+  before readings).
+* ``photo_occlusion``: ``false`` (the default) -- the photo sensors see the
+  light through robots; ``true`` -- a robot between a photo sensor and a
+  light source hides it. The text says only that the photo sensors "detect
+  the light intensity of the fixed range that is irradiated by the
+  transportation object and the goal", so this stays a sensitivity reading.
+
 Every number of the task is a named parameter of :class:`CollectiveParams`
 with its default. Units are the paper's pixels (the field is 800 x 800 px,
 origin at its centre) and frames. Defaults marked "paper" are in the source
@@ -15,6 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -32,12 +56,18 @@ COLLECTIVE = TableSpec(
 )
 
 MAX_ROBOTS = 8  # the four corners, then the middles of the four sides
+ROBOT_CONTACTS = ('block', 'shove')
 
 
 @dataclass(frozen=True, kw_only=True)
 class CollectiveParams(TaskParams):
     """Parameters of the collective transport task."""
 
+    READINGS: ClassVar[dict[str, Any]] = {'robot_contact': 'shove', 'photo_occlusion': False}
+
+    # readings (module docstring)
+    robot_contact: str = 'shove'
+    photo_occlusion: bool = False
     # field
     field_half_size: float = 400.0  # paper: 800 x 800 px field, origin at the centre
     wall_thickness: float = 20.0  # ours
@@ -71,6 +101,7 @@ class CollectiveParams(TaskParams):
     metres_per_px: float = 0.01  # ours: PyBullet works in metres
 
     def __post_init__(self) -> None:
+        self.require_choice('robot_contact', ROBOT_CONTACTS)
         if self.goal_count < 1:
             raise ValueError('goal_count must be >= 1')
         if len(self.wheel_speeds) != 4:

@@ -2,8 +2,28 @@
 
 Table (n = 6, m = 4, G = 256): three tactile elements (at +45, 0 and -45 deg
 about the fingertip's outward direction), each a 2-bit grade of its normal
-force; A1 move/stop and A2..A4 one of 8 directions, 000 = +x and then
-counter-clockwise in 45 deg steps (our reading of the paper's Table 2).
+force; A1 move/stop and A2..A4 one of 8 directions, 000 first and then
+counter-clockwise in 45 deg steps (our reading of the paper's lost Table 2).
+
+Which frame the directions are in is the reading ``direction_frame``:
+
+* ``finger`` (the default): each fingertip reads them in its own finger's
+  frame, 000 along the finger's mounting direction (the direction its base
+  joint's zero points, towards the middle of the hand). Every finger is the
+  first one turned about the goal, and all share one table, so this is the
+  reading under which the shared table means the same movement to every
+  finger -- as a robot's wheels move it relative to its own body in the
+  collective task, whose agent model the paper calls "similar" to the
+  fingertip's ("Although this agent model is similar to that of the
+  collective task, this object transfer task is accomplished only by contact
+  force"). The mounting direction, not the direction from base to tip: it
+  is fixed (the frame of the finger's base, in which its joint angles are
+  measured), so a row means one movement wherever the finger is, as a wheel
+  command does; the base-to-tip direction turns as the finger moves.
+* ``world``: 000 = +x for every fingertip, the model before readings. Out
+  of contact every fingertip reads row 0 and so moves in one world
+  direction: two opposed fingertips cannot close on the object from two
+  sides, while the paper's hands "grasped the object and transferred it".
 
 Every number is a named parameter of :class:`HandParams`. Units: px (the
 800 x 800 px field of the paper, origin at its centre), frames, degrees.
@@ -21,6 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -54,14 +75,20 @@ DEFAULT_FINGERS: tuple[Finger, ...] = (
     ((0.0, 200.0), 270.0, (150.0, 150.0), -1.0),  # hand 2, upper finger
 )
 
-# unit vectors of the 8 directions A2..A4 = 0..7, as complex numbers
-DIRECTION_UNITS = np.exp(1j * np.radians(45.0 * np.arange(8)))
+DIRECTION_ANGLES = np.radians(45.0 * np.arange(8))  # of A2..A4 = 0..7 from 000, counter-clockwise [rad]
+# unit vectors of the 8 directions A2..A4 = 0..7 in the world frame (000 = +x), as complex numbers
+DIRECTION_UNITS = np.exp(1j * DIRECTION_ANGLES)
+DIRECTION_FRAMES = ('finger', 'world')
 
 
 @dataclass(frozen=True, kw_only=True)
 class HandParams(TaskParams):
     """Parameters of the multi-fingered hand task."""
 
+    READINGS: ClassVar[dict[str, Any]] = {'direction_frame': 'world'}
+
+    # reading: the frame of the directions A2..A4 (module docstring)
+    direction_frame: str = 'world'
     # fingers
     link_lengths: tuple[float, float] = (160.0, 120.0)  # ours (DESIGN.md)
     base_joint_limits_deg: tuple[float, float] = (-150.0, 150.0)  # ours, about the mounting direction
@@ -91,6 +118,7 @@ class HandParams(TaskParams):
     metres_per_px: float = 1 / 128  # ours: a power of 2, so px -> m -> px is exact
 
     def __post_init__(self) -> None:
+        self.require_choice('direction_frame', DIRECTION_FRAMES)
         if self.start_count < 1:
             raise ValueError('start_count must be >= 1')
         if len(self.force_thresholds) != 3 or list(self.force_thresholds) != sorted(self.force_thresholds):
@@ -152,6 +180,14 @@ class HandParams(TaskParams):
             high.append((hi1, hi2))
         return np.array(low), np.array(high)
 
+    def direction_units(self, agents: int) -> npt.NDArray[np.complex128]:
+        """Unit vectors (agents, 8) of each fingertip's 8 directions in the world frame, per ``direction_frame``."""
+        if self.direction_frame == 'world':
+            return np.repeat(DIRECTION_UNITS[None], agents, axis=0)
+        mounts = np.array([mount for _, mount, _, _ in self.finger_layout(agents)])
+        units: npt.NDArray[np.complex128] = np.exp(1j * (DIRECTION_ANGLES[None, :] + mounts[:, None]))
+        return units
+
     def start_joint_angles(self, agents: int) -> npt.NDArray[np.float64]:
         """Joint angles (agents, 2) [rad] of the start pose; ValueError if one is unreachable or past a limit."""
         l1, l2 = self.link_lengths
@@ -175,11 +211,18 @@ def tactile_bits(grades: npt.NDArray[np.integer]) -> npt.NDArray[np.uint8]:
     return bits.reshape(*grades.shape[:-1], 2 * grades.shape[-1]).astype(np.uint8)
 
 
-def fingertip_velocity(actuator_bits: npt.NDArray[np.integer], speed: float) -> npt.NDArray[np.float64]:
-    """Fingertip velocity (..., 2) [px/frame] that actuator bits (..., 4) ask for: A1 move, A2..A4 direction."""
+def fingertip_velocity(
+    actuator_bits: npt.NDArray[np.integer], speed: float, units: npt.NDArray[np.complex128] = DIRECTION_UNITS
+) -> npt.NDArray[np.float64]:
+    """Fingertip velocity (..., k, 2) [px/frame] that actuator bits (..., k, 4) ask for: A1 move, A2..A4 direction.
+
+    ``units`` (k, 8) or (8,): each fingertip's 8 direction vectors in the world frame
+    (:meth:`HandParams.direction_units`; default: the world frame for all).
+    """
     move = actuator_bits[..., 0].astype(np.float64)
     direction = actuator_bits[..., 1] * 4 + actuator_bits[..., 2] * 2 + actuator_bits[..., 3]
-    v = DIRECTION_UNITS[direction] * (speed * move)
+    chosen = units[direction] if units.ndim == 1 else units[np.arange(len(units)), direction]
+    v = chosen * (speed * move)
     return np.stack([v.real, v.imag], axis=-1)
 
 
@@ -194,7 +237,8 @@ def finger_joint_velocities(
     layout = params.finger_layout(finger + 1)[finger]
     low, high = params.joint_limits(finger + 1)
     l1, l2 = params.link_lengths
-    velocity = fingertip_velocity(np.asarray(actuator_bits)[None], params.fingertip_speed)
+    units = params.direction_units(finger + 1)[finger]
+    velocity = fingertip_velocity(np.asarray(actuator_bits)[None], params.fingertip_speed, units)
     step = limited_joint_step(
         np.array([layout[1]]),
         l1,

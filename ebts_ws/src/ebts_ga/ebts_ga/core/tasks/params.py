@@ -11,9 +11,10 @@ override is one clear ValueError before any world is built.
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Mapping
 from dataclasses import MISSING, asdict, fields
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 if TYPE_CHECKING:
     from .scoring import ScoringParams
@@ -69,6 +70,10 @@ class TaskParams:
     scoring: ScoringParams
     frame_seconds: float
     metres_per_px: float
+    # The task's structural readings of the paper (which model of a behaviour the text describes): field
+    # name -> the value every run had before the field existed. A record (run.json, a bag's RunInfo, a
+    # table file) that lacks one was made under that value (from_record, readings_from_record).
+    READINGS: ClassVar[dict[str, Any]] = {}
 
     @property
     def episodes(self) -> int:
@@ -94,6 +99,36 @@ class TaskParams:
             return cls(**values)
         except (TypeError, ValueError) as exc:
             raise ValueError(f'{cls.__name__}: {exc}') from None
+
+    @classmethod
+    def from_record(cls: type[P], data: Mapping[str, Any]) -> P:
+        """``from_dict`` of recorded parameters: a reading the record lacks takes its value from before readings."""
+        return cls.from_dict({**cls.READINGS, **data})
+
+    def readings(self) -> dict[str, Any]:
+        """The structural readings of the task model these parameters make, by name."""
+        return {name: getattr(self, name) for name in self.READINGS}
+
+    @classmethod
+    def readings_from_record(cls, recorded: Mapping[str, Any] | None) -> dict[str, Any]:
+        """The readings a record names, those it lacks taking their values from before readings existed."""
+        return {**cls.READINGS, **{k: v for k, v in (recorded or {}).items() if k in cls.READINGS}}
+
+    def reading_mismatch(self, recorded: Mapping[str, Any] | None) -> str | None:
+        """None if a table recorded with ``recorded`` readings fits this model; else what differs, in words."""
+        theirs = self.readings_from_record(recorded)
+        differ = [
+            f'{name} {json.dumps(theirs[name])} (this model: {json.dumps(value)})'
+            for name, value in self.readings().items()
+            if theirs[name] != value
+        ]
+        return '; '.join(differ) or None
+
+    def require_choice(self, name: str, choices: tuple[Any, ...]) -> None:
+        """ValueError unless field ``name`` is one of ``choices``."""
+        value = getattr(self, name)
+        if value not in choices:
+            raise ValueError(f'{name} must be one of {", ".join(map(str, choices))}, got {value!r}')
 
     def require_positive(self, *names: str) -> None:
         """ValueError naming the first of these fields that is not > 0."""
