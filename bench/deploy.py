@@ -31,6 +31,7 @@ import numpy as np
 from bench_results import write_result
 from ebts_ga.child_processes import run_child, start_child
 from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
+from ebts_ga.core.tasks import CollectiveParams
 from ebts_ga.ros.domains import reserved_domain_id
 from ebts_sim.evaluators import make_evaluator
 
@@ -76,7 +77,8 @@ def main() -> None:
     genome = np.random.default_rng(5).integers(0, 2, 128).astype(np.uint8)
     rounds: dict[str, list[float]] = {'2 agents': [], '4 agents': [], 'evaluator': []}
     with tempfile.TemporaryDirectory() as tmp:
-        table = save_table(Path(tmp) / 'table.json', TableRecord(BehaviorTable(COLLECTIVE, genome), None, {}))
+        record = TableRecord(BehaviorTable(COLLECTIVE, genome), None, {}, None, CollectiveParams().readings())
+        table = save_table(Path(tmp) / 'table.json', record)
         print(f'{"round":>5} | {"lockstep, 2 agents":>18} | {"lockstep, 4 agents":>18} | {"evaluator":>10}  (frames/s)')
         for r in range(1, args.rounds + 1):
             rounds['2 agents'].append(lockstep_rate(table, 2, args.episodes, Path(tmp)))

@@ -144,7 +144,9 @@ def world_bag(request, tmp_path):
 
 def start_agents(procs, task, genome, tmp_path, name):
     spec = get_task(task).spec
-    record = TableRecord(BehaviorTable(spec, genome), float('nan'), {'agents': 2}, None)
+    record = TableRecord(
+        BehaviorTable(spec, genome), float('nan'), {'agents': 2}, None, get_task(task).params().readings()
+    )
     table = save_table(tmp_path / f'{name}.json', record)
     prefix = 'robot' if task == 'collective' else 'finger'
     for i in (1, 2):

@@ -30,7 +30,10 @@ def evolved_tables(tmp_path_factory):
         ga, usage = evolve_locally(config)
         genome, fitness = ga.best()
         path = tmp_path_factory.mktemp(task) / 'best_table.json'
-        out[task] = save_table(path, TableRecord(BehaviorTable(config.spec, genome), fitness, {'agents': 2}, usage))
+        record = TableRecord(
+            BehaviorTable(config.spec, genome), fitness, {'agents': 2}, usage, config.params().readings()
+        )
+        out[task] = save_table(path, record)
     return out
 
 

@@ -12,6 +12,7 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
+from ebts_ga.core.tasks import CollectiveParams
 from ebts_ga.ros import interfaces as ifc
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
@@ -65,7 +66,10 @@ class WorldClient(ProbeNode):
 
 def start_agent(procs, tmp_path, **params):
     """One robot agent (/robot1) with a table that drives both wheels fast."""
-    table = save_table(tmp_path / 't.json', TableRecord(BehaviorTable(COLLECTIVE, np.ones(128, np.uint8)), None, {}))
+    record = TableRecord(
+        BehaviorTable(COLLECTIVE, np.ones(128, np.uint8)), None, {}, None, CollectiveParams().readings()
+    )
+    table = save_table(tmp_path / 't.json', record)
     args = ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', '__ns:=/robot1', '-p', f'table:={table}']
     return procs.start(args + [a for k, v in params.items() for a in ('-p', f'{k}:={v}')], 'agent')
 

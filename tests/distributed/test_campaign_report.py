@@ -80,6 +80,15 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     closest = min(changes, key=lambda r: abs(changes[r] + 10))
     assert f"Closest to the paper's about -10.0 %: {closest} ({changes[closest]:+,.1f} %)." in text
 
+    contact = []  # the best table of each seed, as its episodes recorded its behaviour (rosbags)
+    for seed in SEEDS:
+        individuals = read_bag(runs / f'collective-4a-s{seed}')['/ebts/individuals']
+        best = max(individuals, key=lambda i: (i.fitness, -i.generation, -i.index))
+        contact += [e.robot_contact_frames for e in best.episodes]
+    shown = sum(c > 0 for c in contact)
+    assert f'| collective, 4 robots | {len(contact)} | {shown} | {statistics.fmean(contact):,.1f} |' in text
+    assert '### collective: `robot_contact`' in text and '- these runs: collective, 2 robots "block", ' in text
+
     figure = image.imread(out / 'fitness_collective.png')
     assert figure.shape[0] > 300 and figure.shape[1] > 500
     colours = {tuple(np.round(px[:3], 2)) for px in figure.reshape(-1, figure.shape[-1])[::7]}

@@ -8,6 +8,7 @@ import os
 import signal
 import time
 
+import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
@@ -17,6 +18,8 @@ from rosbags.highlevel import AnyReader
 
 from conftest import run_cmd
 from ebts_ga.core import COLLECTIVE, load_table
+from ebts_ga.core.tasks import BEHAVIOURS
+from ebts_sim.evaluators import make_evaluator
 from support.processes import children_of, gone, wait_for
 from support.runs import (
     checkpoint_generation,
@@ -50,6 +53,13 @@ def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path
     assert [(i.generation, i.index) for i in individuals] == [(g, k) for g in range(6) for k in range(10)]
     assert all(len(i.episodes) == 8 and len(i.bits) == 128 for i in individuals)
     assert all(math.isclose(i.fitness, sum(e.e1 + e.e2 for e in i.episodes)) for i in individuals)
+    # each episode's behaviour counts, as the evaluator counts them (the last generation, read by rosbags)
+    last = [i for i in individuals if i.generation == 5]
+    evaluated = make_evaluator('collective', 2).evaluate([np.array(i.bits, dtype=np.uint8) for i in last])
+    recorded = [[[getattr(e, n) for n in BEHAVIOURS] for e in i.episodes] for i in last]
+    assert recorded == [
+        [[getattr(e.behaviour, n) for n in BEHAVIOURS] for e in r.episodes] for r in evaluated.evaluations
+    ]
     table = load_table(run_dir / 'best_table.json', expect=COLLECTIVE)
     last_best = bag['/ebts/best_table'][-1]
     assert ''.join(map(str, last_best.genome)) == table.table.genome_string()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import run_cmd
+from ebts_ga.core.tasks import BEHAVIOURS
 from support.runs import history, read_bag, reference_history, run_budget, start_coordinator, wait_done
 
 
@@ -37,7 +38,7 @@ def test_skipping_on_and_off_give_the_same_history_and_reused_episodes_name_thei
     by_place = {(i.generation, i.index): i for i in individuals}
     reused = [(i, e) for i in individuals for e in i.episodes if e.reused]
     assert reused and not any(e.reused for i in bags['simulating']['/ebts/individuals'] for e in i.episodes)
-    fields = ('e1', 'e2', 'delivery_frame', 'final_distance')
+    fields = ('e1', 'e2', 'delivery_frame', 'final_distance', *BEHAVIOURS)
     for i, e in reused:  # the source episode was simulated earlier and agrees on every row it used
         source = by_place[e.reused_generation, e.reused_index]
         simulated = source.episodes[e.episode]

@@ -28,9 +28,9 @@ def entry(index: int, e1: float = 1.5, status: int = Fitness.STATUS_OK, episodes
 
 
 def test_the_shape_comes_from_the_task():
-    assert SHAPE == AnswerShape(episodes=8, rows=32, episode_usage=2 * 270)
+    assert SHAPE == AnswerShape(episodes=8, rows=32, episode_usage=2 * 270, frames=270)
     hand = AnswerShape.of(resolve_run_config(task='hand', agents=4, seed=1))
-    assert hand == AnswerShape(episodes=8, rows=64, episode_usage=4 * 270)
+    assert hand == AnswerShape(episodes=8, rows=64, episode_usage=4 * 270, frames=270)
 
 
 def test_a_fitness_the_task_computed_as_nan_is_well_formed_and_an_error_status_needs_no_detail():
@@ -51,6 +51,11 @@ def test_a_fitness_the_task_computed_as_nan_is_well_formed_and_an_error_status_n
         (lambda r: setattr(r[0].episodes[3], 'row_usage', [1] * 31), 'episode 3 has 31 row-usage counts, the table'),
         (lambda r: setattr(r[0].episodes[3], 'row_usage', [17] * 32), 'episode 3 counts 544 row lookups, an episode'),
         (lambda r: r[0].row_usage.__setitem__(0, 1), 'row usage that is not the sum of its episodes'),
+        (lambda r: setattr(r[0].episodes[2], 'grasp_frames', 271), 'episode 2 counts grasp_frames 271, more than 270'),
+        (
+            lambda r: setattr(r[1].episodes[0], 'obstruction_frames', 541),
+            'counts obstruction_frames 541, more than 540',
+        ),
     ],
 )
 def test_each_misfit_is_named(spoil, said):

@@ -143,7 +143,7 @@ def random_genomes(count, seed):
 @pytest.fixture(scope='module')
 def reference():
     ev = HandEvaluator(2)
-    pool = random_genomes(10, 3)
+    pool = random_genomes(24, 3)
     results = ev.evaluate(pool).evaluations
     undisturbed = ev.evaluate([STOP]).evaluations[0].fitness
     moving = [i for i, r in enumerate(results) if r.fitness != undisturbed]

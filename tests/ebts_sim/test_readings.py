@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import cmath
+import json
 import math
 
 import numpy as np
@@ -78,7 +79,7 @@ def blocked_moves(positions, velocities):
     vx = np.array([v.real for v in velocities], dtype=np.float64)
     vy = np.array([v.imag for v in velocities], dtype=np.float64)
     blocked = np.zeros((1, k), dtype=bool)
-    block_robots(bodies, vx, vy, PX_PER_VELOCITY, CONTACT, blocked)
+    block_robots(bodies, vx, vy, PX_PER_VELOCITY, CONTACT, True, blocked)
     return vx + 1j * vy, blocked[0]
 
 
@@ -217,3 +218,18 @@ def test_readings_are_checked_named_and_recorded_runs_without_them_keep_their_fi
     hand = HandParams(direction_frame='finger')
     assert hand.reading_mismatch({'direction_frame': 'finger'}) is None
     assert hand.reading_mismatch(None) == 'direction_frame "world" (this model: "finger")'
+
+
+def test_the_documented_readings_are_the_models_with_their_defaults():
+    from ebts_ga.core.tasks.readings import READINGS
+
+    for name in ('collective', 'hand'):
+        task = get_task(name)
+        documented = {r.name: r for r in READINGS if r.task == name}
+        assert set(documented) == set(task.params_type.READINGS)
+        defaults = task.params({}).to_dict()
+        for reading, r in documented.items():
+            assert json.dumps(defaults[reading]) == r.default and r.default in r.values
+            for value in r.values:  # every documented value is a valid one
+                assert task.params({reading: json.loads(value)}).readings()[reading] == json.loads(value)
+    assert HandParams().direction_frame == 'finger' and CollectiveParams().robot_contact == 'block'

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+
+from ebts_ga.core.tasks import TASKS
 from ebts_msgs.msg import EvaluationRequest, Genome, RunInfo
 
 
@@ -18,7 +21,10 @@ def request(run_id, request_id, genomes, episodes=()):
     return msg
 
 
-def run_info(run_id, task='collective', genome_length=128, params='{}'):
+def run_info(run_id, task='collective', genome_length=128, params=None):
+    """A run's RunInfo; ``params`` (JSON text) default: every parameter of the task, as a coordinator sends them."""
+    if params is None:
+        params = json.dumps(TASKS[task].params().to_dict()) if task in TASKS else '{}'
     msg = RunInfo()
     msg.run_id, msg.task, msg.agents, msg.genome_length = run_id, task, 2, genome_length
     msg.task_params_json, msg.ga_params_json = params, '{}'

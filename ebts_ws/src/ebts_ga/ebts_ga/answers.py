@@ -26,6 +26,7 @@ import numpy as np
 
 from ebts_msgs.msg import Fitness
 
+from .core.tasks import BEHAVIOURS
 from .run_config import RunConfig
 
 # every STATUS_* constant of the message, by value: OK, BAD_GENOME, UNKNOWN_RUN, UNKNOWN_TASK, FAILED
@@ -45,12 +46,14 @@ class AnswerShape:
     episodes: int
     rows: int
     episode_usage: int  # row lookups per episode: agents x frames
+    frames: int  # frames per episode
 
     @classmethod
     def of(cls, config: RunConfig) -> AnswerShape:
         """The shape of a run's answers, from its task parameters."""
         params = config.params()
-        return cls(params.episodes, config.spec.rows, config.agents * params.scoring.frames)
+        frames = params.scoring.frames
+        return cls(params.episodes, config.spec.rows, config.agents * frames, frames)
 
 
 def episode_sum(episodes: Sequence[Any]) -> float:
@@ -103,6 +106,10 @@ def _check_ok(result: Any, shape: AnswerShape, asked: list[int], where: str) -> 
             raise MalformedAnswerError(
                 f'{where} episode {e.episode} counts {lookups} row lookups, an episode makes {shape.episode_usage}'
             )
+        for name in BEHAVIOURS:  # frames (or agent-frames) of the episode that show it
+            count, most = int(getattr(e, name)), shape.episode_usage if name == 'obstruction_frames' else shape.frames
+            if count > most:
+                raise MalformedAnswerError(f'{where} episode {e.episode} counts {name} {count}, more than {most}')
         total += usage
     if not np.array_equal(np.asarray(result.row_usage, dtype=np.int64), total):
         raise MalformedAnswerError(f'{where} has a row usage that is not the sum of its episodes\' row usage')
@@ -121,7 +128,7 @@ def _same(a: Any, b: Any) -> bool:
 
 def episode_difference(a: Any, b: Any) -> str:
     """How two well-formed evaluations of one episode differ ('' if bit-identical): the first difference."""
-    for name in ('e1', 'e2', 'delivery_frame', 'final_distance'):
+    for name in ('e1', 'e2', 'delivery_frame', 'final_distance', *BEHAVIOURS):
         va, vb = getattr(a, name), getattr(b, name)
         if not _same(va, vb):
             return f'episode {a.episode} {name} {va!r} against {vb!r}'

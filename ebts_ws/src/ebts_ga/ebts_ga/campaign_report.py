@@ -36,6 +36,8 @@ from .campaign_results import (  # noqa: E402
     early_share,
 )
 from .child_processes import ExecutableNotFoundError, installed_executable, run_child  # noqa: E402
+from .core.tasks import BEHAVIOURS  # noqa: E402
+from .core.tasks.readings import READINGS as STRUCTURAL_READINGS  # noqa: E402
 
 STRIP_EPISODES = (0, 2, 4, 6)
 # The paper's figures (DESIGN.md section 2: its text lost every 0 digit; these are our readings).
@@ -275,8 +277,10 @@ def markdown(
             lines.append('')
             lines += [f'![{s.condition.label}, {p.stem}]({rel(p)})' for p in s.pictures]
             lines.append('')
+    lines += behaviour(conditions)
     lines += claims(conditions)
     lines += sensitivity(conditions)
+    lines += model_readings(conditions)
     if readings:
         lines += ['## Readings of lost numbers in these runs', '']
         lines += [
@@ -290,6 +294,66 @@ def markdown(
         lines += [f'- {why}' for why in DIFFERENCES]
         lines.append('')
     return '\n'.join(lines)
+
+
+def behaviour(conditions: Sequence[ConditionResults]) -> list[str]:
+    """The "Behaviour" section: what the best tables do that the paper describes, from the episode records.
+
+    Only conditions whose every run recorded the counts (bags from before them have none).
+    """
+    counted = [c for c in conditions if all(e.behaviour is not None for r in c.runs for e in r.best_episodes)]
+    if not counted:
+        return []
+    out = ['## Behaviour of the best tables', '']
+    out += [
+        'The best table of each seed, over its episodes, as its episode records count it: robot contact, frames',
+        'ending with two robots touching; obstruction, robot-frames in which another robot was in the way of a',
+        "robot's move; grasp, frames in which two or more fingertips touch the object from opposite sides",
+        "(contact normals more than 90 degrees apart). Episodes: how many of all the seeds' episodes show it.",
+        '',
+        '| condition | episodes | with robot contact | contact frames per episode | obstruction per episode '
+        '| with a grasp | grasp frames per episode | per seed: episodes with contact / with a grasp |',
+        '|---|---|---|---|---|---|---|---|',
+    ]
+    for c in counted:
+        episodes = [e.behaviour for r in c.runs for e in r.best_episodes if e.behaviour is not None]
+
+        mean = {n: _fmt(statistics.fmean(b[n] for b in episodes)) for n in BEHAVIOURS}
+        showing = {n: sum(b[n] > 0 for b in episodes) for n in BEHAVIOURS}
+        per_seed = ', '.join(
+            f's{r.seed} {sum(e.behaviour["robot_contact_frames"] > 0 for e in r.best_episodes if e.behaviour)}'
+            f'/{sum(e.behaviour["grasp_frames"] > 0 for e in r.best_episodes if e.behaviour)}'
+            for r in c.runs
+        )
+        out.append(
+            f'| {c.label} | {len(episodes)} | {showing["robot_contact_frames"]} | {mean["robot_contact_frames"]} '
+            f'| {mean["obstruction_frames"]} | {showing["grasp_frames"]} | {mean["grasp_frames"]} | {per_seed} |'
+        )
+    out.append('')
+    return out
+
+
+def model_readings(conditions: Sequence[ConditionResults]) -> list[str]:
+    """The "Readings" section: each structural reading of a task in the report, the paper's words, the runs' values."""
+    tasks = {c.task for c in conditions}
+    chosen = [r for r in STRUCTURAL_READINGS if r.task in tasks]
+    if not chosen:
+        return []
+    out = ['## Readings', '']
+    out += [
+        'How each task model works where the paper says it in words, not in numbers: the values of each reading,',
+        'the words it rests on, the default they choose (chosen from the text before any outcome was looked at)',
+        'and the value each condition ran under (from its run info; a run recorded before the reading existed',
+        'ran under its first value).',
+        '',
+    ]
+    for r in chosen:
+        used = [f'{c.label} {json.dumps(c.runs[0].task_params.get(r.name))}' for c in conditions if c.task == r.task]
+        out += [f'### {r.task}: `{r.name}`', '']
+        out += [f'- `{value}`{" (default)" if value == r.default else ""}: {what}' for value, what in r.values.items()]
+        out += ['- the paper: ' + '; '.join(f'"{quote}"' for quote in r.paper)]
+        out += [f'- why the default: {r.why}', f'- these runs: {", ".join(used)}', '']
+    return out
 
 
 def run_readings(conditions: Sequence[ConditionResults]) -> dict[str, dict[str, object]]:

@@ -18,6 +18,7 @@ from typing import Any
 
 from .bag_tools.info import GENERATIONS, RUN_INFO
 from .core import get_task
+from .core.tasks import BEHAVIOURS
 from .recording.bag_files import BagError, open_bag
 
 INDIVIDUALS = '/ebts/individuals'
@@ -36,6 +37,7 @@ class EpisodeOutcome:
     e2: float
     delivered: bool  # the object entered the goal and counted (E2 > 0)
     ends_inside: bool  # the object is inside the goal at the end
+    behaviour: dict[str, int] | None = None  # core.tasks.Behaviour's counts; None: recorded before they were
 
 
 @dataclass(frozen=True)
@@ -109,6 +111,7 @@ def run_results(path: str | Path) -> RunResults:
             float(e['e2']),
             int(e['delivery_frame']) >= 0,
             float(e['final_distance']) <= goal_radius,
+            {name: int(e[name]) for name in BEHAVIOURS} if all(name in e for name in BEHAVIOURS) else None,
         )
         for e in best['episodes']
     )

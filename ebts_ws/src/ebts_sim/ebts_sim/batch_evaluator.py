@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ebts_ga.core import TableSpec, validate_genome
-from ebts_ga.core.tasks import EpisodeOutcome, Evaluation, ScoringParams, score_episode, total
+from ebts_ga.core.tasks import BEHAVIOURS, Behaviour, EpisodeOutcome, Evaluation, ScoringParams, score_episode, total
 
 if TYPE_CHECKING:  # ebts_sim.render imports this module
     from .render import DrawFrame, View
@@ -61,7 +61,8 @@ class GoalBook:
 
     The evaluator and a live world keep it the same way: the frame at which
     each arena's object last entered the goal area, whether it is inside,
-    and the distances at the end of the execution and evaluation frames.
+    the distances at the end of the execution and evaluation frames, and the
+    behaviour counts (``Behaviour``) so far.
     """
 
     def __init__(self, distance: np.ndarray, scoring: ScoringParams, goal_radius: float):
@@ -71,9 +72,11 @@ class GoalBook:
         self.execution_distance = distance
         self.inside = np.zeros(len(distance), dtype=bool)
         self.entered = np.zeros(len(distance), dtype=np.int64)
+        self.behaviour = np.zeros((len(distance), len(BEHAVIOURS)), dtype=np.int64)
 
-    def after_frame(self, frame: int, distance: np.ndarray) -> None:
-        """Record the object-to-goal distances (A,) [px] after frame ``frame`` (1-based)."""
+    def after_frame(self, frame: int, distance: np.ndarray, behaviour: np.ndarray) -> None:
+        """Record the object-to-goal distances (A,) [px] and behaviour counts (A, 3) of frame ``frame`` (1-based)."""
+        self.behaviour += behaviour
         self.distance = distance
         now_inside = distance <= self.goal_radius
         np.copyto(self.entered, frame, where=now_inside > self.inside)  # entered now: inside, and was not
@@ -86,8 +89,11 @@ class GoalBook:
         out = []
         for a, e in enumerate(episodes):
             delivery = int(self.entered[a]) if self.inside[a] else None
+            counts = Behaviour(*(int(n) for n in self.behaviour[a]))
             out.append(
-                score_episode(e, float(self.execution_distance[a]), float(self.distance[a]), delivery, self.scoring)
+                score_episode(
+                    e, float(self.execution_distance[a]), float(self.distance[a]), delivery, self.scoring, counts
+                )
             )
         return out
 
@@ -154,6 +160,10 @@ class BatchEvaluator(ABC):
     @abstractmethod
     def _goal_distance(self) -> np.ndarray:
         """Object-to-goal distance of every active arena, (A,) [px]."""
+
+    @abstractmethod
+    def frame_behaviour(self) -> np.ndarray:
+        """Each active arena's behaviour counts (A, 3) of the frame just simulated, in ``BEHAVIOURS`` order."""
 
     @abstractmethod
     def picture(self) -> tuple[DrawFrame, View]:
@@ -290,7 +300,7 @@ class BatchEvaluator(ABC):
                 self._act(lookup[flat])
             else:
                 self._act_rows(lookup[flat])
-            book.after_frame(frame, self._goal_distance())
+            book.after_frame(frame, self._goal_distance(), self.frame_behaviour())
             if traces is not None:
                 for t, snap in zip(run_traces, self._snapshot(), strict=True):
                     t.frames.append(snap)

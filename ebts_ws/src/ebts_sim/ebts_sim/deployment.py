@@ -31,7 +31,7 @@ from visualization_msgs.msg import MarkerArray
 
 from ebts_ga.child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
-from ebts_ga.core.tasks import CollectiveParams, TaskParams
+from ebts_ga.core.tasks import BEHAVIOURS, Behaviour, CollectiveParams, TaskParams
 from ebts_ga.recording.bag_writer import BagWriter
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import yaw_quaternion
@@ -177,6 +177,7 @@ class Reference:
     frames: list[SensedFrame]
     e1: float
     e2: float
+    behaviour: Behaviour = Behaviour()
 
 
 def reference_run(target: Target, episodes: list[int]) -> list[Reference]:
@@ -193,7 +194,7 @@ def reference_run(target: Target, episodes: list[int]) -> list[Reference]:
                 frames.append(sensed)
                 arena.step(arena.table_commands(table.lookup(sensed.bits)))
             outcome = arena.outcome()
-            out.append(Reference(e, frames, outcome.e1, outcome.e2))
+            out.append(Reference(e, frames, outcome.e1, outcome.e2, outcome.behaviour))
     finally:
         arena.close()
     return out
@@ -242,6 +243,12 @@ def first_difference(target: Target, names: list[str], reference: list[Reference
                 f'episode {ref.episode}: E1 {got.result.e1!r} E2 {got.result.e2!r}, the evaluator\'s '
                 f'E1 {ref.e1!r} E2 {ref.e2!r}'
             )
+        for name in BEHAVIOURS:
+            if getattr(got.result, name) != getattr(ref.behaviour, name):
+                return (
+                    f'episode {ref.episode}: {name} {getattr(got.result, name)}, '
+                    f"the evaluator's {getattr(ref.behaviour, name)}"
+                )
         if got.stale_frames:
             return f'episode {ref.episode}: {got.stale_frames} stale frames'
     return None

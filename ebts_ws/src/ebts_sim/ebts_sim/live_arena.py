@@ -81,7 +81,7 @@ class LiveArena:
         assert self.book is not None, 'reset first'
         self.evaluator.apply(np.asarray(commands, dtype=np.float64)[None])
         self.frame += 1
-        self.book.after_frame(self.frame, self.evaluator._goal_distance())
+        self.book.after_frame(self.frame, self.evaluator._goal_distance(), self.evaluator.frame_behaviour())
 
     @property
     def done(self) -> bool:

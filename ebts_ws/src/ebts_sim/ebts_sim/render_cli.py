@@ -41,6 +41,8 @@ def run(args: argparse.Namespace) -> list[Path]:
     if args.table:
         record = load_table(args.table)
         task, genome, name = record.spec.task, record.table.genome, Path(args.table).stem
+        # the model the table was evolved under (a file without readings: their first values)
+        readings = get_task(task).params_type.readings_from_record(record.readings)
     else:
         if not args.task:
             raise ValueError('--genome needs --task')
@@ -49,8 +51,8 @@ def run(args: argparse.Namespace) -> list[Path]:
             genome = genome_from_string(args.genome.strip(), spec.genome_length)
         except ValueError as exc:
             raise ValueError(f'--genome must be {spec.genome_length} characters of 0 and 1: {exc}') from None
-        task, name = args.task, 'genome'
-    evaluator = make_evaluator(task, args.agents)
+        task, name, readings = args.task, 'genome', {}
+    evaluator = make_evaluator(task, args.agents, readings)
     episodes = args.episode or [0]
     result = evaluator.evaluate([genome], episodes=episodes, record=True)
     draw, view = evaluator.picture()

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ebts_ga.core import BehaviorTable, get_task
-from ebts_ga.core.tasks import TaskParams
+from ebts_ga.core.tasks import BEHAVIOURS, TaskParams
 from ebts_ga.recording.bag_files import Bag, BagError, UndecodableError, codec_for, open_bag
 from ebts_ga.recording.bag_writer import BagWriter
 from ebts_ga.recording.cdr import CdrError
@@ -109,8 +109,10 @@ def first_difference(recorded: dict[str, Any], fitness: float, episodes: list[An
     if len(recorded['episodes']) != len(episodes):
         return f'episodes: {len(recorded["episodes"])} recorded, {len(episodes)} replayed'
     for rec, got in zip(recorded['episodes'], episodes, strict=True):
-        for name in ('episode', 'e1', 'e2', 'delivery_frame', 'final_distance'):
-            want, have = rec[name], getattr(got, name)
+        for name in ('episode', 'e1', 'e2', 'delivery_frame', 'final_distance', *BEHAVIOURS):
+            if name not in rec:  # a bag recorded before its episodes counted behaviour
+                continue
+            want, have = rec[name], getattr(got, name) if hasattr(got, name) else getattr(got.behaviour, name)
             same = _bits(want) == _bits(have) if isinstance(want, float) else want == have
             if not same:
                 return f'episode {rec["episode"]} {name}: recorded {want!r}, replayed {have!r}'

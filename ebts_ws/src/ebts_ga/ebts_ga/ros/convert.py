@@ -38,7 +38,7 @@ from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 
 from ..answers import episode_sum
 from ..core import GenerationRecord, TableSpec
-from ..core.tasks import EpisodeOutcome
+from ..core.tasks import BEHAVIOURS, EpisodeOutcome
 from ..run_config import RunConfig
 
 
@@ -218,6 +218,8 @@ def episode_msgs(
         msg.delivery_frame = -1 if e.delivery_frame is None else int(e.delivery_frame)
         msg.final_distance = float(e.final_distance)
         msg.row_usage = counts_to_msg(usage)
+        for name in BEHAVIOURS:
+            setattr(msg, name, int(getattr(e.behaviour, name)))
         out.append(msg)
     return out
 

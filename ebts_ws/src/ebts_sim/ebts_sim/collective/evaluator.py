@@ -37,13 +37,14 @@ from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_sp
 
 from ..batch_evaluator import BatchEvaluator
 from ..layered_world import ZERO3
-from .frame_numerics import block_robots, drive, ir_rays, sensor_bits, store_positions
+from .frame_numerics import block_robots, drive, ir_rays, robots_touch, sensor_bits, store_positions
 from .world import ArenaWorld
 
 if TYPE_CHECKING:  # drawing is imported only when a picture is asked for
     from ..render import DrawFrame, View
 
 RAY_BATCH_LIMIT = 16384  # PyBullet's MAX_RAY_INTERSECTION_BATCH_SIZE
+TOUCH_MARGIN_PX = 0.5  # robots this much farther apart than their radii still touch (blocked robots stop at 0)
 REACH_MARGIN_PX = 5.0  # beyond a wall or sphere: a ray this much farther surely misses it (Bullet margins are 4 px)
 
 
@@ -126,7 +127,8 @@ class CollectiveEvaluator(BatchEvaluator):
         self._fraction = self._photo_distance = np.zeros(0)
         self._facing = np.empty((a, k), dtype=np.complex128)  # each robot's unit direction at the last _sense
         self._vx, self._vy = np.empty(a * k), np.empty(a * k)  # each robot's velocity in the last frame [m/s]
-        self.last_blocked = np.zeros((a, k), dtype=bool)  # whether another robot stopped a robot's last move
+        self.last_blocked = np.zeros((a, k), dtype=bool)  # whether another robot was in the way of the last move
+        self._touch = np.zeros(a, dtype=bool)  # whether two robots touched after the last frame
         self._robot_ids = [int(b) for b in w.robots[:a].ravel()]
         # arena by arena, its robots then its object: the order of self._bodies
         self._body_ids = np.concatenate([w.robots[:a], w.objects[:a, None]], axis=1).ravel().tolist()
@@ -215,8 +217,9 @@ class CollectiveEvaluator(BatchEvaluator):
     def _act_rows(self, actions: np.ndarray) -> None:
         # actions: each robot's _motion (turn, half turn, speed); drive turns the headings too
         drive(np.ascontiguousarray(actions, dtype=np.float64), self._heading, self._vx, self._vy)
-        if self._block:
-            block_robots(self._bodies, self._vx, self._vy, self._px_per_velocity, self._contact, self.last_blocked)
+        block_robots(
+            self._bodies, self._vx, self._vy, self._px_per_velocity, self._contact, self._block, self.last_blocked
+        )
         c = self.world.client
         reset_velocity = pb.resetBaseVelocity
         for body, x, y in zip(self._robot_ids, self._vx.tolist(), self._vy.tolist(), strict=True):
@@ -229,6 +232,14 @@ class CollectiveEvaluator(BatchEvaluator):
             count=3 * len(self._body_ids),
         ).reshape(-1, 3)
         store_positions(xyz, self._px_per_m, self._bodies)
+        robots_touch(self._bodies, self.agents, self._contact + TOUCH_MARGIN_PX, self._touch)
+
+    def frame_behaviour(self) -> np.ndarray:
+        """Per arena: two robots touching after the frame (0/1), robots another was in the way of, 0 grasps."""
+        counts = np.zeros((len(self._touch), 3), dtype=np.int64)
+        counts[:, 0] = self._touch
+        counts[:, 1] = self.last_blocked.sum(axis=1)
+        return counts
 
     def raw_readings(self) -> dict[str, np.ndarray]:
         """The IR and photo measurements.

@@ -243,7 +243,13 @@ def _meet(
 
 @njit(cache=True, nogil=True)
 def block_robots(
-    bodies: np.ndarray, vx: np.ndarray, vy: np.ndarray, px_per_velocity: float, contact: float, blocked: np.ndarray
+    bodies: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    px_per_velocity: float,
+    contact: float,
+    apply: bool,
+    blocked: np.ndarray,
 ) -> None:
     """Cut each robot's move of this frame where it would run into another robot (``robot_contact`` block).
 
@@ -259,8 +265,10 @@ def block_robots(
     before, so the result does not depend on the robots' order, and every
     robot ends on its own path at a place no other robot's path reaches: no
     robot moves another, and none overlap by their moves. Writes ``blocked``
-    (A, k): whether another robot cut the robot's move; the velocities are
-    scaled in place (those of uncut moves keep their bits).
+    (A, k): whether another robot cut the robot's move; with ``apply`` the
+    velocities are scaled in place (those of uncut moves keep their bits),
+    without it they are left alone (``robot_contact`` shove, which only counts
+    the robots that another was in the way of).
     """
     arenas, k = blocked.shape
     share = np.empty(k)  # each robot's share of its move
@@ -304,9 +312,21 @@ def block_robots(
                 break
         for i in range(k):
             blocked[a, i] = share[i] < 1.0
-            if share[i] != 1.0:
+            if apply and share[i] != 1.0:
                 vx[a * k + i] *= share[i]
                 vy[a * k + i] *= share[i]
+
+
+@njit(cache=True, nogil=True)
+def robots_touch(bodies: np.ndarray, k: int, reach: float, touch: np.ndarray) -> None:
+    """Whether two robots of each arena have their centres at most ``reach`` apart: ``touch`` (A,)."""
+    for a in range(bodies.shape[0]):
+        touch[a] = False
+        for i in range(k):
+            for j in range(i + 1, k):
+                g = bodies[a, i] - bodies[a, j]
+                if g.real * g.real + g.imag * g.imag <= reach * reach:
+                    touch[a] = True
 
 
 @njit(cache=True, nogil=True)

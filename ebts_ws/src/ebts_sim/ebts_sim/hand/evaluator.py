@@ -91,6 +91,7 @@ class HandEvaluator(BatchEvaluator):
         }
         self.last_forces = np.zeros((a, self.agents, 3))
         self.last_overshoot = np.zeros((a, self.agents, 2))
+        self._grasp = np.zeros(a, dtype=bool)  # whether the last _sense found two fingertips grasping the object
 
     def _tips(self) -> tuple[np.ndarray, np.ndarray]:
         return forward(self._bases, self._mounts, self._l1, self._l2, self._q)
@@ -108,9 +109,11 @@ class HandEvaluator(BatchEvaluator):
                     normal = pt[7]  # on the fingertip, pointing towards the object
                     hits.append((finger, normal[0], normal[1], pt[9]))
         forces = np.zeros(a * k * 3)
+        self._grasp = np.zeros(a, dtype=bool)
         if hits:
             h = np.array(hits)
             fingers = h[:, 0].astype(np.int64)
+            self._grasp = self._grasping(a, fingers, h[:, 1:4])
             q = self._q.reshape(-1, 2)[fingers]
             distal = self._mounts[fingers % k] + q[:, 0] + q[:, 1]
             rel = np.angle((h[:, 1] + 1j * h[:, 2]) * np.exp(-1j * distal))  # contact angle on the tip
@@ -120,6 +123,30 @@ class HandEvaluator(BatchEvaluator):
             np.add.at(forces, fingers[felt] * 3 + element[felt], h[felt, 3])
         self.last_forces = forces.reshape(a, k, 3)
         return tactile_bits(self.grade(self.last_forces))
+
+    def _grasping(self, arenas: int, fingers: np.ndarray, contacts: np.ndarray) -> np.ndarray:
+        """Per arena: whether two fingertips touch the object with contact normals more than 90 deg apart.
+
+        ``fingers``: each contact's finger slot (arena * k + finger); ``contacts``: its normal (x, y) and force.
+        A fingertip's normal is the force-weighted sum of its contacts' normals.
+        """
+        k = self.agents
+        summed = np.zeros((arenas * k, 2))
+        np.add.at(summed, fingers, contacts[:, :2] * contacts[:, 2:3])
+        normals = summed.reshape(arenas, k, 2)
+        felt = np.zeros(arenas * k, dtype=bool)
+        felt[fingers] = True
+        touching = felt.reshape(arenas, k)
+        dots = np.einsum('aid,ajd->aij', normals, normals)
+        pairs = touching[:, :, None] & touching[:, None, :] & (dots < 0.0)
+        grasp: np.ndarray = pairs.any(axis=(1, 2))
+        return grasp
+
+    def frame_behaviour(self) -> np.ndarray:
+        """Per arena: 0 robot contacts, 0 obstructions, and whether the frame's sensing found a grasp (0/1)."""
+        counts = np.zeros((len(self._grasp), 3), dtype=np.int64)
+        counts[:, 2] = self._grasp
+        return counts
 
     def commands(self, actuators: np.ndarray) -> np.ndarray:
         """Joint rates [rad/s] of each finger, (A, k, 2): the chosen fingertip velocity through DLS, within limits."""

@@ -18,7 +18,7 @@ from ..spec import TableSpec
 from .collective import COLLECTIVE, CollectiveParams
 from .hand import HAND, HandParams
 from .params import TaskParams
-from .scoring import EpisodeOutcome, Evaluation, ScoringParams, score_episode, total
+from .scoring import BEHAVIOURS, Behaviour, EpisodeOutcome, Evaluation, ScoringParams, score_episode, total
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,8 @@ def get_task(name: str) -> Task:
 
 
 __all__ = [
+    'BEHAVIOURS',
+    'Behaviour',
     'COLLECTIVE',
     'HAND',
     'TASKS',

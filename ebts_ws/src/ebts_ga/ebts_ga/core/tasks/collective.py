@@ -66,7 +66,7 @@ class CollectiveParams(TaskParams):
     READINGS: ClassVar[dict[str, Any]] = {'robot_contact': 'shove', 'photo_occlusion': False}
 
     # readings (module docstring)
-    robot_contact: str = 'shove'
+    robot_contact: str = 'block'
     photo_occlusion: bool = False
     # field
     field_half_size: float = 400.0  # paper: 800 x 800 px field, origin at the centre

@@ -88,7 +88,7 @@ class HandParams(TaskParams):
     READINGS: ClassVar[dict[str, Any]] = {'direction_frame': 'world'}
 
     # reading: the frame of the directions A2..A4 (module docstring)
-    direction_frame: str = 'world'
+    direction_frame: str = 'finger'
     # fingers
     link_lengths: tuple[float, float] = (160.0, 120.0)  # ours (DESIGN.md)
     base_joint_limits_deg: tuple[float, float] = (-150.0, 150.0)  # ours, about the mounting direction

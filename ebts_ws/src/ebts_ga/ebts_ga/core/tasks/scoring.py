@@ -44,6 +44,27 @@ class ScoringParams(TaskParams):
         return self.execution_frames + self.evaluation_frames
 
 
+BEHAVIOURS = ('robot_contact_frames', 'obstruction_frames', 'grasp_frames')
+
+
+@dataclass(frozen=True)
+class Behaviour:
+    """What the agents did in an episode that the paper describes, counted over its frames (not scored).
+
+    Collective: ``robot_contact_frames``, frames ending with two robots
+    touching; ``obstruction_frames``, robot-frames in which another robot was
+    in the way of a robot's move (under ``robot_contact`` block it stopped
+    the move; under shove the robot shoved it). Hand: ``grasp_frames``,
+    frames in which two or more fingertips touch the object from opposite
+    sides (contact normals more than 90 degrees apart). The other task's
+    counts are 0.
+    """
+
+    robot_contact_frames: int = 0
+    obstruction_frames: int = 0
+    grasp_frames: int = 0
+
+
 @dataclass(frozen=True)
 class EpisodeOutcome:
     """What one episode scored."""
@@ -54,6 +75,7 @@ class EpisodeOutcome:
     delivery_frame: int | None  # frame of the counted goal entry, None if not delivered
     final_distance: float  # object-to-goal distance at the end of evaluation [px]
     execution_distance: float  # ... and at the end of execution [px]
+    behaviour: Behaviour = Behaviour()
 
     @property
     def fitness(self) -> float:
@@ -70,13 +92,18 @@ class Evaluation:
 
 
 def score_episode(
-    episode: int, execution_distance: float, final_distance: float, delivery_frame: int | None, params: ScoringParams
+    episode: int,
+    execution_distance: float,
+    final_distance: float,
+    delivery_frame: int | None,
+    params: ScoringParams,
+    behaviour: Behaviour = Behaviour(),
 ) -> EpisodeOutcome:
     """Score one episode from its two distances and the frame the object last entered the goal."""
     d = max(execution_distance, final_distance)
     e1 = params.k1 / max(d, params.d_min)
     e2 = params.k2 / delivery_frame if delivery_frame else 0.0
-    return EpisodeOutcome(episode, e1, e2, delivery_frame, final_distance, execution_distance)
+    return EpisodeOutcome(episode, e1, e2, delivery_frame, final_distance, execution_distance, behaviour)
 
 
 def total(episodes: Sequence[EpisodeOutcome]) -> Evaluation:
