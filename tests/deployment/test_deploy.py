@@ -14,8 +14,9 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from ebts_ga.core import BehaviorTable, TableRecord, save_table
+from ebts_ga.core.tasks import BEHAVIOURS
 from ebts_ga.run_config import resolve_run_config
-from ebts_sim.deployment import Recorded, first_difference, reference_run, resolve_target
+from ebts_sim.deployment import DeploymentError, Recorded, first_difference, reference_run, resolve_target
 from ebts_sim.local_evolution import evolve_locally
 from support.errors import one_error_line
 from support.processes import children_of, gone, wait_for
@@ -129,6 +130,8 @@ def test_the_check_names_the_first_frame_agent_and_bit_that_differ(evolved_table
         kept.poses[('object', f)] = obj
     episode = WorldEpisode()
     episode.result.e1, episode.result.e2 = reference[0].e1, reference[0].e2
+    for name in BEHAVIOURS:
+        setattr(episode.result, name, getattr(reference[0].behaviour, name))
     kept.episodes.append(episode)
     names = ['/robot1', '/robot2']
     assert first_difference(target, names, reference, kept) is None
@@ -187,3 +190,16 @@ def test_kill_9_of_deploy_leaves_no_process(ros_env, tmp_path, evolved_tables):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_a_run_whose_best_table_says_other_readings_than_its_run_json_is_refused(tmp_path, evolved_tables):
+    config = resolve_run_config(task='hand', agents=2, generations=8, seed=3)
+    run = tmp_path / 'run'
+    run.mkdir()
+    (run / 'run.json').write_text(json.dumps(config.to_dict()))
+    doc = json.loads(evolved_tables['hand'].read_text())
+    (run / 'best_table.json').write_text(json.dumps({**doc, 'readings': {'direction_frame': 'finger'}}))
+    assert resolve_target(run).params.readings() == {'direction_frame': 'finger'}
+    (run / 'best_table.json').write_text(json.dumps({**doc, 'readings': {'direction_frame': 'world'}}))
+    with pytest.raises(DeploymentError, match='evolved under other readings than run.json: direction_frame "world"'):
+        resolve_target(run)
