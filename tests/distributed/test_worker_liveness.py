@@ -12,7 +12,7 @@ from support.runs import start_worker
 
 
 def test_heartbeats_flow_while_one_long_batch_is_simulated(procs, ros_env):
-    # one batch of 100 genomes (800 arenas: seconds, even on a fast machine); the node used to spin between batches only
+    # one batch of 240 genomes (1,920 arenas: seconds, even on a fast machine); the node spun between batches only
     worker = start_worker(procs, 'target', slice_genomes=1000, heartbeat_period=0.25)
     probe = Probe(int(ros_env['ROS_DOMAIN_ID']))
     try:
@@ -20,7 +20,7 @@ def test_heartbeats_flow_while_one_long_batch_is_simulated(procs, ros_env):
         wait_for(
             lambda: any('long' in w.runs for w in probe.messages('workers')), 30, what='the worker to learn the run'
         )
-        genomes = np.random.default_rng(3).integers(0, 2, (100, 128))
+        genomes = np.random.default_rng(3).integers(0, 2, (240, 128))
         probe.pub_request.publish(request('long', 1, genomes))
         wait_for(
             lambda: any(w.state == WorkerStatus.STATE_BUSY for w in probe.messages('workers')),
@@ -44,5 +44,5 @@ def test_heartbeats_flow_while_one_long_batch_is_simulated(procs, ros_env):
     assert gaps.max() < 1.5, f'{gaps.max():.2f} s without a heartbeat while simulating'
     learned_at = min(t for t, w in beats if 'later' in w.runs)
     assert learned_at > busy[-1]  # parameters that came during the batch were taken up after it
-    assert [f.status for f in probe.messages('results')[0].results] == [Fitness.STATUS_OK] * 100
+    assert [f.status for f in probe.messages('results')[0].results] == [Fitness.STATUS_OK] * len(genomes)
     assert worker.poll() is None
