@@ -90,7 +90,7 @@ def run_results(path: str | Path) -> RunResults:
     info = infos[0]
     try:
         ga = json.loads(info['ga_params_json'])
-        task_params = {**get_task(info['task']).params_type.READINGS, **json.loads(info['task_params_json'])}
+        task_params = get_task(info['task']).params_type.recorded(json.loads(info['task_params_json']))
         goal_radius = float(task_params['goal_radius'])
         seed, generations = int(ga['seed']), int(ga.get('generations', 0))
     except (ValueError, KeyError, TypeError) as exc:

@@ -159,8 +159,8 @@ class Worker(Node):
             setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'this worker cannot simulate task {msg.task!r}'
         else:
             try:
-                # a RunInfo without a reading is from before it existed: the reading's first value (READINGS)
-                recorded = {**get_task(msg.task).params_type.READINGS, **json.loads(msg.task_params_json or '{}')}
+                # a RunInfo without a reading is from before it existed: the reading's first value
+                recorded = get_task(msg.task).params_type.recorded(json.loads(msg.task_params_json or '{}'))
                 params = {**recorded, **self.override}
                 key = (msg.task, int(msg.agents), json.dumps(params, sort_keys=True))
                 evaluator = self._evaluators.get(key)

@@ -101,9 +101,14 @@ class TaskParams:
             raise ValueError(f'{cls.__name__}: {exc}') from None
 
     @classmethod
+    def recorded(cls, data: Mapping[str, Any]) -> dict[str, Any]:
+        """Recorded parameters as plain data, a reading the record lacks given its value from before readings."""
+        return {**cls.READINGS, **data}
+
+    @classmethod
     def from_record(cls: type[P], data: Mapping[str, Any]) -> P:
-        """``from_dict`` of recorded parameters: a reading the record lacks takes its value from before readings."""
-        return cls.from_dict({**cls.READINGS, **data})
+        """``from_dict`` of recorded parameters (``recorded``)."""
+        return cls.from_dict(cls.recorded(data))
 
     def readings(self) -> dict[str, Any]:
         """The structural readings of the task model these parameters make, by name."""

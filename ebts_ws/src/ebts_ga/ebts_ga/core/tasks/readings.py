@@ -87,8 +87,3 @@ READINGS: tuple[Reading, ...] = (
         'it does not decide this, so it stays a sensitivity reading with the default of the first model.',
     ),
 )
-
-
-def readings_of(task: str) -> tuple[Reading, ...]:
-    """The structural readings of ``task``, in order."""
-    return tuple(r for r in READINGS if r.task == task)
