@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from ebts_ga.child_processes import die_with_parent  # noqa: E402
 from ebts_ga.ros.domains import FIRST_ID, LAST_ID, reserved_domain_id  # noqa: E402
+from ebts_sim.portable_libm import restart_with_portable_libm, started_portable  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
 from support.references import prefetch, stop_helper, unmarked  # noqa: E402
 from support.shared_memory import clean_shared_memory  # noqa: E402
@@ -64,6 +65,11 @@ def pytest_configure(config):
         raise pytest.UsageError(
             'the EBTS workspace is not sourced: run scripts/test.sh, or source ebts_ws/install/setup.bash first'
         )
+    if not started_portable():
+        # In-process evaluations must have the workers' bits: pytest starts again with glibc's baseline libm,
+        # as they do (portable_libm), its output back on the terminal first.
+        config.pluginmanager.getplugin('capturemanager').stop_global_capturing()
+        restart_with_portable_libm()
 
 
 @pytest.fixture

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from ebts_ga.core import COLLECTIVE, BehaviorTable, get_task
+from ebts_ga.core import COLLECTIVE, BehaviorTable, get_task, portable_math
 from ebts_ga.core.tasks.collective import CollectiveParams
 from ebts_sim.collective import CollectiveEvaluator
 from ebts_sim.collective.evaluator import REACH_MARGIN_PX
@@ -72,7 +72,7 @@ def test_start_spots_put_robots_where_asked_and_the_simulation_starts_there():
 def test_all_stop_scores_exactly_the_undisturbed_e1(evaluator):
     ev = evaluator.evaluate([STOP]).evaluations[0]
     p = evaluator.params
-    undisturbed = list(p.scoring.k1 / np.abs([complex(*p.goal(e)) for e in range(8)]))  # object left at the origin
+    undisturbed = [p.scoring.k1 / portable_math.hypot(*p.goal(e)) for e in range(8)]  # object left at the origin
     assert [e.e1 for e in ev.episodes] == undisturbed
     assert all(e.e2 == 0.0 and e.delivery_frame is None for e in ev.episodes)
     assert ev.fitness == sum(undisturbed) and ev.fitness == pytest.approx(32.0)

@@ -1,17 +1,26 @@
-"""The compiled frame arithmetic of the collective task against the numpy formulas it replaced, bit for bit.
+"""The compiled frame arithmetic of the collective task against a numpy model of the same formulas, bit for bit.
 
 The numpy model below is the evaluator's former arithmetic (complex arrays,
-one call per step over all arenas). Every number must come out with the same
-bits, so that every trajectory, fitness and raw reading stays as it was.
+one call per step over all arenas), with its directions and distances from
+``portable_math``. numpy's complex product is the kernels' fused one
+(``frame_numerics._times``) where numpy dispatches to FMA3, as on every
+x86-64-v3 host: the model is a second, independent writing of the kernels'
+formulas there, and not elsewhere.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from numpy._core._multiarray_umath import __cpu_features__
 
+from ebts_ga.core.portable_math import hypot, unit_vectors
 from ebts_sim.collective import CollectiveEvaluator
 from ebts_sim.collective.frame_numerics import drive, ir_rays, sensor_bits, store_positions
+
+pytestmark = pytest.mark.skipif(
+    not __cpu_features__.get('FMA3'), reason="numpy's complex product is the kernels' only with FMA3"
+)
 
 
 def random_state(ev: CollectiveEvaluator, arenas: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -35,7 +44,7 @@ def numpy_rays(ev: CollectiveEvaluator, heading: np.ndarray, bodies: np.ndarray)
     """The former numpy arithmetic of the IR rays: facing, rays' (x, y) [m] and which could hit."""
     p, k = ev.params, ev.agents
     pos = bodies[:, :k]
-    facing = np.exp(1j * heading)
+    facing = unit_vectors(heading)
     dirs = facing[:, :, None] * ev._ir_rotations
     radii = np.array([ev._ray_start, ev._ray_end])[:, None, None, None]
     spans = pos[:, :, None] + radii * dirs
@@ -59,7 +68,7 @@ def numpy_bits(ev: CollectiveEvaluator, fraction: np.ndarray, facing: np.ndarray
     d = bodies[:, k:][:, None, :] - pos[:, :, None]
     axes = facing[:, :, None] * ev._photo_rotations
     along = (d[:, :, None, :] * axes.conj()[:, :, :, None]).real
-    dist = np.abs(d)[:, :, None, :]
+    dist = hypot(d.real, d.imag)[:, :, None, :]
     seen = (dist <= p.photo_range) & (along >= ev._photo_cos * dist)
     bits[:, :, 3:] = seen[..., 0] | seen[..., 1]
     return bits, np.where(seen, dist, np.inf).min(axis=-1)
@@ -100,7 +109,7 @@ def test_rays_bits_drive_and_positions_have_the_bits_of_the_numpy_formulas(agent
         vx, vy = np.empty(arenas * agents), np.empty(arenas * agents)
         turned = heading.copy()
         drive(actions, turned, vx, vy)
-        velocity = (actions[..., 2] * np.exp(1j * (heading + actions[..., 1]))).ravel()
+        velocity = (actions[..., 2] * unit_vectors(heading + actions[..., 1])).ravel()
         assert vx.tobytes() == velocity.real.tobytes() and vy.tobytes() == velocity.imag.tobytes()
         assert turned.tobytes() == (heading + actions[..., 0]).tobytes()
 

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from ebts_ga.core import HAND, BehaviorTable
+from ebts_ga.core import HAND, BehaviorTable, portable_math
 from ebts_ga.core.tasks.finger_kinematics import damped_least_squares, forward, inverse, jacobian
 from ebts_ga.core.tasks.hand import HandParams
 from ebts_sim.evaluators import make_evaluator
@@ -60,7 +60,7 @@ def test_layout_and_paper_defaults():
 def test_all_stop_scores_exactly_the_undisturbed_e1(hand):
     ev = hand.evaluate([STOP]).evaluations[0]
     p = hand.params
-    undisturbed = list(p.scoring.k1 / np.hypot(*np.array([p.object_start(e) for e in range(8)]).T))
+    undisturbed = [p.scoring.k1 / portable_math.hypot(*p.object_start(e)) for e in range(8)]
     assert [e.e1 for e in ev.episodes] == undisturbed
     assert all(e.e2 == 0.0 for e in ev.episodes) and ev.fitness == sum(undisturbed)
 

@@ -21,7 +21,8 @@ def fingerprint(task: str, agents: int, **params) -> str:
 def test_equal_physics_give_equal_fingerprints_and_a_slightly_heavier_object_another():
     first, again = fingerprint('collective', 2), fingerprint('collective', 2)
     assert first == again
-    assert re.fullmatch(r'[0-9a-f]{16} \(pybullet [^,]+, numpy [^,]+, numba [^,]+, python [0-9.]+\)', first)
+    versions = r'pybullet [^,]+, numpy [^,]+, numba [^,]+, python [0-9.]+, glibc [0-9.]+, baseline libm'
+    assert re.fullmatch(r'[0-9a-f]{16} \(' + versions + r'\)', first)  # the suite runs as workers do
     heavier = fingerprint('collective', 2, object_mass=0.5001)  # the canary that pushes the object shows it
     slower = fingerprint('collective', 2, object_damping=0.9899)
     assert len({first, heavier, slower}) == 3

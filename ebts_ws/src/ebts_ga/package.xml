@@ -3,7 +3,7 @@
 <package format="3">
   <name>ebts_ga</name>
   <version>0.1.0</version>
-  <description>EBTS core (behavior tables, the simple GA and the two tasks' definitions; pure numpy, no ROS), the GA coordinator node that runs an evolution over simulator workers and records it as a rosbag2 bag (MCAP), the agent node that drives a robot or fingertip with an evolved table from its standard sensor topics, and the table tool.</description>
+  <description>EBTS core (behavior tables, the simple GA and the two tasks' definitions; numpy and numba, no ROS), the GA coordinator node that runs an evolution over simulator workers and records it as a rosbag2 bag (MCAP), the agent node that drives a robot or fingertip with an evolved table from its standard sensor topics, and the table tool.</description>
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -19,6 +19,7 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-sympy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -20,12 +20,12 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'deploy = ebts_sim.deploy_cli:main',
-            'evolve = ebts_sim.evolve_cli:main',
-            'render = ebts_sim.render_cli:main',
-            'replay = ebts_sim.replay_cli:main',
-            'worker = ebts_sim.nodes.worker:main',
-            'world = ebts_sim.nodes.world:main',
+            'deploy = ebts_sim.executables:deploy',
+            'evolve = ebts_sim.executables:evolve',
+            'render = ebts_sim.executables:render',
+            'replay = ebts_sim.executables:replay',
+            'worker = ebts_sim.executables:worker',
+            'world = ebts_sim.executables:world',
         ],
     },
 )

@@ -1,11 +1,13 @@
 """A worker's physics fingerprint for a run: whether its simulation gives the run's numbers bit for bit.
 
-Floating-point results can differ between hosts (CPU features, libm, another
-PyBullet or numpy build). A worker therefore evaluates a fixed canary genome
-under the run's task parameters when it learns the run, and hashes every
-number of that evaluation by its exact bits, together with the versions of
-PyBullet, numpy, numba (which compiles the collective task's arithmetic) and
-Python. Coordinators give work only to workers whose
+Floating-point results can differ between hosts where the code differs
+(another PyBullet, numpy, numba or glibc build, another architecture; an
+x86-64 host's SIMD level does not change them: README, "Determinism"). A
+worker therefore evaluates fixed canary genomes under the run's task
+parameters when it learns the run, and hashes every number of those
+evaluations by its exact bits, together with the versions of PyBullet,
+numpy, numba, Python and glibc, and how its libm was chosen
+(:mod:`portable_libm`). Coordinators give work only to workers whose
 fingerprint is the run's (the first one they heard).
 """
 
@@ -20,24 +22,31 @@ from importlib import metadata
 import numpy as np
 
 from .batch_evaluator import BatchEvaluator
+from .portable_libm import libm_note
 
 CANARY_SEED = 0x45425453  # 'EBTS': the canaries are the same on every host and for every run
+CANARY_TABLES = 6  # random canaries (each evaluation of all the canaries costs about 1 s)
 
 
 def canary_genomes(length: int) -> list[np.ndarray]:
     """The fixed genomes whose evaluations fingerprint the physics.
 
-    A random table, and the table whose every actuator bit is 1, which pushes
-    the object (most random tables never touch it, and an object left alone
-    would not show its dynamics).
+    Six random tables, which between them turn and drive the robots and
+    fingertips in most ways, sense walls, robots and the object, and touch
+    (a difference in the last bit of one sine shows in one or two of them,
+    not in every one), and the table whose every actuator bit is 1, which
+    pushes the object (most random tables never touch it, and an object left
+    alone would not show its dynamics).
     """
-    return [np.random.default_rng(CANARY_SEED).integers(0, 2, length, dtype=np.uint8), np.ones(length, np.uint8)]
+    rng = np.random.default_rng(CANARY_SEED)
+    return [rng.integers(0, 2, length, dtype=np.uint8) for _ in range(CANARY_TABLES)] + [np.ones(length, np.uint8)]
 
 
 def versions() -> str:
     """The versions of what computes the physics, as the fingerprint names them."""
     pybullet, numba = (_version(name) for name in ('pybullet', 'numba'))
-    return f'pybullet {pybullet}, numpy {np.__version__}, numba {numba}, python {platform.python_version()}'
+    python = platform.python_version()
+    return f'pybullet {pybullet}, numpy {np.__version__}, numba {numba}, python {python}, {libm_note()}'
 
 
 def _version(distribution: str) -> str:

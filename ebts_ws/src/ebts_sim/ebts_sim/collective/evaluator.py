@@ -32,7 +32,8 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 import pybullet as pb
 
-from ebts_ga.core import row_bits
+from ebts_ga.core import portable_math, row_bits
+from ebts_ga.core.portable_math import unit_vectors
 from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_speeds
 
 from ..batch_evaluator import BatchEvaluator
@@ -64,10 +65,10 @@ class CollectiveEvaluator(BatchEvaluator):
         self.world = ArenaWorld(self.params, agents)
         p = self.params
         self._ir_angles = np.radians(np.array(p.ir_angles_deg))
-        self._ir_rotations = np.exp(1j * self._ir_angles)
-        self._photo_rotations = np.exp(1j * np.radians(np.array(p.photo_axes_deg)))
+        self._ir_rotations = unit_vectors(self._ir_angles)
+        self._photo_rotations = unit_vectors(np.radians(np.array(p.photo_axes_deg)))
         self._px_per_m = 1.0 / p.metres_per_px
-        self._photo_cos = math.cos(math.radians(p.photo_half_width_deg))
+        self._photo_cos = float(portable_math.cos(math.radians(p.photo_half_width_deg)))
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
         self._block = p.robot_contact == 'block'
@@ -250,7 +251,9 @@ class CollectiveEvaluator(BatchEvaluator):
         return {'ir_range': self.last_ir_range, 'photo_distance': self.last_photo_distance}
 
     def _goal_distance(self) -> np.ndarray:
-        return np.abs(self._obj - self._goal)
+        d = self._obj - self._goal
+        distance: np.ndarray = portable_math.hypot(d.real, d.imag)
+        return distance
 
     def _snapshot(self) -> list[dict[str, Any]]:
         def xy(z: np.ndarray) -> np.ndarray:

@@ -7,16 +7,15 @@ process that simulates all of it, so it bounded how far two workers could
 get from twice one process (PERFORMANCE.md). Here each step is one call
 whose cost grows with the robots alone.
 
-Every number is the one the numpy formulation it replaced gave on these
-machines (x86-64 with FMA, where numpy's complex loops use fused
-multiply-adds): a direction ``exp(1j h)`` is ``(cos h, sin h)``; a product
-of complex numbers a b is ``(fma(ar, br, -(ai bi)), fma(ar, bi, ai br))``
-(:func:`_times`), also where one of them is real (numpy makes it complex,
-so even the signs of zeros are numpy's); ``abs`` of a complex number is
-numpy's ``larger * sqrt(fma(ratio, ratio, 1))`` (:func:`_cabs`). So every
-bit of every trajectory and reading is as before, and the same on any host,
-as an FMA is exactly rounded wherever it runs;
-``tests/ebts_sim/test_frame_numerics.py`` checks each against numpy.
+Every number comes from one fixed formula, so that it has the same bits on
+every x86-64 host whatever its SIMD level (README, "Determinism"): a
+direction ``exp(1j h)`` is ``portable_math.sin_cos(h)``, never libm's sin
+and cos (glibc picks an FMA build of them by the CPU); a product of complex
+numbers a b is ``(fma(ar, br, -(ai bi)), fma(ar, bi, ai br))``
+(:func:`_times`; a fused multiply-add is exactly rounded wherever it runs,
+in hardware or not); a distance is ``portable_math.hypot_scalar``. numba
+compiles without fast-math, so nothing else is fused or reordered; the
+suite checks the bits under numba's generic x86-64 target as well.
 
 Positions are complex numbers x + iy [px], as in the evaluator.
 """
@@ -31,6 +30,8 @@ import numpy as np
 from llvmlite import ir  # type: ignore[import-untyped]
 from numba import njit, types
 from numba.extending import intrinsic
+
+from ebts_ga.core.portable_math import hypot_scalar, sin_cos
 
 
 @intrinsic
@@ -50,17 +51,8 @@ _fma = cast(Callable[[float, float, float], float], _llvm_fma)  # how compiled c
 
 @njit(cache=True, inline='always')
 def _times(ar: float, ai: float, br: float, bi: float) -> tuple[float, float]:
-    """(ar + i ai)(br + i bi) as numpy's complex multiply computes it."""
+    """(ar + i ai)(br + i bi), each part with one rounding of a fused multiply-add."""
     return _fma(ar, br, -(ai * bi)), _fma(ar, bi, ai * br)
-
-
-@njit(cache=True, inline='always')
-def _cabs(re: float, im: float) -> float:
-    """abs(re + i im) as numpy's complex absolute computes it (finite numbers)."""
-    re, im = abs(re), abs(im)
-    larger, smaller = max(re, im), min(re, im)
-    ratio = smaller / larger if larger != 0.0 else 0.0
-    return math.sqrt(_fma(ratio, ratio, 1.0)) * larger
 
 
 @njit(cache=True, nogil=True)
@@ -100,8 +92,7 @@ def ir_rays(
     chosen = 0
     for a in range(arenas):
         for i in range(k):
-            fr = math.cos(heading[a, i])
-            fi = math.sin(heading[a, i])
+            fi, fr = sin_cos(heading[a, i])
             facing[a, i] = complex(fr, fi)
             pr = bodies[a, i].real
             pi = bodies[a, i].imag
@@ -167,7 +158,7 @@ def sensor_bits(
                 for source in (k, k + 1):
                     dr = bodies[a, source].real - pr
                     di = bodies[a, source].imag - pi
-                    distance = _cabs(dr, di)
+                    distance = hypot_scalar(dr, di)
                     along = _times(dr, di, ar, -ai)[0]  # the source along the axis: d times conj(axis)
                     if distance <= photo_range and along >= photo_cos * distance:
                         if occluder_radius > 0.0 and _hidden(bodies, a, i, k, dr, di, occluder_radius):
@@ -340,8 +331,8 @@ def drive(actions: np.ndarray, heading: np.ndarray, vx: np.ndarray, vy: np.ndarr
     arenas, k = heading.shape
     for a in range(arenas):
         for i in range(k):
-            angle = heading[a, i] + actions[a, i, 1]
-            vx[a * k + i], vy[a * k + i] = _times(actions[a, i, 2], 0.0, math.cos(angle), math.sin(angle))
+            si, co = sin_cos(heading[a, i] + actions[a, i, 1])
+            vx[a * k + i], vy[a * k + i] = _times(actions[a, i, 2], 0.0, co, si)
             heading[a, i] += actions[a, i, 0]
 
 
@@ -353,6 +344,6 @@ def store_positions(xyz: np.ndarray, px_per_m: float, bodies: np.ndarray) -> Non
     for a in range(arenas):
         for b in range(per_arena):
             n = a * per_arena + b
-            # (x + 1j y) * px_per_m, as numpy does it
+            # (x + 1j y) * px_per_m, as complex products
             yr, yi = _times(0.0, 1.0, xyz[n, 1], 0.0)
             bodies[a, b] = complex(*_times(xyz[n, 0] + yr, 0.0 + yi, px_per_m, 0.0))

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pybullet as pb
 
+from ebts_ga.core import portable_math
 from ebts_ga.core.tasks.finger_kinematics import forward, limited_joint_step
 from ebts_ga.core.tasks.hand import HAND, HandParams, fingertip_velocity, tactile_bits, tactile_grades
 
@@ -63,8 +64,9 @@ class HandEvaluator(BatchEvaluator):
         self._mounts = np.array([m for _, m, _, _ in layout])  # (k,)
         self._l1, self._l2 = p.link_lengths
         self.q_low, self.q_high = p.joint_limits(agents)  # (k, 2) each
-        self._element_angles = np.radians(np.array(p.element_angles_deg))
-        self._half_width = math.radians(p.element_half_width_deg)
+        element_angles = np.radians(np.array(p.element_angles_deg))
+        self._element_units = np.stack([portable_math.cos(element_angles), portable_math.sin(element_angles)], axis=-1)
+        self._half_width_cos = float(portable_math.cos(math.radians(p.element_half_width_deg)))
         self._thresholds = np.array(p.force_thresholds)
         self._direction_units = p.direction_units(agents)  # (k, 8): each fingertip's directions, world frame
         self.last_forces: np.ndarray = np.zeros(0)  # raw: summed normal force per element (A, k, 3) [N]
@@ -116,10 +118,14 @@ class HandEvaluator(BatchEvaluator):
             self._grasp = self._grasping(a, fingers, h[:, 1:4])
             q = self._q.reshape(-1, 2)[fingers]
             distal = self._mounts[fingers % k] + q[:, 0] + q[:, 1]
-            rel = np.angle((h[:, 1] + 1j * h[:, 2]) * np.exp(-1j * distal))  # contact angle on the tip
-            gap = np.abs(np.angle(np.exp(1j * (rel[:, None] - self._element_angles[None, :]))))
-            element = np.argmin(gap, axis=1)
-            felt = gap[np.arange(len(h)), element] <= self._half_width
+            # the normal in the tip's frame (turned by -distal), against each element's direction: the element
+            # nearest in angle has the largest dot product, and it feels a normal within its half width
+            ur, ui = portable_math.cos(distal), portable_math.sin(distal)
+            nr, ni = h[:, 1] * ur + h[:, 2] * ui, h[:, 2] * ur - h[:, 1] * ui
+            dots = nr[:, None] * self._element_units[None, :, 0] + ni[:, None] * self._element_units[None, :, 1]
+            element = np.argmax(dots, axis=1)
+            length = portable_math.hypot(h[:, 1], h[:, 2])
+            felt = dots[np.arange(len(h)), element] >= self._half_width_cos * length
             np.add.at(forces, fingers[felt] * 3 + element[felt], h[felt, 3])
         self.last_forces = forces.reshape(a, k, 3)
         return tactile_bits(self.grade(self.last_forces))
@@ -137,10 +143,11 @@ class HandEvaluator(BatchEvaluator):
         felt = np.zeros(arenas * k, dtype=bool)
         felt[fingers] = True
         touching = felt.reshape(arenas, k)
-        dots = np.einsum('aid,ajd->aij', normals, normals)
+        dots = (  # n_i . n_j, written out: einsum's loops are dispatched by the CPU
+            normals[:, :, None, 0] * normals[:, None, :, 0] + normals[:, :, None, 1] * normals[:, None, :, 1]
+        )
         pairs = touching[:, :, None] & touching[:, None, :] & (dots < 0.0)
-        grasp: np.ndarray = pairs.any(axis=(1, 2))
-        return grasp
+        return np.asarray(pairs.any(axis=(1, 2)))
 
     def frame_behaviour(self) -> np.ndarray:
         """Per arena: 0 robot contacts, 0 obstructions, and whether the frame's sensing found a grasp (0/1)."""
@@ -193,7 +200,8 @@ class HandEvaluator(BatchEvaluator):
         return {'forces': self.last_forces, 'q': self._q}
 
     def _goal_distance(self) -> np.ndarray:
-        return np.hypot(self._obj[:, 0], self._obj[:, 1])
+        distance: np.ndarray = portable_math.hypot(self._obj[:, 0], self._obj[:, 1])
+        return distance
 
     def _snapshot(self) -> list[dict[str, Any]]:
         elbows, tips = self._tips()

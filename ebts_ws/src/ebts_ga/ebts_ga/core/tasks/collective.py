@@ -43,6 +43,7 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
+from ..portable_math import atan2_scalar, sin_cos
 from ..spec import BitField, BitLayout, TableSpec
 from .params import TaskParams
 from .scoring import ScoringParams
@@ -149,7 +150,8 @@ class CollectiveParams(TaskParams):
     def goal(self, episode: int) -> tuple[float, float]:
         """Goal position of an episode: every 360/goal_count degrees, episode 0 on +x."""
         angle = 2 * math.pi * (episode % self.goal_count) / self.goal_count
-        return (self.goal_ring_radius * math.cos(angle), self.goal_ring_radius * math.sin(angle))
+        s, c = sin_cos(angle)
+        return (self.goal_ring_radius * c, self.goal_ring_radius * s)
 
     def start_poses(self, agents: int) -> list[tuple[float, float, float]]:
         """(x, y, heading) of each agent, facing the centre.
@@ -162,7 +164,7 @@ class CollectiveParams(TaskParams):
         o = self.start_offset
         spots = [(-o, o), (-o, -o), (o, o), (o, -o), (-o, 0.0), (o, 0.0), (0.0, o), (0.0, -o)]
         chosen = [spots[n - 1] for n in self.start_spots] if self.start_spots else spots[:agents]
-        return [(x, y, math.atan2(-y, -x)) for x, y in chosen]
+        return [(x, y, atan2_scalar(-y, -x)) for x, y in chosen]
 
 
 def wheel_speeds(

@@ -1,16 +1,24 @@
-"""Planar two-link finger kinematics (pure numpy, vectorised over any leading axes).
+"""Planar two-link finger kinematics (numpy, vectorised over any leading axes).
 
 Angles in radians. ``q1`` is the base joint angle measured from the finger's
 mounting direction ``mount`` (so the first link points at ``mount + q1``),
 ``q2`` the elbow angle relative to the first link. Positions in px. The
 simulator and a deployed fingertip agent turn a fingertip velocity into joint
 velocities with the same :func:`limited_joint_step`.
+
+Every number has the same bits on every host: sines and cosines come from
+``portable_math``, and the 2 x 2 products and the solve are written out as
+elementwise arithmetic (numpy's matrix product and ``linalg.solve`` go to
+OpenBLAS, which picks its kernels by the CPU; a norm is a dispatched
+reduction), each operation rounded once.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+
+from ..portable_math import acos, atan2, cos, hypot, sin
 
 Array = npt.NDArray[np.float64]
 SHORTENINGS = 4  # rounds of shortening a step whose tip move is too long (each gets much closer)
@@ -20,8 +28,8 @@ def forward(base: Array, mount: Array | float, l1: float, l2: float, q: Array) -
     """(elbow, tip) positions (..., 2) for joint angles q (..., 2)."""
     a1 = mount + q[..., 0]
     a2 = a1 + q[..., 1]
-    elbow = base + l1 * np.stack([np.cos(a1), np.sin(a1)], axis=-1)
-    tip = elbow + l2 * np.stack([np.cos(a2), np.sin(a2)], axis=-1)
+    elbow = base + l1 * np.stack([cos(a1), sin(a1)], axis=-1)
+    tip = elbow + l2 * np.stack([cos(a2), sin(a2)], axis=-1)
     return elbow, tip
 
 
@@ -29,19 +37,38 @@ def jacobian(mount: Array | float, l1: float, l2: float, q: Array) -> Array:
     """d(tip)/d(q), (..., 2, 2)."""
     a1 = mount + q[..., 0]
     a2 = a1 + q[..., 1]
-    s1, c1, s2, c2 = np.sin(a1), np.cos(a1), np.sin(a2), np.cos(a2)
+    s1, c1, s2, c2 = sin(a1), cos(a1), sin(a2), cos(a2)
     return np.stack(
         [np.stack([-l1 * s1 - l2 * s2, -l2 * s2], axis=-1), np.stack([l1 * c1 + l2 * c2, l2 * c2], axis=-1)], axis=-2
     )
 
 
+def _times(jac: Array, v: Array) -> Array:
+    """J v (..., 2) of J (..., 2, 2) and v (..., 2)."""
+    return np.stack([jac[..., 0, 0] * v[..., 0] + jac[..., 0, 1] * v[..., 1],
+                     jac[..., 1, 0] * v[..., 0] + jac[..., 1, 1] * v[..., 1]], axis=-1)  # fmt: skip
+
+
+def _transposed_times(jac: Array, v: Array) -> Array:
+    """J^T v (..., 2) of J (..., 2, 2) and v (..., 2)."""
+    return np.stack([jac[..., 0, 0] * v[..., 0] + jac[..., 1, 0] * v[..., 1],
+                     jac[..., 0, 1] * v[..., 0] + jac[..., 1, 1] * v[..., 1]], axis=-1)  # fmt: skip
+
+
 def damped_least_squares(jac: Array, velocity: Array, damping: float) -> Array:
     """Joint velocities q' = J^T (J J^T + lambda^2 I)^-1 v, (..., 2): well behaved near singularities."""
-    jjt = jac @ np.swapaxes(jac, -1, -2)
-    jjt = jjt + (damping**2) * np.eye(2)
-    solved = np.linalg.solve(jjt, velocity[..., None])[..., 0]
-    step: Array = (np.swapaxes(jac, -1, -2) @ solved[..., None])[..., 0]
-    return step
+    a, b, c, d = jac[..., 0, 0], jac[..., 0, 1], jac[..., 1, 0], jac[..., 1, 1]
+    lambda2 = damping * damping
+    m00, m01, m11 = a * a + b * b + lambda2, a * c + b * d, c * c + d * d + lambda2  # J J^T + lambda^2 I
+    det = m00 * m11 - m01 * m01  # > lambda^4: the matrix is positive definite
+    v0, v1 = velocity[..., 0], velocity[..., 1]
+    solved = np.stack([(m11 * v0 - m01 * v1) / det, (m00 * v1 - m01 * v0) / det], axis=-1)
+    return _transposed_times(jac, solved)
+
+
+def _length(v: Array) -> Array:
+    length: Array = hypot(v[..., 0], v[..., 1])
+    return length
 
 
 def limited_joint_step(
@@ -70,16 +97,19 @@ def limited_joint_step(
     cut = step != qdot
     one = cut[..., 0] != cut[..., 1]
     if np.any(one):
-        rest = tip_velocity - (jac @ np.where(cut, step, 0.0)[..., None])[..., 0]
-        columns = np.sum(jac * jac, axis=-2) + damping**2  # |J_j|^2 + lambda^2 per joint
-        alone = (np.swapaxes(jac, -1, -2) @ rest[..., None])[..., 0] / columns  # each joint's own DLS
+        rest = tip_velocity - _times(jac, np.where(cut, step, 0.0))
+        lambda2 = damping * damping
+        columns = np.stack(  # |J_j|^2 + lambda^2 per joint
+            [jac[..., 0, 0] * jac[..., 0, 0] + jac[..., 1, 0] * jac[..., 1, 0] + lambda2,
+             jac[..., 0, 1] * jac[..., 0, 1] + jac[..., 1, 1] * jac[..., 1, 1] + lambda2], axis=-1)  # fmt: skip
+        alone = _transposed_times(jac, rest) / columns  # each joint's own DLS
         again = np.clip(q + np.where(cut, step, alone), q_low, q_high) - q
         step = np.where(one[..., None], again, step)
-    wanted = np.linalg.norm(tip_velocity, axis=-1)
+    wanted = _length(tip_velocity)
     origin = np.zeros(2)
     start = forward(origin, mount, l1, l2, q)[1]
     for _ in range(SHORTENINGS):  # the tip's move is nearly proportional to a step's length
-        moved = np.linalg.norm(forward(origin, mount, l1, l2, q + step)[1] - start, axis=-1)
+        moved = _length(forward(origin, mount, l1, l2, q + step)[1] - start)
         too_far = moved > wanted * (1 + 1e-9)
         if not np.any(too_far):
             break
@@ -94,13 +124,13 @@ def inverse(base: npt.ArrayLike, mount: float, l1: float, l2: float, tip: npt.Ar
     Raises ValueError if the point is out of reach.
     """
     d = np.asarray(tip, dtype=float) - np.asarray(base, dtype=float)
-    r2 = float(d @ d)
+    r2 = float(d[0] * d[0] + d[1] * d[1])
     c2 = (r2 - l1 * l1 - l2 * l2) / (2 * l1 * l2)
     if not -1.0 <= c2 <= 1.0:
         raise ValueError(
             f'tip {tuple(np.asarray(tip).tolist())} is out of reach of a finger at {tuple(np.asarray(base).tolist())}'
         )
-    q2 = elbow_sign * np.arccos(c2)
-    q1 = np.arctan2(d[1], d[0]) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2)) - mount
+    q2 = elbow_sign * acos(c2)
+    q1 = atan2(d[1], d[0]) - atan2(l2 * sin(q2), l1 + l2 * cos(q2)) - mount
     q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
     return np.array([q1, q2])

@@ -46,6 +46,7 @@ from typing import Any, ClassVar
 import numpy as np
 import numpy.typing as npt
 
+from ..portable_math import sin_cos, unit_vectors
 from ..spec import BitField, BitLayout, TableSpec
 from .finger_kinematics import inverse, limited_joint_step
 from .params import TaskParams
@@ -77,7 +78,7 @@ DEFAULT_FINGERS: tuple[Finger, ...] = (
 
 DIRECTION_ANGLES = np.radians(45.0 * np.arange(8))  # of A2..A4 = 0..7 from 000, counter-clockwise [rad]
 # unit vectors of the 8 directions A2..A4 = 0..7 in the world frame (000 = +x), as complex numbers
-DIRECTION_UNITS = np.exp(1j * DIRECTION_ANGLES)
+DIRECTION_UNITS = unit_vectors(DIRECTION_ANGLES)
 DIRECTION_FRAMES = ('finger', 'world')
 
 
@@ -159,7 +160,8 @@ class HandParams(TaskParams):
     def object_start(self, episode: int) -> tuple[float, float]:
         """Initial object position of an episode."""
         a = math.radians(self.start_angle_offset_deg + 360.0 * (episode % self.start_count) / self.start_count)
-        return (self.start_ring_radius * math.cos(a), self.start_ring_radius * math.sin(a))
+        s, c = sin_cos(a)
+        return (self.start_ring_radius * c, self.start_ring_radius * s)
 
     def finger_layout(self, agents: int) -> list[tuple[tuple[float, float], float, tuple[float, float], float]]:
         """(base, mount rad, start tip, elbow sign) of the first ``agents`` fingers (2 = one hand)."""
@@ -185,8 +187,7 @@ class HandParams(TaskParams):
         if self.direction_frame == 'world':
             return np.repeat(DIRECTION_UNITS[None], agents, axis=0)
         mounts = np.array([mount for _, mount, _, _ in self.finger_layout(agents)])
-        units: npt.NDArray[np.complex128] = np.exp(1j * (DIRECTION_ANGLES[None, :] + mounts[:, None]))
-        return units
+        return unit_vectors(DIRECTION_ANGLES[None, :] + mounts[:, None])
 
     def start_joint_angles(self, agents: int) -> npt.NDArray[np.float64]:
         """Joint angles (agents, 2) [rad] of the start pose; ValueError if one is unreachable or past a limit."""
