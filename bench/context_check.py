@@ -23,12 +23,14 @@ import time
 
 import numpy as np
 
+from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_ga.core import GAConfig, SimpleGA
 from ebts_sim.evaluators import make_evaluator
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--task', default='collective')
     parser.add_argument('--agents', type=int, default=4)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_ga.child_processes import run_child, start_child
 from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
@@ -70,6 +71,7 @@ def evaluator_rate(genome: np.ndarray, episodes: int) -> float:
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rounds', type=int, default=3)
     parser.add_argument('--episodes', type=int, default=2)

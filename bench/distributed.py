@@ -59,6 +59,7 @@ from pathlib import Path
 
 import numpy as np
 
+from as_workers import run_as_workers
 from bench_results import write_result
 from bench_runs import coordinator_argv, recorded_rate
 from ebts_ga.child_processes import run_child, start_child
@@ -118,6 +119,7 @@ def ros_rate(
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--generations', type=int, default=30)
     parser.add_argument('--agents', type=int, default=2)

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
+from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_ga.core import BehaviorTable
 from ebts_sim.evaluators import make_evaluator
@@ -284,6 +285,7 @@ NAIVE_LOOPS = {'collective': collective_naive_us, 'hand': hand_naive_us}
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--task', default='collective', choices=('collective', 'hand'))
     parser.add_argument('--agents', type=int, default=2)

@@ -27,11 +27,13 @@ import time
 
 import numpy as np
 
+from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_sim.evaluators import make_evaluator
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--agents', type=int, default=2)
     parser.add_argument('--copies', type=int, nargs='+', default=[1, 5, 10])

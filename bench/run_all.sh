@@ -23,4 +23,3 @@ $py bench/timeline.py --agents 4 --skip --seed 1 --generations 300
 $py bench/cpu_share.py
 $py bench/slow_worker.py --rounds 3
 $py bench/paper_run.py
-$py bench/paper_run.py --task hand --generations 1000

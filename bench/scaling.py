@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_sim.evaluators import make_evaluator
 
@@ -29,6 +30,7 @@ CONFIGURATIONS = (('collective', 2), ('collective', 4), ('hand', 2), ('hand', 4)
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--sizes', type=int, nargs='+', default=[1, 5, 10, 20, 40])
     parser.add_argument('--rounds', type=int, default=3)

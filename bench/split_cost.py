@@ -37,6 +37,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_ga.core.sga import GAConfig, SimpleGA
 from ebts_ga.scheduler import Scheduler, by_genome
@@ -95,6 +96,7 @@ def one_round(args: argparse.Namespace) -> dict[str, float]:
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--agents', type=int, default=2)
     parser.add_argument('--population', type=int, default=10)

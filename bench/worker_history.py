@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from as_workers import run_as_workers
 from ebts_ga.recording.bag_files import open_bag
 from ebts_ga.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
@@ -41,6 +42,7 @@ def individuals(run: Path, until: int) -> dict[tuple[int, int], dict]:
 
 
 def main() -> None:
+    run_as_workers()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('run', type=Path)
     parser.add_argument('reference', type=Path)

@@ -25,13 +25,13 @@ from .batch_evaluator import BatchEvaluator
 from .portable_libm import libm_note
 
 CANARY_SEED = 0x45425453  # 'EBTS': the canaries are the same on every host and for every run
-CANARY_TABLES = 6  # random canaries (each evaluation of all the canaries costs about 1 s)
+CANARY_TABLES = 5  # random canaries (of 8 tried, tables 1, 3 and 4 showed a changed libm or numpy dispatch)
 
 
 def canary_genomes(length: int) -> list[np.ndarray]:
     """The fixed genomes whose evaluations fingerprint the physics.
 
-    Six random tables, which between them turn and drive the robots and
+    Five random tables, which between them turn and drive the robots and
     fingertips in most ways, sense walls, robots and the object, and touch
     (a difference in the last bit of one sine shows in one or two of them,
     not in every one), and the table whose every actuator bit is 1, which

@@ -9,28 +9,30 @@ longer fix a run. These functions are fdlibm's (FreeBSD msun ``k_sin.c``,
 ``k_cos.c``, ``s_atan.c``, ``e_atan2.c``, the arithmetic unchanged, the
 special cases of infinities left out) written in plain float64 arithmetic:
 every operation is an IEEE-754 add, multiply, divide or square root,
-rounded once, so they give the same bits wherever they run. numba compiles
-them without fast-math, so nothing is fused or reordered
-(``tests/ebts_ga/core/test_portable_math.py`` checks them against numpy to
-within 1 ulp, and the suite checks whole evaluations under every CPU
-dispatch this host has and under numba's generic x86-64 target).
+rounded once, so they give the same bits wherever they run, in Python or
+compiled by numba without fast-math, which fuses and reorders nothing
+(``tests/ebts_ga/core/test_portable_math.py`` checks them against libm to
+within an ulp or two, and the suite checks whole evaluations under every
+CPU dispatch this host has and under numba's generic x86-64 target).
 
-``sin_cos``, ``atan2_scalar`` and ``hypot_scalar`` are for compiled code;
-``sin``, ``cos``, ``atan2``, ``acos`` and ``hypot`` are numpy ufuncs over
-any array (and plain floats); ``unit_vectors`` gives ``exp(1j angle)``. Arguments of sin and cos are reduced by
-pi/2 in three parts; the results are within 1 ulp for ``|x| < 1.6e6`` rad
+The scalar functions ``sin_cos``, ``atan2_scalar``, ``acos_scalar`` and
+``hypot_scalar`` are plain Python, for set-up; kernels compile ``sin_cos``
+and ``hypot_scalar`` (``njit(sin_cos)``: the same bits); ``sin`` and ``cos`` are numpy ufuncs over arrays,
+compiled on first use (``_portable_ufuncs``: a process that never calls
+them never imports numba); ``hypot`` and ``unit_vectors`` work on arrays
+with numpy's elementwise arithmetic. Arguments of sin and cos are reduced by
+pi/2 in three parts; they are within 1 ulp of libm for ``|x| < 1.6e6``
+rad (atan2 and acos within 2)
 (beyond that, still the same bits everywhere, less accurate).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit, vectorize
 
 # pi/2 in three parts, each of the first two with 33 significant bits, so n * part is exact for |n| < 2^20
 _INV_PIO2 = 6.36619772367581382433e-01
@@ -64,7 +66,6 @@ _PI_LO = 1.2246467991473531772e-16
 _PIO2 = 1.5707963267948965580e00
 
 
-@njit(cache=True, nogil=True)
 def sin_cos(x: float) -> tuple[float, float]:
     """(sin x, cos x) of a finite x [rad], by fdlibm's reduction and kernels."""
     n = math.floor(x * _INV_PIO2 + 0.5)
@@ -92,7 +93,6 @@ def sin_cos(x: float) -> tuple[float, float]:
     return -c, s
 
 
-@njit(cache=True, nogil=True)
 def _atan(x: float) -> float:
     """The arc tangent of a finite x, by fdlibm's argument reduction and polynomial."""
     ax = abs(x)
@@ -123,7 +123,6 @@ def _atan(x: float) -> float:
     return result if x >= 0.0 else -result
 
 
-@njit(cache=True, nogil=True)
 def atan2_scalar(y: float, x: float) -> float:
     """The angle of (x, y) in [-pi, pi] of finite x and y, by fdlibm's atan2 (``atan2(0, 0)`` is 0)."""
     if x == 1.0:
@@ -148,56 +147,44 @@ def atan2_scalar(y: float, x: float) -> float:
     return (z - _PI_LO) - _PI
 
 
-@njit(cache=True, nogil=True)
 def hypot_scalar(x: float, y: float) -> float:
     """sqrt(x x + y y), rounded at each step (libm's hypot is dispatched like sin; no overflow here)."""
     return math.sqrt(x * x + y * y)
 
 
-Ufunc = Callable[..., Any]  # a numpy ufunc: floats or arrays in, the same shape out
-
-
-@vectorize(['float64(float64)'], cache=True)  # type: ignore[untyped-decorator, no-untyped-call]
-def _sin(x: float) -> float:
-    return sin_cos(x)[0]
-
-
-@vectorize(['float64(float64)'], cache=True)  # type: ignore[untyped-decorator, no-untyped-call]
-def _cos(x: float) -> float:
-    return sin_cos(x)[1]
-
-
-@vectorize(['float64(float64, float64)'], cache=True)  # type: ignore[untyped-decorator, no-untyped-call]
-def _atan2(y: float, x: float) -> float:
-    return atan2_scalar(y, x)
-
-
-@vectorize(['float64(float64)'], cache=True)  # type: ignore[untyped-decorator, no-untyped-call]
-def _acos(x: float) -> float:
+def acos_scalar(x: float) -> float:
+    """The arc cosine in [0, pi] of x in [-1, 1], as the angle of (x, sqrt(1 - x^2))."""
     return atan2_scalar(math.sqrt((1.0 - x) * (1.0 + x)), x)
 
 
-@vectorize(['float64(float64, float64)'], cache=True)  # type: ignore[untyped-decorator, no-untyped-call]
-def _hypot(x: float, y: float) -> float:
-    return hypot_scalar(x, y)
+def sin(x: npt.ArrayLike) -> Any:
+    """The sine of x [rad], elementwise (a compiled ufunc: the bits of ``sin_cos``)."""
+    from . import _portable_ufuncs
+
+    return _portable_ufuncs.sin(x)
 
 
-sin: Ufunc = _sin
-"""sin x [rad], elementwise."""
-cos: Ufunc = _cos
-"""cos x [rad], elementwise."""
-atan2: Ufunc = _atan2
-"""The angle of (x, y) in [-pi, pi], elementwise: ``atan2(y, x)``."""
-acos: Ufunc = _acos
-"""arccos x in [0, pi] of x in [-1, 1], elementwise."""
-hypot: Ufunc = _hypot
-"""sqrt(x x + y y), elementwise."""
+def cos(x: npt.ArrayLike) -> Any:
+    """The cosine of x [rad], elementwise (a compiled ufunc: the bits of ``sin_cos``)."""
+    from . import _portable_ufuncs
+
+    return _portable_ufuncs.cos(x)
+
+
+def hypot(x: npt.ArrayLike, y: npt.ArrayLike) -> Any:
+    """sqrt(x x + y y), elementwise: the bits of ``hypot_scalar``."""
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    return np.sqrt(x * x + y * y)
 
 
 def unit_vectors(angles: npt.ArrayLike) -> npt.NDArray[np.complex128]:
-    """The unit vector cos a + i sin a of each angle a [rad] (numpy's complex exp goes through libm)."""
+    """The unit vector cos a + i sin a of each angle a [rad] (numpy's complex exp goes through libm).
+
+    For the few angles of a task's set-up: computed in Python, without numba.
+    """
     a = np.asarray(angles, dtype=np.float64)
     units = np.empty(a.shape, dtype=np.complex128)
-    units.real = cos(a)
-    units.imag = sin(a)
+    for index, angle in np.ndenumerate(a):
+        s, c = sin_cos(float(angle))
+        units[index] = complex(c, s)
     return units

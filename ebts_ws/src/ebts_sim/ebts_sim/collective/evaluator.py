@@ -33,7 +33,7 @@ import numpy as np
 import pybullet as pb
 
 from ebts_ga.core import portable_math, row_bits
-from ebts_ga.core.portable_math import unit_vectors
+from ebts_ga.core.portable_math import sin_cos, unit_vectors
 from ebts_ga.core.tasks.collective import COLLECTIVE, CollectiveParams, wheel_speeds
 
 from ..batch_evaluator import BatchEvaluator
@@ -68,7 +68,7 @@ class CollectiveEvaluator(BatchEvaluator):
         self._ir_rotations = unit_vectors(self._ir_angles)
         self._photo_rotations = unit_vectors(np.radians(np.array(p.photo_axes_deg)))
         self._px_per_m = 1.0 / p.metres_per_px
-        self._photo_cos = float(portable_math.cos(math.radians(p.photo_half_width_deg)))
+        self._photo_cos = sin_cos(math.radians(p.photo_half_width_deg))[1]
         self._speeds = np.array(p.wheel_speeds, dtype=np.float64)
         self._velocity_scale = p.metres_per_px / p.frame_seconds
         self._block = p.robot_contact == 'block'

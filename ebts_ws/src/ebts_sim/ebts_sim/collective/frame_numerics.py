@@ -31,7 +31,7 @@ from llvmlite import ir  # type: ignore[import-untyped]
 from numba import njit, types
 from numba.extending import intrinsic
 
-from ebts_ga.core.portable_math import hypot_scalar, sin_cos
+from ebts_ga.core import portable_math
 
 
 @intrinsic
@@ -47,6 +47,8 @@ def _llvm_fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
 
 
 _fma = cast(Callable[[float, float, float], float], _llvm_fma)  # how compiled code calls it
+sin_cos = njit(cache=True, inline='always')(portable_math.sin_cos)
+hypot_scalar = njit(cache=True, inline='always')(portable_math.hypot_scalar)
 
 
 @njit(cache=True, inline='always')

@@ -65,8 +65,9 @@ class HandEvaluator(BatchEvaluator):
         self._l1, self._l2 = p.link_lengths
         self.q_low, self.q_high = p.joint_limits(agents)  # (k, 2) each
         element_angles = np.radians(np.array(p.element_angles_deg))
-        self._element_units = np.stack([portable_math.cos(element_angles), portable_math.sin(element_angles)], axis=-1)
-        self._half_width_cos = float(portable_math.cos(math.radians(p.element_half_width_deg)))
+        units = portable_math.unit_vectors(element_angles)
+        self._element_units = np.stack([units.real, units.imag], axis=-1)  # (3, 2)
+        self._half_width_cos = portable_math.sin_cos(math.radians(p.element_half_width_deg))[1]
         self._thresholds = np.array(p.force_thresholds)
         self._direction_units = p.direction_units(agents)  # (k, 8): each fingertip's directions, world frame
         self.last_forces: np.ndarray = np.zeros(0)  # raw: summed normal force per element (A, k, 3) [N]

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from ..portable_math import acos, atan2, cos, hypot, sin
+from ..portable_math import acos_scalar, atan2_scalar, cos, hypot, sin, sin_cos
 
 Array = npt.NDArray[np.float64]
 SHORTENINGS = 4  # rounds of shortening a step whose tip move is too long (each gets much closer)
@@ -130,7 +130,8 @@ def inverse(base: npt.ArrayLike, mount: float, l1: float, l2: float, tip: npt.Ar
         raise ValueError(
             f'tip {tuple(np.asarray(tip).tolist())} is out of reach of a finger at {tuple(np.asarray(base).tolist())}'
         )
-    q2 = elbow_sign * acos(c2)
-    q1 = atan2(d[1], d[0]) - atan2(l2 * sin(q2), l1 + l2 * cos(q2)) - mount
+    q2 = elbow_sign * acos_scalar(c2)
+    sin_q2, cos_q2 = sin_cos(q2)
+    q1 = atan2_scalar(float(d[1]), float(d[0])) - atan2_scalar(l2 * sin_q2, l1 + l2 * cos_q2) - mount
     q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
     return np.array([q1, q2])
