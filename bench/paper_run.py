@@ -34,12 +34,14 @@ from ebts_ga.child_processes import run_child
 from ebts_ga.ros.domains import reserved_domain_id
 
 PAPER_GENERATIONS = {'collective': 2000, 'hand': 1000}
+BEST: dict[str, float] = {}  # each task's final best fitness, from its last run
 
 
 def run(args: argparse.Namespace, task: str, skip: bool, out_dir: Path) -> tuple[float, list[tuple], int, int, int]:
     """(wall seconds, (generation, index, fitness bits) of every individual, evaluations, simulations, episodes).
 
     ``simulations``: evaluations with at least one episode simulated; ``episodes``: episodes simulated.
+    The run's final best fitness goes to ``BEST[task]``.
     """
     run_id = f'{task}-skip' if skip else f'{task}-noskip'
     params = {
@@ -71,6 +73,7 @@ def run(args: argparse.Namespace, task: str, skip: bool, out_dir: Path) -> tuple
             elif connection.topic == '/ebts/generation_stats':
                 last = reader.deserialize(raw, connection.msgtype)
     assert last is not None
+    BEST[task] = float(last.best)
     return wall, individuals, int(last.evaluations), int(last.simulations), int(last.simulated_episodes)
 
 
@@ -88,6 +91,7 @@ def measure(args: argparse.Namespace, task: str, out_dir: Path) -> dict:
         'agents': args.agents,
         'generations': generations,
         'paper_run_s': round(skip_s, 1),
+        'best': BEST[task],
         'skipped_fraction': round(1 - episodes / (8 * evaluations), 4),  # of the episodes (the work)
         'skipped_evaluations_fraction': round(1 - simulations / evaluations, 4),
     }
