@@ -17,6 +17,7 @@ import dataclasses
 import hashlib
 import platform
 import struct
+from collections.abc import Callable
 from importlib import metadata
 
 import numpy as np
@@ -56,13 +57,16 @@ def _version(distribution: str) -> str:
         return 'unknown'
 
 
-def physics_fingerprint(evaluator: BatchEvaluator) -> str:
-    """'<16 hex digits> (pybullet X, numpy Y, numba Z, python W)' for the evaluator's run.
+def physics_fingerprint(evaluator: BatchEvaluator, between_frames: Callable[[], None] | None = None) -> str:
+    """'<16 hex digits> (pybullet X, numpy Y, numba Z, python W, glibc V, libm)' for the evaluator's run.
 
     The digits hash, by their exact bits, every number of the canaries'
     evaluations and every pose of every frame of their episodes.
+    ``between_frames`` is called after every frame (a worker's heartbeats).
     """
-    batch = evaluator.evaluate(canary_genomes(evaluator.spec.genome_length), record=True)
+    genomes = canary_genomes(evaluator.spec.genome_length)
+    episodes = [list(range(evaluator.episodes_per_evaluation))] * len(genomes)
+    batch = evaluator.evaluate_episodes(genomes, episodes, record=True, between_frames=between_frames)
     h = hashlib.sha256()
     for evaluation, usage in zip(batch.evaluations, batch.row_usage, strict=True):
         h.update(struct.pack('<d', evaluation.fitness))

@@ -142,10 +142,18 @@ class Worker(Node):
             self.get_logger().warning(f'run {run_id}: {what} {why} (this worker\'s key); ignored')
 
     def _on_run_info(self, msg: RunInfo) -> None:
-        if self.busy:
-            self._deferred_runs.append(msg)
-        else:
-            self._learn_run(msg)
+        # learned by the main loop (learn_runs), not here: a run's fingerprint takes a second or more, during
+        # which the node spins for its heartbeats, as it does through a long batch
+        self._deferred_runs.append(msg)
+
+    def learn_runs(self) -> None:
+        """Learn the runs heard since the last call; heartbeats go on (busy) while their fingerprints are computed."""
+        while self._deferred_runs:
+            self.busy = True
+            try:
+                self._learn_run(self._deferred_runs.popleft())
+            finally:
+                self.busy = False
 
     def _learn_run(self, msg: RunInfo) -> None:
         if msg.run_id in self.runs:
@@ -174,7 +182,7 @@ class Worker(Node):
                         f'({evaluator.spec.genome_length})'
                     )
                 if key not in self._fingerprints:
-                    self._fingerprints[key] = physics_fingerprint(evaluator)
+                    self._fingerprints[key] = physics_fingerprint(evaluator, self._between_frames)
                 setup.evaluator, setup.fingerprint = evaluator, self._fingerprints[key]
             except (ValueError, TypeError) as exc:
                 setup.status, setup.error = Fitness.STATUS_UNKNOWN_TASK, f'bad run parameters: {exc}'
@@ -230,7 +238,8 @@ class Worker(Node):
 
     # -- evaluation ---------------------------------------------------------------------
     def work_one(self) -> bool:
-        """Answer the oldest queued request, if any; returns whether there was one."""
+        """Learn the runs heard, then answer the oldest queued request, if any; returns whether there was one."""
+        self.learn_runs()
         if not self.jobs:
             return False
         request = self.jobs.popleft()
@@ -243,8 +252,7 @@ class Worker(Node):
         finally:
             self.busy = False
         self.pub_results.publish(self.signer.sign(answer))
-        while self._deferred_runs:
-            self._learn_run(self._deferred_runs.popleft())
+        self.learn_runs()
         self._prepare_next()
         return True
 
