@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import time
@@ -11,8 +12,8 @@ import pytest
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, save_table
-from ebts_ga.core.tasks import CollectiveParams
+from ebts_ga.core import COLLECTIVE, HAND, BehaviorTable, TableRecord, save_table
+from ebts_ga.core.tasks import CollectiveParams, HandParams
 from ebts_ga.ros import interfaces as ifc
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
@@ -118,3 +119,20 @@ def test_a_realtime_world_runs_at_its_rate_with_the_latest_commands(procs, ros_e
         assert 59 / (last - first) < 60.0  # paced by the rate (40 Hz), not as fast as it can
     finally:
         client.close()
+
+
+def test_a_fingertip_agent_that_must_compile_its_kernels_answers_the_first_frame_in_time(procs, tmp_path):
+    """The agent builds what its first command needs before it subscribes, so a lockstep world never waits on it.
+
+    With an empty numba cache the build takes over a second here; the world's 0.3 s timeout would
+    reuse the previous command (a stale frame) if the agent built it on the first frame.
+    """
+    record = TableRecord(BehaviorTable(HAND, np.ones(256, np.uint8)), None, {}, None, HandParams().readings())
+    table = save_table(tmp_path / 'finger.json', record)
+    agent_env = {**procs.env, 'NUMBA_CACHE_DIR': str(tmp_path / 'empty_numba_cache')}
+    args = ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', '__ns:=/finger1', '-p', f'table:={table}']
+    procs.start([*args, '-p', 'finger:=1'], 'agent', env=agent_env)
+    world = start_world(procs, task='hand', frames='10', command_timeout='0.3', markers='false')
+    wait_for(lambda: world.poll() is not None, 60, what='the world to simulate 10 frames')
+    out = procs.output(world)
+    assert world.returncode == 0 and re.search(r'10 frames, 0 episodes, fitness \S+, 0 stale frames', out), out[-2000:]

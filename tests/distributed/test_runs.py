@@ -204,13 +204,17 @@ def test_stopped_worker_is_replaced_and_its_late_answer_ignored(procs, ros_env, 
 
 @pytest.mark.reference(4, 6)
 def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path):
-    start_worker(procs, 'early')
+    early = start_worker(procs, 'early')
     coordinator, run_dir = start_coordinator(
-        procs, 'coordinator', generations=14, workers=0, seed=4, output_dir=tmp_path, run_id='late'
+        procs, 'coordinator', generations=8, workers=0, seed=4, output_dir=tmp_path, run_id='late'
     )
     wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
+    # the run's only worker dies: the rest must come from one that starts after the run began
+    # (while both ran, a loaded CI finished the run before the late worker's canaries were done)
+    os.kill(early.pid, signal.SIGKILL)
+    assert coordinator.poll() is None, 'the run ended before the late worker started'
     start_worker(procs, 'late')  # the RunInfo is latched: it learns the run now
-    wait_done(procs, coordinator, timeout=run_budget(14))
+    wait_done(procs, coordinator, timeout=run_budget(8))
     assert history(run_dir)[:6] == reference_history(4, 6)
     bag = read_bag(run_dir)
     assert any(e.worker_id == 'late' and e.event == 0 for e in bag['/ebts/worker_events'])

@@ -177,6 +177,7 @@ class Agent(LifecycleNode):
             light_threshold=float(v['light_threshold']),
             joint_names=[n.strip() for n in str(v['joint_names']).split(',') if n.strip()],
         )
+        self.codec.prepare()  # before subscribing: the world starts once every agent reads its sensors
         self.pub_command = self.create_lifecycle_publisher(
             self.codec.COMMAND_TYPE, self.codec.COMMAND_TOPIC, ifc.COMMANDS
         )

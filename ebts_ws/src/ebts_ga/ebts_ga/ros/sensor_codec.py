@@ -121,6 +121,9 @@ class CollectiveCodec:
             out[topic] = msg
         return out
 
+    def prepare(self) -> None:
+        """Nothing to compile: a robot's command is a table lookup."""
+
     def decode_command(self, msg: TwistStamped) -> tuple[np.ndarray, bool]:
         """(left, right) wheel speeds [px/frame] a drive command asks for, and whether it was exact.
 
@@ -194,6 +197,15 @@ class FingertipCodec:
         tactile.names = ['left', 'center', 'right']
         tactile.normal_forces = [float(f) for f in raw['forces']]
         return {self.JOINTS_TOPIC: joints, self.TACTILE_TOPIC: tactile}
+
+    def prepare(self) -> None:
+        """Compute one command at the start pose, so that the compiled kernels it needs are built now.
+
+        Built on the first frame instead, they made that frame's command seconds late on a loaded host,
+        and a lockstep world reused the previous command (CI: a stale first frame of a deployment).
+        """
+        q = self.params.start_joint_angles(self.finger + 1)[self.finger]
+        finger_joint_velocities(q, np.zeros(4, dtype=np.uint8), self.params, self.finger)
 
     def decode_command(self, msg: Float64MultiArray) -> tuple[np.ndarray, bool]:
         """The two joint rates [rad/s] a command asks for (always exact)."""

@@ -81,6 +81,7 @@ class AgentLink:
     sensor_pubs: list[Any]
     command: np.ndarray  # the command in force (task units)
     received: list[Any] = field(default_factory=list)  # commands not yet used
+    command_sub: Any = None  # the subscription to its commands
 
     @property
     def name(self) -> str:
@@ -159,7 +160,7 @@ class World(Node):
             self.frame_pubs[f'{name}/{t}'] = self.create_publisher(k, f'{name}/{t}', sensor_qos)
         self.frame_pubs[f'{name}/odom'] = self.create_publisher(Odometry, f'{name}/odom', ifc.SENSORS)
         link = AgentLink(frame, [self.frame_pubs[f'{name}/{t}'] for t in codec.inputs], np.zeros(2))
-        self.create_subscription(
+        link.command_sub = self.create_subscription(
             codec.COMMAND_TYPE, f'{name}/{codec.COMMAND_TOPIC}', link.received.append, ifc.COMMANDS
         )
         return link
@@ -291,7 +292,8 @@ class World(Node):
             if any(p.get_subscription_count() < 1 + extra for p in link.sensor_pubs):
                 return False
             command = f'{link.name}/{link.codec.COMMAND_TOPIC}'
-            if self.count_publishers(command) == 0 or self.count_subscribers(command) < 1 + extra:
+            # matched, not merely in the graph: a command sent before the match is lost
+            if link.command_sub.get_publisher_count() == 0 or self.count_subscribers(command) < 1 + extra:
                 return False
             if (
                 self.count_subscribers(f'{link.name}/trace') < extra
