@@ -26,6 +26,7 @@ import numpy as np
 from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_ga.core import GAConfig, SimpleGA
+from ebts_ga.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
 
 
@@ -52,11 +53,9 @@ def main() -> None:
         while jobs:
             size = int(rng.integers(1, 48))
             part, jobs = jobs[:size], jobs[size:]
-            by_genome: dict[int, list[int]] = {}
-            for i, e in part:
-                by_genome.setdefault(int(i), []).append(int(e))
-            indices = list(by_genome)
-            batch = shared.evaluate_episodes(population[indices], [sorted(by_genome[i]) for i in indices])
+            work = by_genome([int(i) * episodes + int(e) for i, e in part], episodes)  # as a worker groups its share
+            indices = [i for i, _ in work]
+            batch = shared.evaluate_episodes(population[indices], [chosen for _, chosen in work])
             for i, evaluation in zip(indices, batch.evaluations, strict=True):
                 for got in evaluation.episodes:
                     checked += 1

@@ -15,6 +15,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from ebts_ga.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
 
 
@@ -44,16 +45,15 @@ def test_each_episode_has_the_same_bits_in_any_batch_after_any_history_and_alone
         for size in (1, 7, 23, 40):
             shuffled.evaluate(rng.integers(0, 2, (size, whole.spec.genome_length), dtype=np.uint8), episodes=[0, 3])
         jobs = list(reference)
+        row = whole.episodes_per_evaluation
         rng.shuffle(jobs)
         got: dict[tuple[int, int], tuple] = {}
         while jobs:
             size = int(rng.integers(1, 48))
             part, jobs = jobs[:size], jobs[size:]
-            by_genome: dict[int, list[int]] = {}
-            for i, e in part:
-                by_genome.setdefault(int(i), []).append(int(e))
-            indices = sorted(by_genome)
-            batch = shuffled.evaluate_episodes(genomes[indices], [sorted(by_genome[i]) for i in indices])
+            work = by_genome([i * row + e for i, e in part], row)  # as a worker groups its share
+            indices = [i for i, _ in work]
+            batch = shuffled.evaluate_episodes(genomes[indices], [episodes for _, episodes in work])
             for i, evaluation in zip(indices, batch.evaluations, strict=True):
                 got.update({(i, e.episode): bits(e) for e in evaluation.episodes})
         assert got == reference

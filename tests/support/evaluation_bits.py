@@ -8,13 +8,10 @@ line per task and agent count: ``<task> <agents> <sha256 of the bits>``.
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import struct
-
 import numpy as np
 
 from ebts_sim.evaluators import make_evaluator
+from ebts_sim.physics_fingerprint import batch_digest
 
 TABLES = 3  # random tables per task and agent count
 
@@ -26,19 +23,8 @@ def digest(task: str, agents: int) -> str:
     rng = np.random.default_rng(20261222)
     genomes = [rng.integers(0, 2, length, dtype=np.uint8) for _ in range(TABLES)] + [np.ones(length, np.uint8)]
     batch = evaluator.evaluate(genomes, record=True)
-    h = hashlib.sha256()
-    for evaluation, usage in zip(batch.evaluations, batch.row_usage, strict=True):
-        h.update(struct.pack('<d', evaluation.fitness))
-        for episode in evaluation.episodes:
-            h.update(repr(dataclasses.astuple(episode)).encode())
-        h.update(np.ascontiguousarray(usage, dtype='<i8').tobytes())
-    for trace in batch.traces:
-        for frame in trace.frames:
-            for name in sorted(frame):
-                if frame[name] is not None:
-                    h.update(name.encode() + np.ascontiguousarray(frame[name], dtype='<f8').tobytes())
     evaluator.close()
-    return h.hexdigest()
+    return batch_digest(batch)
 
 
 if __name__ == '__main__':

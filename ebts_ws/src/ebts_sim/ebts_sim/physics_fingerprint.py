@@ -22,7 +22,7 @@ from importlib import metadata
 
 import numpy as np
 
-from .batch_evaluator import BatchEvaluator
+from .batch_evaluator import BatchEvaluator, BatchResult
 from .portable_libm import libm_note
 
 CANARY_SEED = 0x45425453  # 'EBTS': the canaries are the same on every host and for every run
@@ -57,16 +57,8 @@ def _version(distribution: str) -> str:
         return 'unknown'
 
 
-def physics_fingerprint(evaluator: BatchEvaluator, between_frames: Callable[[], None] | None = None) -> str:
-    """'<16 hex digits> (pybullet X, numpy Y, numba Z, python W, glibc V, libm)' for the evaluator's run.
-
-    The digits hash, by their exact bits, every number of the canaries'
-    evaluations and every pose of every frame of their episodes.
-    ``between_frames`` is called after every frame (a worker's heartbeats).
-    """
-    genomes = canary_genomes(evaluator.spec.genome_length)
-    episodes = [list(range(evaluator.episodes_per_evaluation))] * len(genomes)
-    batch = evaluator.evaluate_episodes(genomes, episodes, record=True, between_frames=between_frames)
+def batch_digest(batch: BatchResult) -> str:
+    """sha256 (hex) of every number of a recorded batch by its exact bits: fitness, episodes, row usage, poses."""
     h = hashlib.sha256()
     for evaluation, usage in zip(batch.evaluations, batch.row_usage, strict=True):
         h.update(struct.pack('<d', evaluation.fitness))
@@ -79,4 +71,17 @@ def physics_fingerprint(evaluator: BatchEvaluator, between_frames: Callable[[], 
             for name in sorted(frame):
                 if frame[name] is not None:
                     h.update(name.encode() + np.ascontiguousarray(frame[name], dtype='<f8').tobytes())
-    return f'{h.hexdigest()[:16]} ({versions()})'
+    return h.hexdigest()
+
+
+def physics_fingerprint(evaluator: BatchEvaluator, between_frames: Callable[[], None] | None = None) -> str:
+    """'<16 hex digits> (pybullet X, numpy Y, numba Z, python W, glibc V, libm)' for the evaluator's run.
+
+    The digits hash, by their exact bits, every number of the canaries'
+    evaluations and every pose of every frame of their episodes.
+    ``between_frames`` is called after every frame (a worker's heartbeats).
+    """
+    genomes = canary_genomes(evaluator.spec.genome_length)
+    episodes = [list(range(evaluator.episodes_per_evaluation))] * len(genomes)
+    batch = evaluator.evaluate_episodes(genomes, episodes, record=True, between_frames=between_frames)
+    return f'{batch_digest(batch)[:16]} ({versions()})'
