@@ -105,6 +105,25 @@ def test_a_killed_campaign_continues_where_it_stopped_and_every_run_is_as_if_uni
     assert again.returncode == 0 and '4 of 4 runs finished, 0 to go' in again.stderr, again.stderr
 
 
+def test_a_second_campaign_runner_on_a_live_campaign_is_refused_before_it_touches_it(procs, tmp_path):
+    campaign = tmp_path / 'campaign'
+    plan = ['--conditions', 'collective:2', '--seeds', '1', '--generations', 200, '--set', 'population=4']
+    first = procs.start(experiment(campaign, *plan, '--workers', 1), 'experiment1')
+    run_dir = campaign / 'runs' / 'collective-2a-s1'
+    wait_for(lambda: checkpoint_generation(run_dir) >= 0, BUDGET, what='the first runner to start its run')
+    log = (campaign / 'campaign_log.jsonl').read_text()
+    second = run_cmd(experiment(campaign, '--workers', 1), env=procs.env, timeout=60)
+    assert first.poll() is None, 'the first runner ended before the second tried'
+    assert second.returncode == 2, second.stderr
+    line = one_error_line('experiment', second)
+    assert f'{campaign} is in use by campaign runner pid {first.pid} on ' in line, line
+    assert (campaign / 'campaign_log.jsonl').read_text().startswith(log)  # it logged no session of its own
+    first.send_signal(signal.SIGINT)
+    assert first.wait(60) == 130
+    sessions = [json.loads(x) for x in (campaign / 'campaign_log.jsonl').read_text().splitlines()]
+    assert [e['event'] for e in sessions].count('session') == 1
+
+
 def test_a_run_that_cannot_be_continued_is_reported_and_the_others_go_on(procs, tmp_path):
     campaign = tmp_path / 'campaign'
     plan = ['--conditions', 'collective:2', '--seeds', '1-2', '--generations', 3, '--set', 'population=4']

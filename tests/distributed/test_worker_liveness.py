@@ -21,9 +21,10 @@ def test_heartbeats_flow_while_one_long_batch_is_simulated(procs, ros_env):
             lambda: any('long' in w.runs for w in probe.messages('workers')), 30, what='the worker to learn the run'
         )
         genomes = np.random.default_rng(3).integers(0, 2, (240, 128))
+        heard = len(probe.messages('workers'))  # a worker is busy while it learns a run, too: only later beats count
         probe.pub_request.publish(request('long', 1, genomes))
         wait_for(
-            lambda: any(w.state == WorkerStatus.STATE_BUSY for w in probe.messages('workers')),
+            lambda: any(w.state == WorkerStatus.STATE_BUSY for w in probe.messages('workers')[heard:]),
             30,
             what='a busy heartbeat',
         )
@@ -38,7 +39,7 @@ def test_heartbeats_flow_while_one_long_batch_is_simulated(procs, ros_env):
         answered_at = probe.seen['results'][0][0]
     finally:
         probe.close()
-    busy = [t for t, w in beats if w.state == WorkerStatus.STATE_BUSY]
+    busy = [t for t, w in beats[heard:] if w.state == WorkerStatus.STATE_BUSY]  # the batch's
     assert busy[-1] - busy[0] > 3.0, f'the batch took only {busy[-1] - busy[0]:.2f} s; make it longer'
     gaps = np.diff([t for t, _ in beats if busy[0] <= t <= answered_at])
     assert gaps.max() < 1.5, f'{gaps.max():.2f} s without a heartbeat while simulating'

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -38,6 +39,9 @@ def test_a_create_killed_before_run_json_is_written_leaves_no_run_and_the_run_ca
     created = config()  # one config: its 'created' stamp is the clock's second, and a second call may fall in the next
     store = RunStore.create(tmp_path, created)
     store.bag.close()
+    with pytest.raises(RunStoreError, match=rf'run r: {tmp_path}/r is in use by coordinator pid {os.getpid()} on '):
+        RunStore.resume(tmp_path / 'r')  # its creator still holds it
+    store.lock.release()
     assert RunStore.resume(tmp_path / 'r').config.to_dict() == created.to_dict()
     assert sorted(p.name for p in tmp_path.iterdir()) == ['r']  # what the killed create left is gone
 

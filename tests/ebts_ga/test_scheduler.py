@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from ebts_ga.scheduler import SPEED_BAND, Scheduler
+from ebts_ga.scheduler import SPEED_BAND, Attempt, Scheduler
 
 
 def scheduler_with(*workers: str) -> Scheduler:
@@ -30,6 +30,25 @@ def test_a_failed_genome_goes_to_a_worker_that_has_not_failed_it():
     s.done(3)
     [retry] = s.assign(0.0)
     assert (retry.worker_id, retry.indices) == ('b', [1])
+
+
+def test_a_request_that_times_out_goes_to_another_worker_and_counts_as_no_attempt():
+    s = Scheduler(max_batch=64, request_timeout=5.0, heartbeat_timeout=1e9)
+    for w in ('a', 'b'):
+        s.heartbeat(w, True, 0.0)
+    s.start_generation(3, list(range(4)))
+    first = {a.worker_id: a for a in s.assign(0.0)}
+    s.answer(first['a'].request_id, 'a')
+    for index in first['a'].indices:
+        s.done(index)
+    events = s.check(6.0)  # b's request is overdue: b heartbeats, but answers nothing that fits
+    assert [t.request_id for t in events.timed_out] == [first['b'].request_id]
+    [again] = s.assign(6.0)  # a's share of the two; the other waits for a, not for b, although b is idle
+    assert again.worker_id == 'a' and again.indices[0] in first['b'].indices
+    s.answer(again.request_id, 'a')
+    s.done(again.indices[0])
+    assert [(x.worker_id, x.indices) for x in s.assign(7.0)] == [('a', [i for i in first['b'].indices[1:]])]
+    assert s.failed(first['b'].indices[0], 'a', 'FAILED: x') == [Attempt('a', 'FAILED: x')]  # the timeout: none
 
 
 def test_when_every_live_worker_failed_a_genome_it_is_tried_again_and_attempts_add_up():
@@ -65,9 +84,8 @@ def test_every_answer_not_taken_says_why():
     s.answer(ra, 'a')
     assert s.answer(ra, 'a') is None
     assert not s.rejection(ra, 'a').malformed and 'duplicate' in s.rejection(ra, 'a').detail
-    s.answer(rb, 'b')
-    s.rejected(rb)
-    assert 'answered malformed first' in s.rejection(rb, 'b').detail
+    assert s.awaited(rb, 'b') is s.awaited(rb, 'b') is not None and s.awaited(rb, 'a') is None  # peeking keeps it
+    assert s.answer(rb, 'b') is not None and s.awaited(rb, 'b') is None
     assert 'not one this coordinator awaits' in s.rejection(12345, 'a').detail
 
 

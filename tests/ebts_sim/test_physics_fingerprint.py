@@ -35,4 +35,5 @@ def test_a_resumed_run_keeps_the_fingerprint_it_adopted(tmp_path):
     assert store.physics() is None
     store.adopt_physics('0123456789abcdef (pybullet x, numpy y, python z)', 'w1')
     store.bag.close()
+    store.lock.release()
     assert RunStore.resume(tmp_path / 'fp').physics() == '0123456789abcdef (pybullet x, numpy y, python z)'

@@ -46,6 +46,7 @@ def write_run_bag(
         task=task, agents=agents, generations=generations, population=population, seed=seed, run_id=run_id
     )
     store = RunStore.create(output_dir, config)
+    store.lock.release()  # this process writes the bag itself; a tool or a resume may take the run over
     bag = store.bag
     for topic in RECORDED:
         bag.add_topic(topic.name, topic.type_name, recorded_qos(topic.qos))

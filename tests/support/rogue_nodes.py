@@ -87,6 +87,19 @@ class FaultyWorker(ImpostorWorker):
         return answer
 
 
+class MalformedWorker(ImpostorWorker):
+    """Answers every request addressed to it with one that does not fit (no episodes): a broken worker."""
+
+    def __init__(self, domain_id: int, rows: int, usage_total: int, worker_id: str = 'broken'):
+        self.rows, self.usage_total = rows, usage_total
+        super().__init__(domain_id, worker_id, 'ebts_test_malformed_worker')
+
+    def answer(self, request: EvaluationRequest) -> EvaluationResult:
+        answer = plausible_result(request, self.rows, self.usage_total)
+        _empty_detail(answer)
+        return answer
+
+
 class LyingWorker(ImpostorWorker):
     """Answers every request addressed to it with a well-formed, made-up evaluation (see plausible_result)."""
 
@@ -297,3 +310,26 @@ class KeylessForger(Interceptor):
             self.replayed = copy.deepcopy(self.genuine)
             self._send(self.replayed, forged=False)
         self.genuine = copy.deepcopy(msg)
+
+
+class Spoiler(Interceptor):
+    """Answers every request first, as the worker it was sent to, with a malformed answer (each kind in turn).
+
+    Without a run key nothing tells it from that worker but the answer itself.
+    """
+
+    def __init__(self, domain_id: int, rows: int, usage_total: int):
+        super().__init__(domain_id, 'ebts_test_spoiler')
+        self.rows, self.usage_total = rows, usage_total
+        self.sent: list[EvaluationResult] = []
+        self.listen()
+
+    def _request(self, msg: EvaluationRequest) -> None:
+        spoil, _ = list(MALFORMATIONS.values())[len(self.sent) % len(MALFORMATIONS)]
+        answer = plausible_result(msg, self.rows, self.usage_total)
+        spoil(answer)
+        self.sent.append(answer)
+        self.pub_results.publish(answer)
+
+    def _result(self, msg: EvaluationResult) -> None:
+        pass

@@ -3,8 +3,10 @@
 Any node on the ROS domain can publish an EvaluationResult, and a broken or
 foreign worker can send one that does not fit its request. Every field is
 checked against the request and the run's task; an answer that does not fit
-is rejected whole (:class:`MalformedAnswerError`, one line saying what is
-wrong) and its genomes go back to the pool.
+is ignored whole (:class:`MalformedAnswerError`, one line saying what is
+wrong). It counts against no genome: in a run without a key anyone can send
+one under any worker's id, so the request stays open for its worker (whose
+honest answer may still come) until the request's timeout.
 
 What is accepted is only a fitness that the task itself computed: status
 OK, exactly the episodes the request asked for, in order, each with one

@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from .campaign import Campaign, PlannedRun
 from .child_processes import installed_executable, start_child, stop_children
+from .directory_lock import DirectoryLock
 from .local_workers import LocalWorkers
 
 INTERRUPTED_STATUS = 130  # stopped by a signal; the same command continues the campaign
@@ -79,7 +80,18 @@ class CampaignRunner:
         tqdm.write(f'[experiment] {text}', file=sys.stderr)
 
     def run(self) -> int:
-        """Run the campaign until it is finished or stopped; returns the exit status."""
+        """Run the campaign until it is finished or stopped; returns the exit status.
+
+        DirectoryInUseError, before anything is written, while another runner holds the campaign.
+        """
+        c = self.campaign
+        lock = DirectoryLock.acquire(c.directory, 'campaign runner')  # released when this returns or the process dies
+        try:
+            return self._run_locked()
+        finally:
+            lock.release()
+
+    def _run_locked(self) -> int:
         c = self.campaign
         executable = installed_executable('ebts_ga', 'coordinator')
         progress = c.progress()

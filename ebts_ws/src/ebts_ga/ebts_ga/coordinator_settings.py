@@ -36,7 +36,10 @@ PARAMETERS: dict[str, tuple[object, str]] = {
     'heartbeat_timeout': (3.0, 'seconds of silence after which a worker is lost and its work re-assigned'),
     'request_timeout': (600.0, 'seconds after which an unanswered request is re-assigned'),
     'max_batch': (64, "most genomes' worth of episodes in one request"),
-    'max_attempts': (3, 'failed evaluations of one episode (error or malformed answers) before the run stops'),
+    'max_attempts': (
+        3,
+        'failed evaluations of one episode (error answers; malformed ones never count) before the run stops',
+    ),
     'min_workers': (
         1,
         'workers that must hold the run before work starts (local ones are always awaited; 2 with verify_fraction)',

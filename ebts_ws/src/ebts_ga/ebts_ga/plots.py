@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .core import GenerationRecord
+from .write_errors import naming
 
 
 def plot_fitness(history: Sequence[GenerationRecord], path: str | os.PathLike[str], title: str) -> Path:
@@ -36,6 +37,7 @@ def plot_fitness(history: Sequence[GenerationRecord], path: str | os.PathLike[st
     ax.legend(loc='lower right')
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path)
+    with naming(path):
+        fig.savefig(path)
     plt.close(fig)
     return path

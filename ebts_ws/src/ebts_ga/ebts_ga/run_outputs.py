@@ -19,6 +19,7 @@ from .core import BehaviorTable, SimpleGA, TableRecord, readable_rules, save_tab
 from .core.table_io import to_markdown
 from .plots import plot_fitness
 from .run_config import RunConfig
+from .write_errors import naming
 
 
 def provenance(config: RunConfig, ga: SimpleGA, **extra: Any) -> dict[str, Any]:
@@ -55,14 +56,16 @@ def write_run_outputs(
     )
     paths = {'table': save_table(directory / 'best_table.json', record)}
     markdown = directory / 'best_table.md'
-    markdown.write_text(to_markdown(record, readable_rules(record.table, usage)))
+    with naming(markdown):
+        markdown.write_text(to_markdown(record, readable_rules(record.table, usage)))
     paths['markdown'] = markdown
     csv = directory / 'history.csv'
     lines = ['generation,best,mean,worst,std,evaluations,unusable']
     lines += [
         f'{r.generation},{r.best!r},{r.mean!r},{r.worst!r},{r.std!r},{r.evaluations},{r.unusable}' for r in ga.history
     ]
-    csv.write_text('\n'.join(lines) + '\n')
+    with naming(csv):
+        csv.write_text('\n'.join(lines) + '\n')
     paths['history'] = csv
     paths['plot'] = plot_fitness(ga.history, directory / 'fitness.png', title or config.title)
     return paths

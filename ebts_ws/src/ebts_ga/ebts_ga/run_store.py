@@ -13,7 +13,10 @@
 * ``physics.json``: the physics fingerprint the run adopted from its first
   worker (also a PHYSICS event in the bag); a resumed run keeps it;
 * at the end (or on Ctrl-C): ``best_table.json``, ``best_table.md``,
-  ``fitness.png``, ``history.csv``; local workers' logs under ``workers/``.
+  ``fitness.png``, ``history.csv``; local workers' logs under ``workers/``;
+* ``.ebts.lock``: locked by the coordinator that owns the run while it lives
+  (ebts_ga.directory_lock): a second one, a resume of a live run included,
+  is refused before it writes anything.
 
 Resuming reads ``run.json`` and ``checkpoint.json``, rewrites the last MCAP
 file as a complete one holding only what belongs to complete generations (a
@@ -35,10 +38,12 @@ import yaml
 
 from .core import GenerationRecord
 from .core.atomic_write import write_atomic
+from .directory_lock import DirectoryInUseError, DirectoryLock
 from .recording.bag_files import BagError, BagMessage, codec_for, open_bag
 from .recording.bag_writer import BagWriter, FileInfo, QosInfo, TopicInfo
 from .recording.cdr import CdrError
 from .run_config import RunConfig, SettingsError
+from .write_errors import naming
 
 PHYSICS_FILE = 'physics.json'
 STAGING_SUFFIX = '.creating'  # a run directory being made: .<run id>.<pid>.creating
@@ -70,9 +75,11 @@ class RunStore:
         config: RunConfig,
         checkpoint: dict[str, Any] | None,
         bag: BagWriter,
+        lock: DirectoryLock,
         earlier_messages: list[BagMessage] | None = None,
     ):
         self.directory = directory
+        self.lock = lock  # held while this session lives: no second coordinator writes the run
         self.config = config
         self.checkpoint = checkpoint
         self.bag = bag
@@ -100,6 +107,7 @@ class RunStore:
                 raise exists
             stage.mkdir()
             try:
+                lock = DirectoryLock.acquire(stage, 'coordinator')  # renamed with it: the run appears locked
                 _write_json(stage / 'run.json', config.to_dict())
                 os.rename(stage, directory)
             except BaseException:
@@ -111,19 +119,27 @@ class RunStore:
             if exc.errno == errno.ENOTEMPTY:  # made by someone else since the check
                 raise exists from None
             raise RunStoreError(f'cannot create {directory}: {exc.strerror}') from None
-        return cls(
-            directory, config, None, BagWriter(directory, config.run_id, custom_data={'ebts_run_id': config.run_id})
-        )
+        bag = BagWriter(directory, config.run_id, custom_data={'ebts_run_id': config.run_id})
+        return cls(directory, config, None, bag, lock)
 
     @classmethod
     def resume(cls, directory: str | os.PathLike[str]) -> 'RunStore':
-        """Reopen an interrupted run: recover its bag up to the last complete generation."""
+        """Reopen an interrupted run: recover its bag up to the last complete generation.
+
+        RunStoreError, before anything is written, if another coordinator holds the run.
+        """
         directory = Path(directory)
         try:
             config = RunConfig.from_dict(json.loads((directory / 'run.json').read_text()))
         except (OSError, ValueError) as exc:
             what = exc if isinstance(exc, SettingsError) else f'cannot read run.json ({exc})'
             raise RunStoreError(f'{directory} is not a run directory: {what}') from None
+        try:
+            lock = DirectoryLock.acquire(directory, 'coordinator')
+        except DirectoryInUseError as exc:
+            raise RunStoreError(f'run {config.run_id}: {exc}') from None
+        except OSError as exc:
+            raise RunStoreError(f'cannot lock {directory}: {exc.strerror}') from None
         try:
             checkpoint = json.loads((directory / 'checkpoint.json').read_text())
         except FileNotFoundError:
@@ -170,7 +186,7 @@ class RunStore:
             previous_topics=topics,
             custom_data={'ebts_run_id': config.run_id},
         )
-        return cls(directory, config, checkpoint, bag, earlier)
+        return cls(directory, config, checkpoint, bag, lock, earlier)
 
     def recorded(self, topic: str) -> list[BagMessage]:
         """The messages on ``topic`` that earlier sessions recorded (complete generations only), in order."""
@@ -207,7 +223,7 @@ class RunStore:
 
     def save_checkpoint(self, state: dict[str, Any], record: GenerationRecord) -> None:
         """Record the state after a complete (and flushed) generation: history line, then checkpoint."""
-        with open(self.directory / 'history.jsonl', 'a') as f:
+        with naming(self.directory / 'history.jsonl'), open(self.directory / 'history.jsonl', 'a') as f:
             f.write(json.dumps(record.to_dict()) + '\n')
         self.checkpoint = state
         _write_json(self.directory / 'checkpoint.json', state)

@@ -151,6 +151,7 @@ class Scheduler:
         self._retired: OrderedDict[int, str] = OrderedDict()  # request id -> how it ended
         self._failures: dict[int, list[Attempt]] = {}  # genome index -> failed attempts this generation
         self._checking: dict[int, str] = {}  # genome index -> worker whose evaluation another must repeat
+        self._unanswered: dict[int, set[str]] = {}  # genome index -> workers that let a request for it time out
 
     # -- what the coordinator hears --------------------------------------------------
     def heartbeat(self, worker_id: str, holds_run: bool, now: float) -> str | None:
@@ -169,10 +170,17 @@ class Scheduler:
         state.holds_run = holds_run
         return news
 
-    def answer(self, request_id: int, worker_id: str) -> Assignment | None:
-        """The assignment an answer belongs to, or None if it is late or a duplicate."""
+    def awaited(self, request_id: int, worker_id: str) -> Assignment | None:
+        """The open request an answer from ``worker_id`` may close, or None (late, duplicate or not its own)."""
         assignment = self.outstanding.get(request_id)
         if assignment is None or assignment.worker_id != worker_id:
+            return None
+        return assignment
+
+    def answer(self, request_id: int, worker_id: str) -> Assignment | None:
+        """Close the request an answer belongs to and return it, or None if it is late or a duplicate."""
+        assignment = self.awaited(request_id, worker_id)
+        if assignment is None:
             return None
         del self.outstanding[request_id]
         self._retire(request_id, 'answered')
@@ -198,15 +206,9 @@ class Scheduler:
         ended = self._retired.get(request_id)
         if ended == 'answered':
             return Rejection(False, f'request {request_id} was answered already; duplicate ignored')
-        if ended == 'rejected':
-            return Rejection(False, f'request {request_id} was answered malformed first and re-assigned; ignored')
         if ended == 're-assigned':
             return Rejection(False, f'request {request_id} was re-assigned; late answer ignored')
         return Rejection(False, f'request {request_id} is not one this coordinator awaits; ignored')
-
-    def rejected(self, request_id: int) -> None:
-        """The answer taken for a request was malformed: its genomes are back in the pool."""
-        self._retire(request_id, 'rejected')
 
     def failed(self, index: int, worker_id: str, reason: str) -> list[Attempt]:
         """A genome's evaluation failed on a worker; returns its failed attempts so far this generation.
@@ -244,6 +246,7 @@ class Scheduler:
         self._pending = set(indices)
         self._failures = {}
         self._checking = {}
+        self._unanswered = {}
         for request_id, a in list(self.outstanding.items()):
             if a.generation != generation:
                 del self.outstanding[request_id]
@@ -261,8 +264,10 @@ class Scheduler:
             if lost or now - a.sent_at > self.request_timeout:
                 del self.outstanding[request_id]
                 self._retire(request_id, 're-assigned')
-                if not lost:
+                if not lost:  # it may be stuck, or answer only malformed: the genomes go elsewhere first
                     events.timed_out.append(a)
+                    for index in a.indices:
+                        self._unanswered.setdefault(index, set()).add(a.worker_id)
         return events
 
     def busy_workers(self) -> set[str]:
@@ -291,9 +296,9 @@ class Scheduler:
     def assign(self, now: float) -> list[Assignment]:
         """New requests: the unassigned genomes shared among the idle live workers.
 
-        A genome that failed on a worker goes to a worker that has not failed
-        it while one is alive (it waits for a busy one); when every live
-        worker has failed it, any may try again.
+        A genome that failed on a worker, or whose request to it timed out,
+        goes to a worker that has not failed it while one is alive (it waits
+        for a busy one); when every live worker has, any may try again.
         """
         pool = self.unassigned()
         alive = self.alive_workers()
@@ -348,5 +353,5 @@ class Scheduler:
     def _may_take(self, index: int, worker_id: str, alive: set[str]) -> bool:
         if self._checking.get(index) == worker_id:
             return False  # a check by the same worker would prove nothing: it waits for another
-        failed_on = {a.worker_id for a in self._failures.get(index, ())}
+        failed_on = {a.worker_id for a in self._failures.get(index, ())} | self._unanswered.get(index, set())
         return worker_id not in failed_on or alive <= failed_on

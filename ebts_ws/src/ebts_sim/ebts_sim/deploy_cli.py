@@ -26,6 +26,7 @@ from ebts_ga.cli import fail, positive_int
 from ebts_ga.core import TableFileError
 from ebts_ga.ros.dds_profile import DdsSettingsError
 from ebts_ga.ros.node_main import init_without_signal_handlers
+from ebts_ga.write_errors import describe_os_error
 
 from .deployment import DeploymentError, best_episode, deploy, episode_gifs, fitness_line, resolve_target
 
@@ -88,6 +89,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         result = deploy(target, episodes, args.mode, out, args.rate, progress=bar.update, stop=stop)
     except DeploymentError as exc:
         return fail('deploy', exc, 1)
+    except OSError as exc:  # the bag or a picture cannot be written (a full disk, say)
+        return fail('deploy', describe_os_error(exc), 1)
     finally:
         bar.close()
         rclpy.try_shutdown()

@@ -24,6 +24,7 @@ from ebts_ga.core import TASKS, GenerationRecord, SimpleGA
 from ebts_ga.core.operators import CROSSOVERS
 from ebts_ga.run_config import RunConfig, SettingsError, resolve_run_config
 from ebts_ga.run_outputs import write_run_outputs
+from ebts_ga.write_errors import describe_os_error
 
 from .local_evolution import evolve_locally
 
@@ -119,7 +120,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return fail('evolve', exc, 2)
     try:
         out = run(config, Path(args.output_dir), not args.no_progress, skip=not args.no_skip)
-    except (ValueError, RuntimeError, OSError) as exc:
+    except OSError as exc:
+        return fail('evolve', describe_os_error(exc), 1)
+    except (ValueError, RuntimeError) as exc:
         return fail('evolve', exc, 1)
     except KeyboardInterrupt:
         return 130

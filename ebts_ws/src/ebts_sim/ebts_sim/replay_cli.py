@@ -19,6 +19,7 @@ import sys
 from collections.abc import Sequence
 
 from ebts_ga.cli import fail
+from ebts_ga.write_errors import describe_os_error
 
 from .replay import ReplayError, replay
 
@@ -54,7 +55,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ReplayError, ValueError) as exc:
         return fail(PROG, exc, 1)
     except OSError as exc:
-        return fail(PROG, f'{exc.filename or ""}: {exc.strerror or exc}', 1)
+        return fail(PROG, describe_os_error(exc), 1)
     chosen = result.individual
     name = f'generation {chosen["generation"]} individual {chosen["index"]}'
     for path in result.written:

@@ -31,6 +31,7 @@ from tqdm import tqdm
 
 from ..cli import fail
 from ..recording.bag_files import Bag, BagError, open_bag
+from ..write_errors import describe_os_error
 from .check import check_bag, recoverable
 from .export import FORMATS, rows, write_rows
 from .info import render, summarize
@@ -195,7 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
 
     except OSError as exc:  # an output it cannot write, a file that vanished
-        return fail(PROG, f'{exc.filename or ""}: {exc.strerror or exc}', 1)
+        return fail(PROG, describe_os_error(exc), 1)
     except KeyboardInterrupt:
         return 130
 

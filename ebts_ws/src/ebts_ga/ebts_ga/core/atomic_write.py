@@ -16,10 +16,14 @@ def write_atomic(path: str | os.PathLike[str], text: str, *, durable: bool) -> P
     """
     target = Path(path)
     tmp = target.with_name(target.name + '.tmp')
-    with open(tmp, 'w') as f:
-        f.write(text)
-        if durable:
-            f.flush()
-            os.fsync(f.fileno())
-    os.replace(tmp, target)
+    try:
+        with open(tmp, 'w') as f:
+            f.write(text)
+            if durable:
+                f.flush()
+                os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except OSError as exc:  # a full disk, say: the old file stays, the half-written one goes, the error names the file
+        tmp.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror, str(target)) from exc
     return target

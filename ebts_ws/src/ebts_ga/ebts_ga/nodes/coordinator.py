@@ -79,7 +79,8 @@ from ..ros.signing import Signer
 from ..run_config import SettingsError
 from ..run_key import RunKeyError, key_id, load_key
 from ..run_store import RunStore, RunStoreError
-from ..scheduler import Assignment, Scheduler, by_genome
+from ..scheduler import Scheduler, by_genome
+from ..write_errors import is_storage_error, storage_message
 
 RECORDED = (ifc.RUN_INFO, ifc.INDIVIDUALS, ifc.GENERATIONS, ifc.BEST_TABLE, ifc.WORKER_EVENTS)
 WARNED_EVENTS = (
@@ -92,6 +93,7 @@ WARNED_EVENTS = (
 )
 FORGED_RECORDED = 1000  # forged messages recorded as events per session; a flood is counted, not recorded
 FAILED_STATUS = 4  # exit status of a run stopped because a genome could not be evaluated
+CANNOT_WRITE_STATUS = 5  # exit status of a run stopped by its storage (full, failing, read-only, over quota)
 RECORD_STEP_INDIVIDUALS = 5  # Individual messages per recording step (about 1 ms; see _record_when_free)
 _DONE = object()  # what a finished recording's next step gives
 
@@ -126,6 +128,7 @@ class Coordinator(Node):
         self.shape = AnswerShape.of(self.config)
         self.episodes = self.shape.episodes
         self.failure = ''  # why the run stops: a genome no worker could evaluate, or two that disagree
+        self.cannot_write = ''  # why the run stopped writing (a full disk, say): nothing more is written
         self.signer = Signer(key)
         self.forged = 0  # forged messages seen this session
         self._told: set[tuple[str, str]] = set()  # (worker, why) already logged and recorded once
@@ -275,13 +278,11 @@ class Coordinator(Node):
         if refusal:
             self._forged(msg.worker_id, f'result for request {msg.request_id} {refusal}; ignored')
             return
+        assignment = self.scheduler.awaited(msg.request_id, msg.worker_id)
         if msg.run_id != self.run_id:
-            mine = self.scheduler.outstanding.get(msg.request_id)
-            if mine is not None and mine.worker_id == msg.worker_id:  # our request, answered under another run
-                self.scheduler.answer(msg.request_id, msg.worker_id)
-                self._malformed(mine, msg.worker_id, f'request {msg.request_id}: answered as run {msg.run_id!r}')
+            if assignment is not None:  # our request, answered under another run
+                self._malformed(msg.worker_id, f'request {msg.request_id}: answered as run {msg.run_id!r}')
             return  # otherwise another run's traffic
-        assignment = self.scheduler.answer(msg.request_id, msg.worker_id)
         if assignment is None:
             why = self.scheduler.rejection(msg.request_id, msg.worker_id)
             self._event(msg.worker_id, WorkerEvent.MALFORMED if why.malformed else WorkerEvent.LATE_RESULT, why.detail)
@@ -290,8 +291,9 @@ class Coordinator(Node):
         try:  # every field, before anything reaches the GA or the record
             check_results(msg.results, assignment.generation, work, self.shape)
         except MalformedAnswerError as exc:
-            self._malformed(assignment, msg.worker_id, f'request {msg.request_id}: {exc}; rejected')
+            self._malformed(msg.worker_id, f'request {msg.request_id}: {exc}')
             return
+        self.scheduler.answer(msg.request_id, msg.worker_id)
         if all(result.status == Fitness.STATUS_OK for result in msg.results):  # its time is for the whole share
             self.scheduler.measured(msg.worker_id, len(assignment.indices), float(msg.eval_seconds))
         for result, (index, episodes) in zip(msg.results, work, strict=True):
@@ -359,11 +361,10 @@ class Coordinator(Node):
         for episode in episodes:
             self._failed(int(result.index) * self.episodes + episode, worker_id, reason)
 
-    def _malformed(self, assignment: Assignment, worker_id: str, detail: str) -> None:
-        self._event(worker_id, WorkerEvent.MALFORMED, detail)
-        self.scheduler.rejected(assignment.request_id)
-        for index in assignment.indices:
-            self._failed(index, worker_id, 'malformed answer')
+    def _malformed(self, worker_id: str, detail: str) -> None:
+        # anyone on the domain can send one under any worker's id (unsigned runs): it counts against no
+        # genome, and the request stays open for its worker (whose answer may still come) until its timeout
+        self._event(worker_id, WorkerEvent.MALFORMED, f'{detail}; ignored, the request stays open')
 
     def _failed(self, unit: int, worker_id: str, reason: str) -> None:
         attempts = self.scheduler.failed(unit, worker_id, reason)
@@ -571,6 +572,8 @@ class Coordinator(Node):
                         break
                 else:
                     waiting_since = time.monotonic()
+        except OSError as exc:
+            self._storage_failed(exc)
         finally:
             executor.remove_node(self)
             self.finish()
@@ -582,16 +585,33 @@ class Coordinator(Node):
         return status
 
     def finish(self) -> None:
-        """Record what is complete, write the outputs, close the bag, stop the local workers."""
-        self._record_all()  # before the outputs: what the bag holds is what they show
+        """Record what is complete, write the outputs, close the bag, stop the local workers.
+
+        Once a write has failed for want of storage nothing more is written: the bag stays cut
+        where it was, readable up to there, and the checkpoint is the last complete generation's.
+        """
+        try:
+            if not self.cannot_write:
+                self._record_all()  # before the outputs: what the bag holds is what they show
+        except OSError as exc:
+            self._storage_failed(exc)
         self.progress.close()
         if self.options.verify_fraction > 0:
             self.get_logger().info(f'{self.checked} evaluations repeated on a second worker: all identical')
         if self.forged:
             self.get_logger().warning(f'{self.forged} forged messages ignored')
         self.local.stop()
-        self.evolution.write_outputs()
-        self.bag.close()
+        try:
+            if not self.cannot_write:
+                self.evolution.write_outputs()
+                self.bag.close()
+        except OSError as exc:
+            self._storage_failed(exc)
+
+    def _storage_failed(self, exc: OSError) -> None:
+        if not is_storage_error(exc):
+            raise exc
+        self.cannot_write = self.cannot_write or storage_message(exc)
 
 
 def _recorded_simulations(store: RunStore) -> list[Simulated]:
@@ -617,6 +637,9 @@ def _run(stop: threading.Event) -> int:
     node = Coordinator(stop)
     try:
         status = node.run()
+        if node.cannot_write:
+            resume = f'ros2 run ebts_ga coordinator --ros-args -p resume:={node.store.directory}'
+            return fail('coordinator', f'{node.cannot_write}; the run is resumable: {resume}', CANNOT_WRITE_STATUS)
         if node.failure:
             return fail('coordinator', node.failure, FAILED_STATUS)
         if status == 0:  # finished, or interrupted cleanly (resumable)

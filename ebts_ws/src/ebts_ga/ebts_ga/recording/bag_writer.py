@@ -28,6 +28,7 @@ import yaml
 from mcap.writer import CompressionType, Writer
 
 from ..core.atomic_write import write_atomic
+from ..write_errors import naming
 from .cdr import CdrError, MessageCodec, compiled
 from .msgdefs import message_definition, type_hash
 
@@ -246,13 +247,14 @@ class BagWriter:
                 data = codec.canonical(data)
             except CdrError:
                 pass  # a message that does not fit its definition is kept as it came
-        self._writer.add_message(
-            channel_id=self._channels[topic],
-            log_time=stamp,
-            data=data,
-            publish_time=stamp if publish_time_ns is None else publish_time_ns,
-            sequence=self._sequence if sequence is None else sequence,
-        )
+        with naming(self.path):  # a chunk that fills is written out here
+            self._writer.add_message(
+                channel_id=self._channels[topic],
+                log_time=stamp,
+                data=data,
+                publish_time=stamp if publish_time_ns is None else publish_time_ns,
+                sequence=self._sequence if sequence is None else sequence,
+            )
         self._sequence += 1
         f = self.file
         f.starting_ns = stamp if f.message_count == 0 else min(f.starting_ns, stamp)
@@ -262,8 +264,9 @@ class BagWriter:
 
     def flush(self) -> None:
         """Close the open chunk, fsync, and rewrite metadata.yaml."""
-        self._writer.flush()
-        os.fsync(self._stream.fileno())
+        with naming(self.path):
+            self._writer.flush()
+            os.fsync(self._stream.fileno())
         self.write_metadata()
 
     def close(self) -> None:
@@ -271,11 +274,12 @@ class BagWriter:
         if self._closed:
             return
         self._closed = True
-        self._writer.add_metadata('rosbag2', {'serialized_metadata': _dump(self._info()), 'ROS_DISTRO': 'jazzy'})
-        self._writer.finish()
-        self._stream.flush()
-        os.fsync(self._stream.fileno())
-        self._stream.close()
+        with naming(self.path):
+            self._writer.add_metadata('rosbag2', {'serialized_metadata': _dump(self._info()), 'ROS_DISTRO': 'jazzy'})
+            self._writer.finish()
+            self._stream.flush()
+            os.fsync(self._stream.fileno())
+            self._stream.close()
         self.write_metadata()
 
     def _info(self) -> dict[str, Any]:

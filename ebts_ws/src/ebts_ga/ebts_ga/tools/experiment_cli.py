@@ -27,6 +27,7 @@ from ..campaign import Campaign, CampaignError, plan_from_arguments
 from ..campaign_runner import CampaignRunner
 from ..child_processes import ExecutableNotFoundError
 from ..cli import fail, positive_int
+from ..directory_lock import DirectoryInUseError
 from ..local_workers import LocalWorkerError
 
 PROG = 'experiment'
@@ -88,6 +89,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         signal.signal(sig, lambda *_: stop.set())
     try:
         return CampaignRunner(campaign, workers, args.parallel, stop, progress=not args.no_progress).run()
+    except DirectoryInUseError as exc:  # another runner is at it: nothing was touched
+        return fail(PROG, exc, 2)
     except (CampaignError, ExecutableNotFoundError, LocalWorkerError, OSError) as exc:
         return fail(PROG, exc, 1)
 
