@@ -45,6 +45,8 @@ def test_params_file_configures_a_run(procs, tmp_path):
         (['-p', 'mutation_rate:=1.5'], 'mutation_rate must be in [0, 1]'),
         (['-p', 'resume:=/nonexistent/run'], 'is not a run directory'),
         (['-p', 'task_params:=not json'], 'task_params is not JSON'),
+        (['-p', 'task_params.warp:=1'], 'unknown CollectiveParams parameters: warp'),
+        (['-p', 'generation:=5'], "unknown parameter 'generation' (did you mean 'generations'?)"),
     ],
 )
 def test_bad_coordinator_parameters_give_one_clear_line(ros_env, tmp_path, args, message):
@@ -70,6 +72,23 @@ def test_bad_coordinator_parameters_give_one_clear_line(ros_env, tmp_path, args,
     assert 'Traceback' not in result.stderr
     errors = [line for line in result.stderr.splitlines() if line.startswith('coordinator: error:')]
     assert len(errors) == 1 and message in errors[0], result.stderr
+
+
+def test_task_parameters_can_be_set_one_by_one_on_the_command_line_as_typed_in_bash(ros_env, tmp_path):
+    # what bash passes for: -p task_params.goal_radius:=40.0 -p task_params.start_spots:=[1,4]
+    #                       -p "task_params:='{\"ir_range\": 80}'"
+    result = subprocess.run(
+        ['ros2', 'run', 'ebts_ga', 'coordinator', '--ros-args', '-p', f'output_dir:={tmp_path}', '-p', 'workers:=0']
+        + ['-p', 'worker_wait:=0.2', '-p', 'run_id:=dotted', '-p', 'task_params.goal_radius:=40.0']
+        + ['-p', 'task_params.start_spots:=[1,4]', '-p', "task_params:='{\"ir_range\": 80}'"],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 3, result.stderr  # no worker came: the run was made, then given up
+    task_params = json.loads((tmp_path / 'dotted' / 'run.json').read_text())['task_params']
+    assert (task_params['goal_radius'], task_params['start_spots'], task_params['ir_range']) == (40.0, [1, 4], 80)
 
 
 def test_bad_worker_parameter_gives_one_clear_line(ros_env):

@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from ..cli import fail
 from ..recording.bag_files import Bag, BagError, open_bag
-from ..write_errors import describe_os_error
+from ..write_errors import describe_os_error, naming
 from .check import check_bag, recoverable
 from .export import FORMATS, rows, write_rows
 from .info import render, summarize
@@ -103,7 +103,7 @@ def _export(args: argparse.Namespace) -> int:
     chosen = Selection((args.topic,), (), args.start, args.end).messages(bag)
     flat = rows(bag, chosen, bag.start_ns)
     if args.output:
-        with open(args.output, 'w', newline='') as out:
+        with naming(args.output), open(args.output, 'w', newline='') as out:
             count = write_rows(flat, args.format, out)
         print(f'{count} rows of {args.topic} written to {args.output}', file=sys.stderr)
     else:

@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 
 import rclpy
-from rclpy._rclpy_pybind11 import RCLError
+from rclpy._rclpy_pybind11 import RCLError, UnknownROSArgsError
 from rclpy.executors import Executor
 from rclpy.signals import SignalHandlerOptions
 
@@ -40,9 +40,8 @@ def init_without_signal_handlers(args: list[str] | None = None) -> threading.Eve
 
 
 def wants_help(argv: list[str]) -> bool:
-    """True when the user asked for ``--help``/``-h`` before any ``--ros-args``."""
-    own = argv[1 : argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
-    return '-h' in own or '--help' in own
+    """True when the user asked for ``--help``/``-h``, before or after ``--ros-args`` (rcl has no such flag)."""
+    return '-h' in argv[1:] or '--help' in argv[1:]
 
 
 def node_main(
@@ -66,6 +65,8 @@ def node_main(
         stop = init_without_signal_handlers(args=argv)
     except RCLError as exc:  # malformed --ros-args: rcl says which, with a source location we leave out
         return fail(prog, str(exc).split(', at /')[0], 2)
+    except UnknownROSArgsError as exc:  # e.g. a flag rcl does not know after --ros-args
+        return fail(prog, f'{exc} (`--help` shows the usage)', 2)
     except dds_profile.DdsSettingsError as exc:
         return fail(prog, exc, 2)
     try:
