@@ -1,4 +1,7 @@
-"""A tool whose output does not fit on its disk ends with one line naming the file, and leaves its input alone."""
+"""A tool whose output does not fit on its disk ends with one line naming the file, and leaves its input alone.
+
+(The coordinator on a full disk: tests/distributed/test_run_directory.py.)
+"""
 
 from __future__ import annotations
 
@@ -45,3 +48,15 @@ def test_bag_filter_and_export_on_a_full_disk_give_one_line_and_leave_the_bag_wh
     line = one_error_line('bag', result)
     assert line.startswith(f'bag: error: cannot write {target}') and line.endswith(': No space left on device'), line
     assert digest(run_dir) == before
+
+
+def test_evolve_on_a_full_disk_gives_one_line_naming_the_file(small_disk):
+    out = small_disk / 'evolved'
+    result = run_cmd(
+        ['ros2', 'run', 'ebts_sim', 'evolve', '--generations', '2', '--population', '4', '--no-progress']
+        + ['--output-dir', str(out)],
+        timeout=120,
+    )
+    assert result.returncode == 1, result.stderr
+    line = one_error_line('evolve', result)
+    assert line.startswith(f'evolve: error: cannot write {out}/') and line.endswith(': No space left on device'), line

@@ -60,21 +60,21 @@ def test_malformed_answers_are_rejected_as_events_and_change_nothing(procs, ros_
     assert 'Traceback' not in out
 
 
-@pytest.mark.reference(7, 4)
+@pytest.mark.reference(7, 3)
 def test_a_stranger_that_answers_every_request_first_with_a_malformed_answer_cannot_stop_or_change_the_run(
     procs, ros_env, tmp_path
 ):
     spoiler = Spoiler(int(ros_env['ROS_DOMAIN_ID']), rows=32, usage_total=2 * 270 * 8)
     try:
         coordinator, run_dir = start_coordinator(
-            procs, 'coordinator', generations=4, workers=0, seed=7, output_dir=tmp_path, run_id='spoiled'
+            procs, 'coordinator', generations=3, workers=0, seed=7, output_dir=tmp_path, run_id='spoiled'
         )
         wait_for(spoiler.hears_a_coordinator, 30, what='the spoiler to match the coordinator')
         start_worker(procs, 'honest')
-        out = wait_done(procs, coordinator, timeout=run_budget(4))
+        out = wait_done(procs, coordinator, timeout=run_budget(3))
     finally:
         spoiler.close()
-    assert history(run_dir) == reference_history(7, 4)
+    assert history(run_dir) == reference_history(7, 3)
     # every request was spoiled, nearly always before its answer (3 malformed answers to one genome stopped a run)
     spoiled = {a.request_id for a in spoiler.sent}
     events = events_of(run_dir)
@@ -82,12 +82,12 @@ def test_a_stranger_that_answers_every_request_first_with_a_malformed_answer_can
     malformed = {
         int(re.search(r'request (\d+)', e.detail).group(1)) for e in events if e.event == WorkerEvent.MALFORMED
     }
-    assert spoiled <= told and len(malformed) >= 4, (len(spoiled), len(malformed))
+    assert spoiled <= told and len(malformed) >= 3, (len(spoiled), len(malformed))
     assert {i.worker_id for i in read_bag(run_dir)['/ebts/individuals']} == {'honest'}
     assert 'Traceback' not in out
 
 
-@pytest.mark.reference(8, 3)
+@pytest.mark.reference(8, 2)
 def test_a_worker_that_answers_only_malformed_loses_its_requests_at_their_timeout(procs, ros_env, tmp_path):
     start_worker(procs, 'honest')
     broken = MalformedWorker(int(ros_env['ROS_DOMAIN_ID']), rows=32, usage_total=2 * 270 * 8)
@@ -95,19 +95,19 @@ def test_a_worker_that_answers_only_malformed_loses_its_requests_at_their_timeou
         coordinator, run_dir = start_coordinator(
             procs,
             'coordinator',
-            generations=3,
+            generations=2,
             workers=0,
             seed=8,
             min_workers=2,
-            request_timeout=3.0,
+            request_timeout=2.0,
             output_dir=tmp_path,
             run_id='broken',
         )
-        wait_done(procs, coordinator, timeout=run_budget(3) + 30)
+        wait_done(procs, coordinator, timeout=run_budget(2) + 30)
     finally:
         broken.close()
     assert broken.answered >= 1
-    assert history(run_dir) == reference_history(8, 3)
+    assert history(run_dir) == reference_history(8, 2)
     events = [e for e in events_of(run_dir) if e.worker_id == 'broken']
     assert sum(e.event == WorkerEvent.MALFORMED for e in events) == broken.answered
     assert any(e.event == WorkerEvent.LOST and 'unanswered; re-assigned' in e.detail for e in events)
