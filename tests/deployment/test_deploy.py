@@ -144,10 +144,10 @@ def test_the_check_names_the_first_frame_agent_and_bit_that_differ(evolved_table
 
 
 def test_bad_input_gives_one_line(ros_env, tmp_path, evolved_tables):
-    for args, message in [
-        ([str(tmp_path / 'missing.json')], 'cannot read'),
-        ([str(evolved_tables['hand']), '--episode', '9'], 'episode must be 0..7'),
-        ([str(evolved_tables['collective']), '--agents', '9'], 'agents must be 1..8'),
+    for args, message, status in [
+        ([str(tmp_path / 'missing.json')], f'{tmp_path}/missing.json: no such file or directory', 1),  # as in bag
+        ([str(evolved_tables['hand']), '--episode', '9'], 'episode must be 0..7', 2),
+        ([str(evolved_tables['collective']), '--agents', '9'], 'agents must be 1..8', 2),
     ]:
         result = subprocess.run(
             ['ros2', 'run', 'ebts_sim', 'deploy', *args, '--output-dir', str(tmp_path / 'o')],
@@ -156,7 +156,7 @@ def test_bad_input_gives_one_line(ros_env, tmp_path, evolved_tables):
             text=True,
             timeout=60,
         )
-        assert result.returncode == 2 and message in one_error_line('deploy', result)
+        assert result.returncode == status and message in one_error_line('deploy', result)
 
 
 def test_kill_9_of_deploy_leaves_no_process(ros_env, tmp_path, evolved_tables):

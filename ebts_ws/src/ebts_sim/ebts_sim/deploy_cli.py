@@ -15,6 +15,7 @@ differ and exits 1. Bad input: one line, exit 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -54,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ros2 run ebts_sim deploy``."""
     args = build_parser().parse_args(argv)
+    if not os.path.lexists(args.target):  # as bag, replay and table say it, with their status
+        return fail('deploy', f'{args.target}: no such file or directory', 1)
     try:
         target = resolve_target(args.target, args.agents)
     except (DeploymentError, TableFileError, ValueError) as exc:
