@@ -130,4 +130,3 @@ def test_bad_task_settings_stop_evolve_before_any_world(tmp_path, args, message)
     assert result.returncode == 2
     assert message in one_error_line('evolve', result)
     assert not out.exists()
-    assert 'pybullet build time' not in result.stdout + result.stderr  # no physics world was made

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import subprocess
+import sys
 
 import pytest
 
@@ -100,3 +101,18 @@ def test_an_output_directory_that_cannot_be_made(args, prog):
         ['ros2', 'run', *args, '--output-dir', '/proc/ebts-cannot-exist'], capture_output=True, text=True, timeout=120
     )
     assert result.returncode == 1 and '/proc/ebts-cannot-exist' in one_error_line(prog, result)
+
+
+def test_no_output_carries_pybullets_banner(tmp_path):
+    plain = subprocess.run([sys.executable, '-c', 'import pybullet'], capture_output=True, text=True, timeout=60)
+    assert 'pybullet build time' in plain.stderr  # what pybullet prints when imported as it is
+    result = subprocess.run(
+        ['ros2', 'run', 'ebts_sim', 'evolve', '--generations', '1', '--population', '2', '--no-progress']
+        + ['--output-dir', str(tmp_path / 'out')],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert 'pybullet build time' not in result.stdout + result.stderr
+    assert result.stdout.splitlines() == [str((tmp_path / 'out').resolve())]  # only what evolve itself says
