@@ -15,9 +15,10 @@ from rosbags.highlevel import AnyReader
 
 from ebts_ga.core import BehaviorTable, TableRecord, save_table
 from ebts_ga.core.tasks import BEHAVIOURS
-from ebts_ga.run_config import resolve_run_config
+from ebts_ga.run_config import RunConfig, resolve_run_config
 from ebts_sim.deployment import DeploymentError, Recorded, first_difference, reference_run, resolve_target
 from ebts_sim.local_evolution import evolve_locally
+from support.bags import write_run_bag
 from support.errors import one_error_line
 from support.processes import children_of, gone, wait_for
 
@@ -141,6 +142,38 @@ def test_the_check_names_the_first_frame_agent_and_bit_that_differ(evolved_table
     assert first_difference(target, names, reference, kept) == (
         f"episode 2 frame 40: /robot2 sensor bit photo_left is {flipped[3]}, the evaluator's is {1 - flipped[3]}"
     )
+
+
+def test_a_runs_bag_filtered_to_its_run_info_and_best_table_is_deployed_as_its_run_directory(tmp_path):
+    run_dir, _ = write_run_bag(tmp_path / 'runs', generations=4, population=10)
+    filtered = tmp_path / 'filtered'
+    cut = subprocess.run(
+        ['ros2', 'run', 'ebts_ga', 'bag', 'filter', str(run_dir), str(filtered), '--topics']
+        + ['/ebts/run_info', '/ebts/best_table'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert cut.returncode == 0, cut.stderr
+    with AnyReader([run_dir]) as reader:  # the last best table the run recorded, read independently
+        tables = [
+            reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == '/ebts/best_table'
+        ]
+    config = RunConfig.from_dict(json.loads((run_dir / 'run.json').read_text()))
+    for bag in (filtered, next(filtered.glob('*.mcap'))):
+        target = resolve_target(bag)
+        assert list(target.record.table.genome) == list(tables[-1].genome) and len(tables) == 4
+        assert target.record.fitness == tables[-1].fitness and target.agents == config.agents
+        assert target.params == config.params() and target.record.provenance['generation'] == 3
+    with pytest.raises(DeploymentError, match='records no /ebts/best_table'):
+        only_info = tmp_path / 'only_info'
+        subprocess.run(
+            ['ros2', 'run', 'ebts_ga', 'bag', 'filter', str(run_dir), str(only_info), '--topics', '/ebts/run_info'],
+            check=True,
+            capture_output=True,
+            timeout=60,
+        )
+        resolve_target(only_info)
 
 
 def test_bad_input_gives_one_line(ros_env, tmp_path, evolved_tables):

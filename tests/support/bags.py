@@ -102,7 +102,8 @@ def write_run_bag(
             stats_msg(run_id, record, spec.genome_length, 1.0 + g, 40.0, 2, evaluations, 8 * evaluations),
             next(clock),
         )
-        bag.write(ifc.BEST_TABLE.name, table_msg(run_id, spec, best_genome, best, g, seed), next(clock))
+        best_table = table_msg(run_id, spec, best_genome, best, g, seed, config.params().readings())  # as a coordinator
+        bag.write(ifc.BEST_TABLE.name, best_table, next(clock))
         bag.flush()
     if evaluator is not None:
         evaluator.close()

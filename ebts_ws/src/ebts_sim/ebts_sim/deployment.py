@@ -32,15 +32,19 @@ from visualization_msgs.msg import MarkerArray
 from ebts_ga.child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
 from ebts_ga.core.tasks import BEHAVIOURS, Behaviour, CollectiveParams, TaskParams
+from ebts_ga.recording.bag_files import BagError, UndecodableError, open_bag
+from ebts_ga.recording.bag_files import codec_for as codec_for_schema
 from ebts_ga.recording.bag_writer import BagWriter
+from ebts_ga.recording.cdr import CdrError
 from ebts_ga.ros import interfaces as ifc
-from ebts_ga.ros.convert import yaw_quaternion
+from ebts_ga.ros.convert import bits_from_msg, yaw_quaternion
 from ebts_ga.ros.recorded_qos import recorded_qos
 from ebts_ga.ros.sensor_codec import Codec, agent_namespace, codec_for
 from ebts_ga.run_config import RunConfig
 from ebts_msgs.msg import AgentStep, WorldEpisode
 
 from .live_arena import LiveArena, SensedFrame
+from .replay import ReplayError, recorded_model
 
 
 class DeploymentError(RuntimeError):
@@ -63,8 +67,14 @@ class Target:
 
 
 def resolve_target(path: str | Path, agents: int | None = None) -> Target:
-    """A table file, or a run directory (its best table, agents and task parameters)."""
+    """A table file, a run directory (its best table, agents and task parameters), or a bag of a run.
+
+    A bag (a directory without run.json, ``bag filter``'s output for one, or an .mcap file)
+    gives the last best table it records, under the run's RunInfo.
+    """
     path = Path(path)
+    if path.suffix == '.mcap' or (path.is_dir() and not (path / 'run.json').exists()):
+        return _target_of_bag(path, agents)
     if path.is_dir():
         try:
             config = RunConfig.from_dict(json.loads((path / 'run.json').read_text()))
@@ -83,6 +93,29 @@ def resolve_target(path: str | Path, agents: int | None = None) -> Target:
     return Target(
         record, count, task.checked_params(count, task.params_type.readings_from_record(record.readings)), path
     )
+
+
+def _target_of_bag(path: Path, agents: int | None) -> Target:
+    try:
+        bag = open_bag(path)
+        task_name, run_agents, params = recorded_model(bag, path)
+        tables = [codec_for_schema(m.schema)(m.data) for m in bag.topic_messages(ifc.BEST_TABLE.name)]
+    except (BagError, ReplayError, CdrError, UndecodableError) as exc:
+        raise DeploymentError(f'{path}: {exc}') from None
+    if not tables:
+        raise DeploymentError(f'{path} records no {ifc.BEST_TABLE.name}: no table to deploy')
+    best = tables[-1]
+    try:
+        readings = json.loads(best['readings_json']) if best['readings_json'] else None
+        table = BehaviorTable(get_task(task_name).spec, bits_from_msg(best['genome']))
+    except ValueError as exc:
+        raise DeploymentError(f'{path}: its last {ifc.BEST_TABLE.name} is not a table of the run: {exc}') from None
+    mismatch = params.reading_mismatch(readings)
+    if mismatch:
+        raise DeploymentError(f'{path}: its best table was evolved under other readings than its RunInfo: {mismatch}')
+    provenance = {'run_id': best['run_id'], 'seed': int(best['seed']), 'generation': int(best['generation'])}
+    record = TableRecord(table, float(best['fitness']), {**provenance, 'agents': run_agents}, None, readings)
+    return Target(record, agents or run_agents, params, path)
 
 
 def executable(package: str, name: str) -> str:

@@ -60,14 +60,9 @@ def _decoded(bag: Bag, topic: str) -> list[dict[str, Any]]:
     return out
 
 
-def read_run(path: str | Path) -> RecordedRun:
-    """The run's task, agents, parameters and individuals, from its bag alone."""
-    try:
-        bag = open_bag(path)
-        infos = _decoded(bag, ifc.RUN_INFO.name)
-        individuals = _decoded(bag, ifc.INDIVIDUALS.name)
-    except BagError as exc:
-        raise ReplayError(str(exc)) from None
+def recorded_model(bag: Bag, path: str | Path) -> tuple[str, int, TaskParams]:
+    """The run's task, agents and task parameters, from the RunInfo its bag records."""
+    infos = _decoded(bag, ifc.RUN_INFO.name)
     if not infos:
         raise ReplayError(f'{path} records no {ifc.RUN_INFO.name}: not the bag of an EBTS run')
     info = infos[0]
@@ -76,7 +71,18 @@ def read_run(path: str | Path) -> RecordedRun:
         params = task.recorded_params(int(info['agents']), json.loads(info['task_params_json'] or '{}'))
     except ValueError as exc:
         raise ReplayError(f'the run cannot be simulated here: {exc}') from None
-    return RecordedRun(task.name, int(info['agents']), params, individuals)
+    return task.name, int(info['agents']), params
+
+
+def read_run(path: str | Path) -> RecordedRun:
+    """The run's task, agents, parameters and individuals, from its bag alone."""
+    try:
+        bag = open_bag(path)
+        task, agents, params = recorded_model(bag, path)
+        individuals = _decoded(bag, ifc.INDIVIDUALS.name)
+    except BagError as exc:
+        raise ReplayError(str(exc)) from None
+    return RecordedRun(task, agents, params, individuals)
 
 
 def choose(run: RecordedRun, generation: int | None, index: int | None) -> dict[str, Any]:
