@@ -11,6 +11,16 @@ import argparse
 import sys
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` with each option's default after its help, unless the help says it or the option is a flag."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ''
+        if 'default' in text or action.default in (None, argparse.SUPPRESS) or action.nargs == 0:
+            return text
+        return f'{text} (default: %(default)s)'
+
+
 def fail(prog: str, message: object, status: int) -> int:
     """Print ``prog: error: message`` on one line of stderr and return ``status``."""
     text = ' '.join(str(message).split())  # one line, whatever the message held

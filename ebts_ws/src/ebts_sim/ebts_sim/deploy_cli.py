@@ -23,7 +23,7 @@ from pathlib import Path
 import rclpy
 from tqdm import tqdm
 
-from ebts_ga.cli import fail, positive_int
+from ebts_ga.cli import HelpFormatter, fail, positive_int
 from ebts_ga.core import TableFileError
 from ebts_ga.ros.dds_profile import DdsSettingsError
 from ebts_ga.ros.node_main import init_without_signal_handlers
@@ -35,20 +35,25 @@ from .deployment import DeploymentError, best_episode, deploy, episode_gifs, fit
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the deploy tool."""
     parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter,
         prog='deploy',
         description='Deploy a behavior table to agent nodes on a live '
         'world, record it, and check it against the evaluator.',
     )
-    parser.add_argument('target', help='a table JSON file or a run directory')
+    parser.add_argument('target', help='a table JSON file, a run directory or a bag of a run')
     parser.add_argument(
         '--episode', action='append', help="episode to run (repeatable; default all; 'best' = the table's best episode)"
     )
-    parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    parser.add_argument(
+        '--mode', choices=('lockstep', 'realtime'), default='lockstep', help='frame by frame, or at --rate'
+    )
     parser.add_argument('--rate', type=float, default=10.0, help='frames per second in realtime mode')
     parser.add_argument('--agents', type=positive_int, help='robots or fingertips (default: the run\'s, or 2)')
-    parser.add_argument('--output-dir', help='where the bag and the logs go')
+    parser.add_argument(
+        '--output-dir', help='where the bag and the logs go (default: TARGET/deployment, or beside a table file)'
+    )
     parser.add_argument('--gif', action='store_true', help='also draw each episode as <output-dir>/episode<E>.gif')
-    parser.add_argument('--no-progress', action='store_true')
+    parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     return parser
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ebts_ga.cli import fail, positive_int, probability
+from ebts_ga.cli import HelpFormatter, fail, positive_int, probability
 from ebts_ga.core import TASKS, GenerationRecord, SimpleGA
 from ebts_ga.core.operators import CROSSOVERS
 from ebts_ga.run_config import RunConfig, SettingsError, resolve_run_config
@@ -31,22 +31,24 @@ from .local_evolution import evolve_locally
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the evolve tool."""
-    parser = argparse.ArgumentParser(prog='evolve', description='Evolve a behavior table in-process (no ROS).')
-    parser.add_argument('--task', default='collective', choices=sorted(TASKS))
-    parser.add_argument('--agents', type=positive_int, default=2)
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog='evolve', description='Evolve a behavior table in-process (no ROS).'
+    )
+    parser.add_argument('--task', default='collective', choices=sorted(TASKS), help='the task to evolve for')
+    parser.add_argument('--agents', type=positive_int, default=2, help='robots or fingertips')
     parser.add_argument(
         '--generations',
         type=positive_int,
         help="generations incl. the initial one (default: the task's paper value, 2000 collective / 1000 hand)",
     )
-    parser.add_argument('--population', type=positive_int, default=10)
-    parser.add_argument('--elites', type=int, default=2)
-    parser.add_argument('--crossover', default='uniform', choices=CROSSOVERS)
-    parser.add_argument('--crossover-rate', type=probability, default=1.0)
+    parser.add_argument('--population', type=positive_int, default=10, help='tables per generation')
+    parser.add_argument('--elites', type=int, default=2, help='best tables kept unchanged each generation')
+    parser.add_argument('--crossover', default='uniform', choices=CROSSOVERS, help='crossover operator')
+    parser.add_argument('--crossover-rate', type=probability, default=1.0, help='share of children made by crossover')
     parser.add_argument('--mutation-rate', type=probability, help="per-bit mutation (default: the task's paper value)")
-    parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--task-params', default='', help='JSON object overriding task parameters')
-    parser.add_argument('--output-dir', default='runs/local')
+    parser.add_argument('--seed', type=int, default=0, help='fixes the run')
+    parser.add_argument('--task-params', default='', help='JSON object overriding task parameters (default: none)')
+    parser.add_argument('--output-dir', default='runs/local', help='where the table, plot and history go')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar (log lines instead)')
     parser.add_argument('--no-skip', action='store_true', help='simulate every child (no evaluation skipping)')
     return parser

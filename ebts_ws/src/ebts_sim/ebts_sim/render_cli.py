@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ebts_ga.cli import fail, positive_int
+from ebts_ga.cli import HelpFormatter, fail, positive_int
 from ebts_ga.core import TableFileError, genome_from_string, get_task, load_table
 
 from .evaluators import make_evaluator
@@ -24,11 +24,13 @@ from .render import render_gif, render_strip
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the render tool."""
-    parser = argparse.ArgumentParser(prog='render', description='Render an evaluation of a behavior table.')
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog='render', description='Render an evaluation of a behavior table.'
+    )
     parser.add_argument('table', nargs='?', help='table JSON file (or use --genome with --task)')
-    parser.add_argument('--genome', help="the genome as a string of '0'/'1' (instead of a table file)")
-    parser.add_argument('--task', help='task of --genome (collective, hand)')
-    parser.add_argument('--agents', type=positive_int, default=2)
+    parser.add_argument('--genome', help="the genome as a string of '0'/'1' (instead of a table file; default: none)")
+    parser.add_argument('--task', help='task of --genome (collective, hand; default: none)')
+    parser.add_argument('--agents', type=positive_int, default=2, help='robots or fingertips')
     parser.add_argument('--episode', type=int, action='append', help='episode to render (repeatable; default 0)')
     parser.add_argument('--output-dir', default='.', help='where the PNG and GIF go')
     return parser

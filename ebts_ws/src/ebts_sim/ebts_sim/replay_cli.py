@@ -18,7 +18,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from ebts_ga.cli import fail
+from ebts_ga.cli import HelpFormatter, fail
 from ebts_ga.write_errors import describe_os_error
 
 from .replay import ReplayError, replay
@@ -29,13 +29,19 @@ DIFFERENT = 4
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the replay tool."""
-    parser = argparse.ArgumentParser(prog=PROG, description='Re-simulate a recorded individual and check it.')
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog=PROG, description='Re-simulate a recorded individual and check it.'
+    )
     parser.add_argument('run', help='run directory (or a bag of a run)')
     chosen = parser.add_mutually_exclusive_group()
     chosen.add_argument('--best', action='store_true', help='the best recorded individual (default)')
-    chosen.add_argument('--generation', type=int, metavar='G', help='generation of the individual (with --index)')
-    parser.add_argument('--index', type=int, metavar='I', help='its index in that generation')
-    parser.add_argument('--episode', type=int, action='append', metavar='E', help='episode to draw (repeatable)')
+    chosen.add_argument(
+        '--generation', type=int, metavar='G', help='generation of the individual (with --index; default: the best)'
+    )
+    parser.add_argument('--index', type=int, metavar='I', help='its index in that generation (default: the best)')
+    parser.add_argument(
+        '--episode', type=int, action='append', metavar='E', help='episode to draw (repeatable; default: every episode)'
+    )
     parser.add_argument('--output-dir', default='.', help='where the pictures and the world bag go')
     parser.add_argument('--no-gif', dest='gifs', action='store_false', help='draw the strips only')
     parser.add_argument('--no-world', dest='world', action='store_false', help='record no world bag')

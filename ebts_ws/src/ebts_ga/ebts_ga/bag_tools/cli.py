@@ -29,7 +29,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ..cli import fail
+from ..cli import HelpFormatter, fail
 from ..recording.bag_files import Bag, BagError, open_bag
 from ..write_errors import describe_os_error, naming
 from .check import check_bag, recoverable
@@ -127,44 +127,61 @@ def _play(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``bag`` and its verbs."""
     parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter,
         prog=PROG,
         description='Inspect, check, export, filter and play bags: run directories, deployment bags, .mcap files.',
     )
     verbs = parser.add_subparsers(dest='verb', metavar='VERB', required=True)
 
-    info = verbs.add_parser('info', help='files, times and topics, and the run or deployment the bag records')
+    info = verbs.add_parser(
+        'info', formatter_class=HelpFormatter, help='files, times and topics, and the run or deployment the bag records'
+    )
     info.add_argument('path')
     info.add_argument('--json', action='store_true', help='print the summary as JSON')
     info.set_defaults(func=_info)
 
-    check = verbs.add_parser('check', help='validate every file and message (exit 0 fine, 3 with loss, 1 unusable)')
+    check = verbs.add_parser(
+        'check',
+        formatter_class=HelpFormatter,
+        help='validate every file and message (exit 0 fine, 3 with loss, 1 unusable)',
+    )
     check.add_argument('path')
-    check.add_argument('--recover', metavar='OUT', help='write everything readable as a complete bag in OUT')
+    check.add_argument(
+        '--recover', metavar='OUT', help='write everything readable as a complete bag in OUT (default: none)'
+    )
     check.set_defaults(func=_check)
 
-    export = verbs.add_parser('export', help="one topic's messages as CSV or NDJSON rows")
+    export = verbs.add_parser(
+        'export', formatter_class=HelpFormatter, help="one topic's messages as CSV or NDJSON rows"
+    )
     export.add_argument('path')
-    export.add_argument('--topic', required=True)
-    export.add_argument('--format', choices=FORMATS, default='csv')
-    export.add_argument('--start', help='first log time kept')
-    export.add_argument('--end', help='last log time kept')
+    export.add_argument('--topic', required=True, help='the topic whose messages become rows')
+    export.add_argument('--format', choices=FORMATS, default='csv', help='row format')
+    export.add_argument('--start', help='first log time kept (default: the first)')
+    export.add_argument('--end', help='last log time kept (default: the last)')
     export.add_argument('-o', '--output', help='file to write (default: standard output)')
     export.set_defaults(func=_export)
 
-    cut = verbs.add_parser('filter', help='write a selection of the bag as a new bag')
+    cut = verbs.add_parser('filter', formatter_class=HelpFormatter, help='write a selection of the bag as a new bag')
     cut.add_argument('path')
     cut.add_argument('output', metavar='OUT', help='new bag directory')
-    cut.add_argument('--topics', nargs='+', metavar='T', help='keep only these topics')
-    cut.add_argument('--exclude-topics', nargs='+', metavar='T', help='drop these topics')
-    cut.add_argument('--start', help='first log time kept')
-    cut.add_argument('--end', help='last log time kept')
-    cut.add_argument('--generations', metavar='A:B', help='keep generations A to B (messages without one stay)')
+    cut.add_argument('--topics', nargs='+', metavar='T', help='keep only these topics (default: every topic)')
+    cut.add_argument('--exclude-topics', nargs='+', metavar='T', help='drop these topics (default: none)')
+    cut.add_argument('--start', help='first log time kept (default: the first)')
+    cut.add_argument('--end', help='last log time kept (default: the last)')
+    cut.add_argument(
+        '--generations', metavar='A:B', help='keep generations A to B (messages without one stay; default: all)'
+    )
     cut.set_defaults(func=_filter)
 
-    play = verbs.add_parser('play', help='publish the recorded messages at their recorded timing (needs rclpy)')
+    play = verbs.add_parser(
+        'play',
+        formatter_class=HelpFormatter,
+        help='publish the recorded messages at their recorded timing (needs rclpy)',
+    )
     play.add_argument('path')
     play.add_argument('-r', '--rate', type=float, default=1.0, help='playback speed factor')
-    play.add_argument('--topics', nargs='+', metavar='T', help='play only these topics')
+    play.add_argument('--topics', nargs='+', metavar='T', help='play only these topics (default: every topic)')
     play.add_argument('-l', '--loop', action='store_true', help='play again from the start when done')
     play.add_argument('--start-offset', type=float, default=0.0, metavar='S', help='skip the first S seconds')
     play.add_argument(

@@ -26,7 +26,7 @@ from pathlib import Path
 from ..campaign import Campaign, CampaignError, plan_from_arguments
 from ..campaign_runner import CampaignRunner
 from ..child_processes import ExecutableNotFoundError
-from ..cli import fail, positive_int
+from ..cli import HelpFormatter, fail, positive_int
 from ..directory_lock import DirectoryInUseError
 from ..local_workers import LocalWorkerError
 
@@ -36,20 +36,27 @@ PROG = 'experiment'
 def parser() -> argparse.ArgumentParser:
     """The command line of ``experiment``."""
     p = argparse.ArgumentParser(
+        formatter_class=HelpFormatter,
         prog=PROG,
         description='Run every condition (task:agents) with every seed over one pool of local workers, '
         'into DIR/runs/<task>-<agents>a-s<seed>; run it again to continue a stopped campaign.',
     )
     p.add_argument('directory', type=Path, help='campaign directory (new, or one to continue)')
-    p.add_argument('--conditions', nargs='+', metavar='TASK:AGENTS', help='e.g. collective:2 hand:4 (new campaign)')
-    p.add_argument('--seeds', help='e.g. 1-5 or 1,3,7 (new campaign)')
+    p.add_argument(
+        '--conditions',
+        nargs='+',
+        metavar='TASK:AGENTS',
+        help='e.g. collective:2 hand:4 (new campaign; default: the campaign\'s)',
+    )
+    p.add_argument('--seeds', help='e.g. 1-5 or 1,3,7 (new campaign; default: the campaign\'s)')
     p.add_argument('--generations', type=int, default=0, help="per run; 0 = each task's paper value (default)")
     p.add_argument(
         '--set',
         action='append',
         default=[],
         metavar='KEY=VALUE',
-        help='a coordinator parameter every run shares, e.g. --set population=20 (repeatable; new campaign)',
+        help='a coordinator parameter every run shares, e.g. --set population=20 '
+        '(repeatable; new campaign; default: none)',
     )
     p.add_argument(
         '--variant',
@@ -57,7 +64,7 @@ def parser() -> argparse.ArgumentParser:
         default=[],
         metavar='NAME=JSON',
         help='task parameters for conditions written task:agents@NAME, e.g. --variant '
-        'diagonal=\'{"start_spots": [1, 4]}\' (repeatable; new campaign)',
+        'diagonal=\'{"start_spots": [1, 4]}\' (repeatable; new campaign; default: none)',
     )
     p.add_argument('--workers', type=int, default=-1, help='local workers: -1 = one per core (default)')
     p.add_argument('--parallel', type=positive_int, default=1, help='runs at once over the workers (default 1)')

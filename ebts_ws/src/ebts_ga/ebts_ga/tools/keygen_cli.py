@@ -12,13 +12,15 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..cli import fail
+from ..cli import HelpFormatter, fail
 from ..run_key import ENV_VAR, RunKeyError, key_id, write_new_key
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; exit 0 when written, 1 when the file cannot be written, 2 on bad arguments."""
-    parser = argparse.ArgumentParser(prog='keygen', description='Write a new random EBTS run key (32 bytes, hex).')
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog='keygen', description='Write a new random EBTS run key (32 bytes, hex).'
+    )
     parser.add_argument('path', type=Path, help='key file to create')
     parser.add_argument('--force', action='store_true', help='replace an existing file')
     args = parser.parse_args(argv)

@@ -17,14 +17,16 @@ from pathlib import Path
 from ..campaign import CAMPAIGN_FILE
 from ..campaign_report import markdown, replay_strips, run_readings, write_figures
 from ..campaign_results import ResultsError, RunResults, group_by_condition, run_results
-from ..cli import fail
+from ..cli import HelpFormatter, fail
 
 PROG = 'report'
 
 
 def parser() -> argparse.ArgumentParser:
     """The command line of ``report``."""
-    p = argparse.ArgumentParser(prog=PROG, description="A campaign's report (markdown and PNGs) from its bags.")
+    p = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog=PROG, description="A campaign's report (markdown and PNGs) from its bags."
+    )
     p.add_argument('campaign', type=Path, help='campaign directory (or a directory of run directories)')
     p.add_argument('--output-dir', type=Path, help='where the report goes (default CAMPAIGN/report)')
     p.add_argument('--markdown', type=Path, help='where the markdown goes (default OUTPUT_DIR/report.md)')

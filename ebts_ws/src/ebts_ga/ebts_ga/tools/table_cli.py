@@ -15,22 +15,26 @@ import json
 import sys
 from collections.abc import Sequence
 
-from ..cli import fail
+from ..cli import HelpFormatter, fail
 from ..core import TableFileError, get_task, load_table, readable_rules
 from ..core.table_io import to_csv, to_markdown
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Argument parser of the table tool."""
-    parser = argparse.ArgumentParser(prog='table', description='Check, show and explain EBTS behavior table files.')
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog='table', description='Check, show and explain EBTS behavior table files.'
+    )
     verbs = parser.add_subparsers(dest='verb', required=True, metavar='VERB')
-    check = verbs.add_parser('check', help='validate a table file')
+    check = verbs.add_parser('check', formatter_class=HelpFormatter, help='validate a table file')
     check.add_argument('file')
-    check.add_argument('--task', help='also require the table to fit this task (collective, hand)')
-    show = verbs.add_parser('show', help='print a table')
+    check.add_argument('--task', help='also require the table to fit this task (collective, hand; default: any)')
+    show = verbs.add_parser('show', formatter_class=HelpFormatter, help='print a table')
     show.add_argument('file')
-    show.add_argument('--format', choices=('markdown', 'csv', 'json'), default='markdown')
-    rules = verbs.add_parser('rules', help="print each actuator field's minimised Boolean rule")
+    show.add_argument('--format', choices=('markdown', 'csv', 'json'), default='markdown', help='output format')
+    rules = verbs.add_parser(
+        'rules', formatter_class=HelpFormatter, help="print each actuator field's minimised Boolean rule"
+    )
     rules.add_argument('file')
     return parser
 
