@@ -15,6 +15,7 @@ import json
 import subprocess
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -99,12 +100,12 @@ def _target_of_bag(path: Path, agents: int | None) -> Target:
     try:
         bag = open_bag(path)
         task_name, run_agents, params = recorded_model(bag, path)
-        tables = [codec_for_schema(m.schema)(m.data) for m in bag.topic_messages(ifc.BEST_TABLE.name)]
+        last = deque(bag.topic_messages(ifc.BEST_TABLE.name), maxlen=1)  # only the last one is decoded
+        if not last:
+            raise DeploymentError(f'{path} records no {ifc.BEST_TABLE.name}: no table to deploy')
+        best = codec_for_schema(last[0].schema)(last[0].data)
     except (BagError, ReplayError, CdrError, UndecodableError) as exc:
         raise DeploymentError(f'{path}: {exc}') from None
-    if not tables:
-        raise DeploymentError(f'{path} records no {ifc.BEST_TABLE.name}: no table to deploy')
-    best = tables[-1]
     try:
         readings = json.loads(best['readings_json']) if best['readings_json'] else None
         table = BehaviorTable(get_task(task_name).spec, bits_from_msg(best['genome']))

@@ -41,19 +41,17 @@ def _checked(name: str, value: Any, default: object) -> Any:
     raise ParameterError(f'parameter {name} must be a {type(default).__name__}, got {value!r}')
 
 
-def declare_and_read(
-    node: Node, specs: dict[str, tuple[object, str]], argv: Sequence[str] | None = None
-) -> dict[str, Any]:
+def declare_and_read(node: Node, specs: dict[str, tuple[object, str]]) -> dict[str, Any]:
     """Declare ``{name: (default, description)}`` on ``node`` and return the checked values.
 
     ParameterError if an override names a parameter the node does not declare
     (a typo would otherwise be ignored, and a default used): from ``-p`` or from
     the node's own section of a ``--params-file``. A ``/**`` section may hold
-    other nodes' parameters. ``argv``: the process's arguments (default sys.argv).
+    other nodes' parameters (read from the process's own ``--params-file`` arguments).
     """
     for name, (default, text) in specs.items():
         node.declare_parameter(name, default, ParameterDescriptor(description=text, dynamic_typing=True))
-    shared = _wildcard_parameters(sys.argv if argv is None else argv)
+    shared = _wildcard_parameters(sys.argv)
     overrides = getattr(node, '_parameter_overrides', {})  # rclpy keeps no public list of them
     entries: dict[str, dict[str, Any]] = {}  # JSON-object parameter -> its entries set one by one
     for name in sorted(overrides):
