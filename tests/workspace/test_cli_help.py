@@ -18,6 +18,7 @@ PARSERS = [
     ('ebts_sim.evolve_cli', 'build_parser'),
     ('ebts_sim.render_cli', 'build_parser'),
     ('ebts_sim.replay_cli', 'build_parser'),
+    ('ebts_ga.tools.ros2_fallback', 'build_parser'),
 ]
 
 

@@ -44,13 +44,18 @@ def _checked(name: str, value: Any, default: object) -> Any:
 def declare_and_read(node: Node, specs: dict[str, tuple[object, str]]) -> dict[str, Any]:
     """Declare ``{name: (default, description)}`` on ``node`` and return the checked values.
 
+    The parameters are read-only: a node reads them once, at start, so ``ros2 param set``
+    is refused rather than accepted and ignored.
+
     ParameterError if an override names a parameter the node does not declare
     (a typo would otherwise be ignored, and a default used): from ``-p`` or from
     the node's own section of a ``--params-file``. A ``/**`` section may hold
     other nodes' parameters (read from the process's own ``--params-file`` arguments).
     """
     for name, (default, text) in specs.items():
-        node.declare_parameter(name, default, ParameterDescriptor(description=text, dynamic_typing=True))
+        node.declare_parameter(
+            name, default, ParameterDescriptor(description=text, dynamic_typing=True, read_only=True)
+        )
     shared = _wildcard_parameters(sys.argv)
     overrides = getattr(node, '_parameter_overrides', {})  # rclpy keeps no public list of them
     entries: dict[str, dict[str, Any]] = {}  # JSON-object parameter -> its entries set one by one

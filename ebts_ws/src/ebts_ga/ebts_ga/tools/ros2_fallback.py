@@ -13,6 +13,9 @@ environment hook of ebts_ga). It mirrors ros2cli where it is implemented:
 * ``ros2 bag info PATH`` and ``ros2 bag play PATH [...]`` run EBTS's bag tool
   (``ros2 run ebts_ga bag info|play``), whose flags are the subset of
   ros2bag's that it implements.
+* ``ros2 topic``, ``node``, ``param``, ``service`` and ``lifecycle``: the
+  subset of ros2cli's verbs in :mod:`ebts_ga.tools.ros2_graph`, to observe and
+  control running nodes.
 
 Where a real ROS 2 install provides ``ros2``, the hook does not put this one
 on PATH.
@@ -27,6 +30,9 @@ import sys
 from collections.abc import Sequence
 
 from ament_index_python.packages import get_packages_with_prefixes
+
+from ..cli import HelpFormatter
+from .ros2_graph import add_verbs
 
 
 class PackageNotFoundError(Exception):
@@ -107,27 +113,37 @@ def _bag(args: argparse.Namespace) -> int | str:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the fallback command (subset of ros2cli)."""
     parser = argparse.ArgumentParser(
-        prog='ros2', description='EBTS fallback ros2 command (run, pkg, bag info and bag play only).'
+        formatter_class=HelpFormatter,
+        prog='ros2',
+        description='EBTS fallback ros2 command: run, pkg, bag info and play, and a subset of '
+        'topic, node, param, service and lifecycle.',
     )
     verbs = parser.add_subparsers(dest='verb', metavar='VERB')
-    run = verbs.add_parser('run', help='Run a package specific executable')
-    run.add_argument('--prefix', metavar='PREFIX', help='Prefix command, which should go before the executable')
+    run = verbs.add_parser('run', formatter_class=HelpFormatter, help='Run a package specific executable')
+    run.add_argument(
+        '--prefix', metavar='PREFIX', help='Prefix command, which should go before the executable (default: none)'
+    )
     run.add_argument('package_name', help='Name of the ROS package')
     run.add_argument('executable_name', help='Name of the executable')
     run.add_argument('argv', nargs=argparse.REMAINDER, help='Pass arbitrary arguments to the executable')
     run.set_defaults(func=_run)
-    pkg = verbs.add_parser('pkg', help='Various package related sub-commands')
+    pkg = verbs.add_parser('pkg', formatter_class=HelpFormatter, help='Various package related sub-commands')
     pkg_verbs = pkg.add_subparsers(dest='pkg_verb', metavar='PKG_VERB', required=True)
-    pkg_verbs.add_parser('list', help='Output a list of available packages')
-    prefix = pkg_verbs.add_parser('prefix', help='Output the prefix path of a package')
+    pkg_verbs.add_parser('list', formatter_class=HelpFormatter, help='Output a list of available packages')
+    prefix = pkg_verbs.add_parser('prefix', formatter_class=HelpFormatter, help='Output the prefix path of a package')
     prefix.add_argument('package_name')
-    exes = pkg_verbs.add_parser('executables', help='Output a list of package specific executables')
+    exes = pkg_verbs.add_parser(
+        'executables', formatter_class=HelpFormatter, help='Output a list of package specific executables'
+    )
     exes.add_argument('package_name', nargs='?')
     pkg.set_defaults(func=_pkg)
-    bag = verbs.add_parser('bag', help='Various rosbag related sub-commands (info and play, by EBTS)')
+    bag = verbs.add_parser(
+        'bag', formatter_class=HelpFormatter, help='Various rosbag related sub-commands (info and play, by EBTS)'
+    )
     bag.add_argument('bag_verb', choices=['info', 'play'])
     bag.add_argument('argv', nargs=argparse.REMAINDER, help='the verb\'s arguments')
     bag.set_defaults(func=_bag)
+    add_verbs(verbs, HelpFormatter)
     return parser
 
 
@@ -138,7 +154,10 @@ def main(argv: Sequence[str] | None = None) -> int | str:
     if not getattr(args, 'func', None):
         parser.print_help()
         return 0
-    return args.func(args)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:  # Ctrl-C while a command waits: stop, without a traceback
+        return 130
 
 
 if __name__ == '__main__':
