@@ -6,17 +6,24 @@ all-ones table, its mutants) and random ones is evaluated as one batch; the
 same episodes are then evaluated by a second evaluator after a long
 unrelated history, shuffled into batches of random sizes, and by a third
 one episode at a time. Every episode must come out with the same bits.
+Then an evolved population that once broke this (a paper run's generation
+339, tests/ebts_sim/data) is evaluated in the batch that changed its bits,
+whole and one episode at a time.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ebts_ga.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
+
+DATA = Path(__file__).parent / 'data'
 
 
 def population(length: int, rng: np.random.Generator) -> np.ndarray:
@@ -62,4 +69,28 @@ def test_each_episode_has_the_same_bits_in_any_batch_after_any_history_and_alone
             assert bits(only) == reference[(i, e)], (i, e)
     finally:
         for evaluator in (whole, shuffled, alone):
+            evaluator.close()
+
+
+def test_an_evolved_population_has_the_same_bits_in_the_batch_that_once_changed_them_and_alone():
+    data = json.loads((DATA / 'collective_paper_generation_339.json').read_text())
+    genomes = np.array([[int(c) for c in g] for g in data['genomes']], dtype=np.uint8)
+    part = data['batch_that_parted']
+    parted, whole, alone = (make_evaluator(data['task'], data['agents']) for _ in range(3))
+    try:
+        in_part = {
+            (i, e.episode): bits(e)
+            for i, ev in zip(part, parted.evaluate(genomes[part]).evaluations, strict=True)
+            for e in ev.episodes
+        }
+        reference = {
+            (i, e.episode): bits(e) for i, ev in enumerate(whole.evaluate(genomes).evaluations) for e in ev.episodes
+        }
+        assert len(set(in_part.values())) > len(in_part) // 2  # evolved tables whose episodes differ
+        assert {key: reference[key] for key in in_part} == in_part
+        for i, e in in_part:
+            only = alone.evaluate_episodes(genomes[[i]], [[e]]).evaluations[0].episodes[0]
+            assert bits(only) == in_part[(i, e)], (i, e)
+    finally:
+        for evaluator in (parted, whole, alone):
             evaluator.close()

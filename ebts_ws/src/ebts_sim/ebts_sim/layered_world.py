@@ -15,6 +15,16 @@ planes at z = 0, 4, 8, ... the fitness of a 4-robot table differed in its
 last bits between slots 0, 1, 2-3 and 4 onwards (7 of 30 genomes of a
 generation); with one binade, none do. Bullet is asked for deterministic
 pair ordering; bodies never sleep.
+
+Every contact island is iterated to the end (``solverResidualThreshold`` 0:
+each island's solve stops after ``numSolverIterations``, 50, or once an
+iteration changes nothing at all). With Bullet's default threshold (1e-7)
+an island stops as soon as its residual falls below it, and the arenas
+beside an episode changed where that happened: an evolved 4-robot table of
+a paper run got E1 2.7091514712159053 in one 40-arena batch and
+2.7091514783368544 alone (docs/determinism.md, 2026-12-23;
+tests/ebts_sim/test_batch_and_history.py). It costs about a tenth more
+time per evaluation (collective) and a sixth (hand).
 """
 
 from __future__ import annotations
@@ -47,7 +57,11 @@ class LayeredWorld:
             pb.resetSimulation(physicsClientId=client)  # a new Bullet world: no body, pair or manifold is left
         pb.setGravity(0, 0, 0, physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
-            fixedTimeStep=frame_seconds, numSubSteps=1, deterministicOverlappingPairs=1, physicsClientId=self.client
+            fixedTimeStep=frame_seconds,
+            numSubSteps=1,
+            deterministicOverlappingPairs=1,
+            solverResidualThreshold=0.0,
+            physicsClientId=self.client,
         )
         self.objects = np.zeros(0, dtype=np.int64)  # the transported object of each arena
 
