@@ -257,6 +257,47 @@ def test_the_verbs_but_play_run_without_rclpy(run_dir, tmp_path):
     assert result.returncode == 0, result.stderr
 
 
+def test_info_prints_jazzys_layout_line_for_line_then_the_run(run_dir):
+    """rosbag2_py's format_bag_metadata: fields padded to column 20, topics without rates, the service lines."""
+    text = bag('info', run_dir).stdout
+    with AnyReader([run_dir]) as reader:
+        counts = {c.topic: 0 for c in reader.connections}
+        for c, _, _ in reader.messages():
+            counts[c.topic] += 1
+        types = {c.topic: c.msgtype for c in reader.connections}
+        start = reader.start_time
+    lines = text.split('\n')
+    assert lines[0] == '' and lines[1] == f'Files:             {mcap_file(run_dir).name}'
+    assert [line[:19] for line in lines[2:10]] == [
+        f'{label + ":":<19}'
+        for label in (
+            'Bag size',
+            'Storage id',
+            'ROS Distro',
+            'Duration',
+            'Start',
+            'End',
+            'Messages',
+            'Topic information',
+        )
+    ]
+    assert lines[3] == 'Storage id:        mcap' and lines[4] == 'ROS Distro:        jazzy'
+    assert lines[8] == f'Messages:          {sum(counts.values())}'
+    topics = [line[19:] for line in lines[9 : 9 + len(counts)]]
+    assert topics == [
+        f'Topic: {t} | Type: {types[t]} | Count: {n} | Serialization Format: cdr' for t, n in counts.items()
+    ]
+    assert lines[9 + len(counts) : 11 + len(counts)] == ['Service:           0', 'Service information: ']
+    seconds, rest = divmod(start, 10**9)
+    assert lines[6].endswith(f' ({seconds}.{rest:09d})')
+    assert 'Generations:       0..' in text  # the EBTS view follows
+    names = bag('info', run_dir, '-t').stdout.splitlines()
+    assert names == list(counts)
+    assert bag('info', run_dir, '-s', 'mcap', '-v').stdout == text
+    refused = bag('info', run_dir, '-s', 'sqlite3')
+    assert refused.returncode == 2 and "storage 'sqlite3' is not supported" in refused.stderr
+
+
 def test_the_fallback_ros2_answers_bag_info_and_play_with_these_tools(run_dir):
     via_ros2 = run_cmd(['ros2', 'bag', 'info', str(run_dir)])
     assert via_ros2.returncode == 0 and via_ros2.stdout == bag('info', run_dir).stdout

@@ -3,7 +3,7 @@
 PATH is a run directory, a deployment bag, any rosbag2 directory or one
 .mcap file, complete or cut by kill -9. Verbs::
 
-    info PATH [--json]
+    info PATH [-s mcap] [-t] [-v] [--json]
     check PATH [--recover OUT]
     export PATH --topic T [--format csv|ndjson] [--start S] [--end E] [-o FILE]
     filter PATH OUT [--topics T ...] [--exclude-topics T ...] [--start S] [--end E] [--generations A:B]
@@ -64,9 +64,23 @@ def _open(path: str) -> Bag:
 
 
 def _info(args: argparse.Namespace) -> int:
+    if args.topic_name and args.verbose:  # as ros2 bag info warns
+        print("Warning! You have set both the '-t' and '-v' parameters. The '-t' parameter will be ignored.")
     summary = summarize(_open(args.path))
-    print(json.dumps(summary, indent=1) if args.json else render(summary))
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    elif args.topic_name and not args.verbose:
+        print('\n'.join(t['name'] for t in summary['topics']))
+    else:  # -v would add services' requests and responses: an EBTS bag records none
+        print(render(summary))
     return 0
+
+
+def _storage(text: str) -> str:
+    """Argparse type of -s/--storage: EBTS reads MCAP storage only."""
+    if text != 'mcap':
+        raise argparse.ArgumentTypeError(f"storage {text!r} is not supported: EBTS reads MCAP bags only (-s mcap)")
+    return text
 
 
 def _check(args: argparse.Namespace) -> int:
@@ -137,6 +151,11 @@ def build_parser() -> argparse.ArgumentParser:
         'info', formatter_class=HelpFormatter, help='files, times and topics, and the run or deployment the bag records'
     )
     info.add_argument('path')
+    info.add_argument('-s', '--storage', type=_storage, default='mcap', help='storage id of the bag (mcap only)')
+    info.add_argument('-t', '--topic-name', action='store_true', help='only display topic names')
+    info.add_argument(
+        '-v', '--verbose', action='store_true', help="also services' requests and responses (an EBTS bag has none)"
+    )
     info.add_argument('--json', action='store_true', help='print the summary as JSON')
     info.set_defaults(func=_info)
 

@@ -23,11 +23,13 @@ WORLD_EPISODES = '/world/episode'
 
 
 def _size(n: int) -> str:
-    for unit in ('B', 'KiB', 'MiB', 'GiB'):
-        if n < 1024 or unit == 'GiB':
-            return f'{n:.1f} {unit}' if unit != 'B' else f'{n} B'
-        n /= 1024  # type: ignore[assignment]
-    return f'{n} B'  # pragma: no cover
+    """As rosbag2 shows a size: bytes without decimals, then KiB, MiB, GiB or TiB with one."""
+    size, unit = float(n), 'B'
+    for unit in ('B', 'KiB', 'MiB', 'GiB', 'TiB'):
+        if size < 1024 or unit == 'TiB':
+            break
+        size /= 1024
+    return f'{size:.0f} B' if unit == 'B' else f'{size:.1f} {unit}'
 
 
 def _event_names(message: BagMessage | None) -> dict[int, str]:
@@ -180,8 +182,13 @@ def _fmt(value: Any) -> str:
 
 
 def render(summary: dict[str, Any]) -> str:
-    """The text ``bag info`` prints (ros2 bag info's layout, then the EBTS view)."""
-    lines = []
+    """The text ``bag info`` prints: Jazzy's ``ros2 bag info`` line for line, then the EBTS view.
+
+    Jazzy's layout (rosbag2_py's format_bag_metadata): a blank line first,
+    then each field with its value in column 20, every topic without a rate,
+    and the service lines (a bag of EBTS records no service events).
+    """
+    lines = ['']
 
     def row(label: str, value: Any) -> None:
         lines.append(f'{label + ":":<19}{value}')
@@ -191,24 +198,21 @@ def render(summary: dict[str, Any]) -> str:
         lines.append(' ' * 19 + f['path'])
     row('Bag size', _size(summary['size']))
     row('Storage id', summary['storage_identifier'])
-    if summary['ros_distro']:
-        row('ROS Distro', summary['ros_distro'])
+    row('ROS Distro', summary['ros_distro'] or 'unknown')
     row('Duration', show_duration(summary['duration_ns']))
-    if summary['start_ns'] is not None:
-        row('Start', show_time(summary['start_ns']))
-        row('End', show_time(summary['end_ns']))
+    row('Start', show_time(summary['start_ns'] or 0))
+    row('End', show_time(summary['end_ns'] or 0))
     row('Messages', summary['message_count'])
-    width = max((len(t['name']) for t in summary['topics']), default=0)
-    for i, t in enumerate(summary['topics']):
-        rate = f"{t['rate_hz']:.2f} Hz" if t['rate_hz'] is not None else '-'
-        text = (
-            f"Topic: {t['name']:<{width}} | Type: {t['type'] or '(no schema)'} | Count: {t['count']} | "
-            f"Rate: {rate} | Serialization Format: {t['serialization_format']}"
-        )
-        if i == 0:
-            row('Topic information', text)
-        else:
-            lines.append(' ' * 19 + text)
+    topics = [
+        f"Topic: {t['name']} | Type: {t['type'] or '(no schema)'} | Count: {t['count']} | "
+        f"Serialization Format: {t['serialization_format']}"
+        for t in summary['topics']
+    ]
+    row('Topic information', topics[0] if topics else '')
+    lines += [' ' * 19 + text for text in topics[1:]]
+    row('Service', 0)
+    lines.append('Service information: ')
+    lines.append('')
     state = summary['state']
     if state['complete']:
         row('State', 'complete (every file has its summary and footer)')

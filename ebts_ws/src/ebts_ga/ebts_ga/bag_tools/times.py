@@ -38,12 +38,13 @@ def parse_time(text: str, bag_start_ns: int) -> int:
 
 
 def show_time(ns: int) -> str:
-    """Like ``ros2 bag info``: 'Dec 13 2026 23:04:17.121441460 (1797203057.121441460)' (UTC)."""
+    """As ``ros2 bag info`` shows an instant, in local time: 'Dec  3 2026 23:04:17.121441460 (1796339057.121441460)'."""
     seconds, rest = divmod(ns, 1_000_000_000)
-    wall = datetime.fromtimestamp(seconds, UTC).strftime('%b %d %Y %H:%M:%S')
+    wall = datetime.fromtimestamp(seconds).strftime('%b %e %Y %H:%M:%S')
     return f'{wall}.{rest:09d} ({seconds}.{rest:09d})'
 
 
 def show_duration(ns: int) -> str:
     """Seconds with nanosecond digits, as ``ros2 bag info`` shows a duration."""
-    return f'{ns / 1e9:.9f}s'
+    seconds, rest = divmod(ns, 1_000_000_000)
+    return f'{seconds}.{rest:09d}s'
