@@ -40,7 +40,7 @@ from .core.tasks import BEHAVIOURS  # noqa: E402
 from .core.tasks.readings import READINGS as STRUCTURAL_READINGS  # noqa: E402
 
 STRIP_EPISODES = (0, 2, 4, 6)
-# The paper's figures (DESIGN.md section 2: its text lost every 0 digit; these are our readings).
+# The paper's figures (docs/design.md, section 2: its text lost every 0 digit; these are our readings).
 PAPER_DECREASE = {'collective': 10.0, 'hand': 30.0}  # % lower with 4 agents than with 2
 PAPER_TRIALS = {'collective': (20_000, 128), 'hand': (10_000, 256)}  # trials, log2 of the search space
 COLLECTIVE_ENOUGH = 250.0  # "over 25[0]" completes the task
@@ -284,7 +284,7 @@ def markdown(
     if readings:
         lines += ['## Readings of lost numbers in these runs', '']
         lines += [
-            'The paper lost every 0 digit (DESIGN.md section 2); these are the values the runs used, from their',
+            'The paper lost every 0 digit (docs/design.md, section 2); these are the values the runs used, from their',
             'run info (of the runs that keep the defaults, where a campaign also has variants).',
             '',
         ]

@@ -31,7 +31,7 @@ Every number of the task is a named parameter of :class:`CollectiveParams`
 with its default. Units are the paper's pixels (the field is 800 x 800 px,
 origin at its centre) and frames. Defaults marked "paper" are in the source
 text; those marked "ours" stand for numbers the text lost or never gave
-(DESIGN.md section 2). The physics lives in ebts_sim.collective.
+(docs/design.md, section 2). The physics lives in ebts_sim.collective.
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@ Which frame the directions are in is the reading ``direction_frame``:
 Every number is a named parameter of :class:`HandParams`. Units: px (the
 800 x 800 px field of the paper, origin at its centre), frames, degrees.
 "paper" marks values from the source text; "ours" the ones it lost or never
-gave (DESIGN.md section 2). Layout (ours, after Fig. 9): each finger is a
+gave (docs/design.md, section 2). Layout (ours, after Fig. 9): each finger is a
 planar 2-link arm on a fixed base; hand 1 has its fingers' bases left and
 right of the goal, hand 2 below and above it, and the fingertips start in the
 four quadrants, towards the corners. Only the fingertips touch the object
@@ -91,7 +91,7 @@ class HandParams(TaskParams):
     # reading: the frame of the directions A2..A4 (module docstring)
     direction_frame: str = 'finger'
     # fingers
-    link_lengths: tuple[float, float] = (160.0, 120.0)  # ours (DESIGN.md)
+    link_lengths: tuple[float, float] = (160.0, 120.0)  # ours (docs/design.md)
     base_joint_limits_deg: tuple[float, float] = (-150.0, 150.0)  # ours, about the mounting direction
     elbow_limits_deg: tuple[float, float] = (10.0, 160.0)  # ours, magnitude; the side comes from the finger
     fingers: tuple[Finger, ...] = DEFAULT_FINGERS  # ours: see DEFAULT_FINGERS

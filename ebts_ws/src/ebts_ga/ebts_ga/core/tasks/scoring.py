@@ -24,7 +24,7 @@ from .params import TaskParams
 
 @dataclass(frozen=True, kw_only=True)
 class ScoringParams(TaskParams):
-    """Constants of the fitness (defaults: DESIGN.md's reading of the paper)."""
+    """Constants of the fitness (defaults: docs/design.md's reading of the paper)."""
 
     k1: float = 1000.0  # paper: "K1 is assumed to be 1,000" (digits lost: 1, -> 1,000)
     d_min: float = 10.0  # ours: caps E1 at 100 points per goal, as the paper states
