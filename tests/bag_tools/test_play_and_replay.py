@@ -16,6 +16,7 @@ from ebts_ga.core import BehaviorTable, TableRecord, get_task, save_table
 from ebts_ga.recording.bag_files import open_bag
 from ebts_ga.ros import interfaces as ifc
 from ebts_msgs.msg import GenerationStats
+from ebts_msgs.srv import SetRate
 from support.bags import STEP, T0, write_run_bag
 from support.errors import one_error_line
 from support.probe_node import ProbeNode
@@ -35,7 +36,7 @@ class StatsProbe(ProbeNode):
             GenerationStats, ifc.GENERATIONS.name, self.keeper('stats'), ifc.GENERATIONS.qos
         )
         self.node.create_subscription(Clock, '/clock', self.keeper('clock'), 10)
-        self.resume = self.node.create_client(Trigger, '/ebts_bag_player/resume')
+        self.resume = self.node.create_client(Trigger, '/rosbag2_player/resume')
         self.start()
 
 
@@ -84,6 +85,99 @@ def test_play_from_an_offset_with_a_clock_and_a_loop(procs, ros_env, tmp_path):
         assert len(clock) >= 10
         assert all(T0 + offset * STEP <= c <= T0 + (3 + 6 * GENERATIONS) * STEP for c in clock)  # the bag's time
         assert player.poll() is None  # looping until stopped
+    finally:
+        probe.close()
+
+
+class PlayerClient(ProbeNode):
+    """Hears the remapped stats, and calls every service of rosbag2_player."""
+
+    def __init__(self, domain_id: int):
+        super().__init__(domain_id, 'ebts_test_player_client')
+        self.node.create_subscription(GenerationStats, '/stats_again', self.keeper('stats'), ifc.GENERATIONS.qos)
+        self.node.create_subscription(GenerationStats, ifc.GENERATIONS.name, self.keeper('original'), 10)
+        self.clients = {
+            name: self.node.create_client(Trigger, f'/rosbag2_player/{name}')
+            for name in ('pause', 'resume', 'toggle_paused', 'is_paused', 'play_next')
+        }
+        self.clients['set_rate'] = self.node.create_client(SetRate, '/rosbag2_player/set_rate')
+        self.start()
+
+    def trigger(self, name: str, resend: bool = False) -> Trigger.Response:
+        return self.call(self.clients[name], Trigger.Request(), what=f'~/{name}', resend=resend)
+
+
+def test_the_player_is_rosbag2_player_with_its_services_and_plays_what_the_flags_choose(procs, ros_env, tmp_path):
+    run_dir, _ = write_run_bag(tmp_path, generations=GENERATIONS, population=4)
+    client = PlayerClient(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        argv = [
+            'ros2',
+            'run',
+            'ebts_ga',
+            'bag',
+            'play',
+            str(run_dir),
+            '-p',
+            '-e',
+            'generation|best',
+            '-x',
+            'best_table',
+        ]
+        player = procs.start([*argv, '--remap', '/ebts/generation_stats:=/stats_again', '--rate', '0.2'], 'play')
+        wait_for(lambda: all(c.service_is_ready() for c in client.clients.values()), 30, what='the services')
+        wait_for(lambda: client.node.count_publishers('/stats_again') > 0, 20, what='the remapped publisher')
+        graph = client.node.get_node_names_and_namespaces
+        wait_for(lambda: ('rosbag2_player', '/') in graph(), 20, what='the node rosbag2_player')
+        assert client.node.count_publishers(ifc.GENERATIONS.name) == 0  # remapped, not played twice
+        assert client.node.count_publishers('/ebts/best_table') == 0  # -x
+        assert client.node.count_publishers(ifc.RUN_INFO.name) == 0  # not chosen by -e
+        assert client.trigger('is_paused', resend=True).success  # -p
+        assert not client.call(client.clients['set_rate'], SetRate.Request(rate=0.0), what='set_rate 0').success
+        time.sleep(1.0)
+        assert client.messages('stats') == []
+        assert client.trigger('play_next').success
+        wait_for(lambda: len(client.messages('stats')) == 1, 20, what='the next message')
+        time.sleep(1.0)  # paused again after it: nothing more
+        assert [m.generation for m in client.messages('stats')] == [0]
+        rate = 0.02  # the 4 x 6 steps from generation 1's stats to the last ones take 12 s
+        assert client.call(client.clients['set_rate'], SetRate.Request(rate=rate), what='set_rate').success
+        assert client.trigger('toggle_paused').message == 'resumed'
+        assert not client.trigger('is_paused', resend=True).success
+        wait_for(lambda: len(client.messages('stats')) == GENERATIONS, 60, what='every generation')
+        assert [m.generation for m in client.messages('stats')] == list(range(GENERATIONS))
+        arrivals = client.arrivals('stats')
+        assert arrivals[-1] - arrivals[1] >= 0.8 * (GENERATIONS - 2) * 6 * STEP / 1e9 / rate  # at the new rate
+        assert client.messages('original') == []
+        player.wait(30)
+        assert player.returncode == 0, procs.output(player)
+        assert 'Playing ' in procs.output(player) and f'{GENERATIONS} messages on 1 topics' in procs.output(player)
+    finally:
+        client.close()
+
+
+def test_play_stops_at_the_playback_limits(procs, ros_env, tmp_path):
+    run_dir, _ = write_run_bag(tmp_path, generations=GENERATIONS, population=4)
+    probe = StatsProbe(int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        until = T0 + (3 + 6 * 2) * STEP  # the stats of generations 0 and 1 (6 messages per generation)
+        argv = [
+            'ros2',
+            'run',
+            'ebts_ga',
+            'bag',
+            'play',
+            str(run_dir),
+            '--start-paused',
+            '--topics',
+            ifc.GENERATIONS.name,
+        ]
+        player = procs.start([*argv, '--playback-until-nsec', str(until), '--rate', '2'], 'play')
+        wait_for(lambda: probe.stats.get_publisher_count() > 0, 20, what='the player matched')
+        assert probe.call(probe.resume, Trigger.Request(), what='the player resumed').success
+        player.wait(30)
+        assert player.returncode == 0, procs.output(player)
+        assert [m.generation for m in probe.messages('stats')] == [0, 1]
     finally:
         probe.close()
 

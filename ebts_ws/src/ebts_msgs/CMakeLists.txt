@@ -21,6 +21,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WorkerEvent.msg"
   "msg/WorkerStatus.msg"
   "msg/WorldEpisode.msg"
+  "srv/SetRate.srv"
   "srv/Step.srv"
   DEPENDENCIES builtin_interfaces std_msgs
 )

@@ -7,8 +7,9 @@ PATH is a run directory, a deployment bag, any rosbag2 directory or one
     check PATH [--recover OUT]
     export PATH --topic T [--format csv|ndjson] [--start S] [--end E] [-o FILE]
     filter PATH OUT [--topics T ...] [--exclude-topics T ...] [--start S] [--end E] [--generations A:B]
-    play PATH [--rate R] [--topics T ...] [--loop] [--start-offset S] [--clock [HZ]] [--start-paused]
-         [--delay S] [--verify-agent]
+    play PATH [--rate R] [--topics T ...] [-e RE] [-x RE] [--exclude-topics T ...] [--loop] [--start-offset S]
+         [--playback-duration S] [--playback-until-sec T] [--clock [HZ]] [--clock-topics T ...] [-m OLD:=NEW ...]
+         [--qos-profile-overrides-path FILE] [-p] [--disable-keyboard-controls] [--delay S] [--verify-agent]
 
 Times (--start, --end) are seconds from the bag's first message, ISO 8601
 instants or @nanoseconds. Exit status: 0 done; 1 nothing usable or bad
@@ -201,12 +202,47 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument('path')
     play.add_argument('-r', '--rate', type=float, default=1.0, help='playback speed factor')
     play.add_argument('--topics', nargs='+', metavar='T', help='play only these topics (default: every topic)')
+    play.add_argument('-e', '--regex', metavar='RE', help='play also the topics this regular expression finds')
+    play.add_argument('-x', '--exclude-regex', metavar='RE', help='leave out the topics this expression finds')
+    play.add_argument('--exclude-topics', nargs='+', metavar='T', help='leave out these topics (default: none)')
     play.add_argument('-l', '--loop', action='store_true', help='play again from the start when done')
     play.add_argument('--start-offset', type=float, default=0.0, metavar='S', help='skip the first S seconds')
     play.add_argument(
+        '--playback-duration', type=float, metavar='S', help='play S seconds of the bag (default: to its end)'
+    )
+    play.add_argument(
+        '--playback-until-sec', type=float, metavar='T', help='play up to bag time T [s] (default: to its end)'
+    )
+    play.add_argument(
+        '--playback-until-nsec', type=int, metavar='T', help='play up to bag time T [ns] (default: to its end)'
+    )
+    play.add_argument(
         '--clock', type=float, nargs='?', const=40.0, default=None, metavar='HZ', help='publish /clock (default 40 Hz)'
     )
-    play.add_argument('--start-paused', action='store_true', help='wait for ~/resume before the first message')
+    play.add_argument(
+        '--clock-topics', nargs='+', metavar='T', help='publish /clock at the time of each message of these topics'
+    )
+    play.add_argument(
+        '-m', '--remap', nargs='+', metavar='OLD:=NEW', help='publish topic OLD as NEW (default: no remapping)'
+    )
+    play.add_argument(
+        '--qos-profile-overrides-path',
+        metavar='FILE',
+        help='YAML: topic -> history, depth, reliability, durability to publish it with (default: as recorded)',
+    )
+    play.add_argument(
+        '--read-ahead-queue-size',
+        type=int,
+        default=1000,
+        metavar='N',
+        help='accepted for ros2 bag compatibility: the player reads the selected messages at start',
+    )
+    play.add_argument(
+        '-p', '--start-paused', action='store_true', help='wait for ~/resume (or SPACE) before the first message'
+    )
+    play.add_argument(
+        '--disable-keyboard-controls', action='store_true', help='ignore the keyboard (SPACE, arrows) on a terminal'
+    )
     play.add_argument('-d', '--delay', type=float, default=0.0, metavar='S', help='wait S seconds before playing')
     play.add_argument(
         '--verify-agent',

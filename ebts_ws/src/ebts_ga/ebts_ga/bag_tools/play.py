@@ -3,9 +3,15 @@
 Play publishes every message (the recorded CDR bytes) on its recorded topic
 and type, with the QoS it was recorded with (latched topics transient
 local), in log-time order, ``--rate`` times as fast; ``--clock HZ`` publishes
-``/clock`` with the bag's time. The node ``ebts_bag_player`` offers
-``~/pause`` and ``~/resume`` (std_srvs/Trigger). A topic whose type is not
-installed is left out, with one warning.
+``/clock`` with the bag's time. As in Jazzy's ``ros2 bag play`` the node is
+``rosbag2_player`` and offers ``~/pause``, ``~/resume``, ``~/toggle_paused``,
+``~/is_paused``, ``~/play_next`` and ``~/set_rate``. rosbag2_interfaces is not
+in the package index, so these are std_srvs/Trigger (``is_paused``: success
+is whether playback is paused; ``play_next``: success is whether a message
+was played) and ebts_msgs/SetRate. On a terminal, the keys are rosbag2's:
+space pauses and resumes, the right arrow plays the next message, up and
+down change the rate by 10 %. A topic whose type is not installed is left
+out, with one warning.
 
 ``--verify-agent`` works on a deployment bag: for each agent (a namespace
 with a ``trace`` topic) it publishes the recorded sensor messages of one
@@ -19,19 +25,28 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
+import select
 import sys
 import threading
 import time
 from collections import defaultdict
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+import yaml
 from builtin_interfaces.msg import Time
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 from tqdm import tqdm
+
+from ebts_msgs.srv import SetRate
 
 from ..cli import fail
 from ..recording.bag_files import Bag, BagError, BagMessage, TopicSchema, UndecodableError, codec_for
@@ -44,6 +59,13 @@ PROG = 'bag play'
 MISMATCH = 4
 COMMAND_TYPES = ('geometry_msgs/msg/TwistStamped', 'std_msgs/msg/Float64MultiArray')
 NOT_INPUTS = ('ebts_msgs/msg/AgentStep', 'nav_msgs/msg/Odometry', *COMMAND_TYPES)
+KEYS = {b' ': 'toggle', b'\x1b[C': 'next', b'\x1b[A': 'faster', b'\x1b[B': 'slower'}  # rosbag2's keys
+KEY_HINTS = (
+    'SPACE for Pause/Resume',
+    'CURSOR_RIGHT for Play Next Message',
+    'CURSOR_UP for Increase Rate 10%',
+    'CURSOR_DOWN for Decrease Rate 10%',
+)
 
 
 def message_class(type_name: str) -> type | None:
@@ -55,42 +77,118 @@ def message_class(type_name: str) -> type | None:
         return None
 
 
-def recorded_publisher(node: Node, topic: str, schema: TopicSchema) -> Any | None:
-    """A publisher of ``topic`` on its recorded type and QoS (None when that type is not installed here)."""
+def recorded_publisher(node: Node, topic: str, schema: TopicSchema, qos: QosInfo | None = None) -> Any | None:
+    """A publisher of ``topic`` on its recorded type and QoS, or ``qos`` (None when the type is not installed)."""
     msg_type = message_class(schema.type_name)
     if msg_type is None or schema.message_encoding != 'cdr':
         return None
-    qos = QosInfo.from_channel(schema.metadata.get('offered_qos_profiles', ''))
+    qos = qos or QosInfo.from_channel(schema.metadata.get('offered_qos_profiles', ''))
     return node.create_publisher(msg_type, topic, profile_of(qos))
 
 
-class Player(Node):
-    """Publishers for a bag's topics, the pause/resume services and /clock."""
+def qos_overrides(path: str | None) -> dict[str, QosInfo]:
+    """``--qos-profile-overrides-path``: topic -> {history, depth, reliability, durability}, as rosbag2 reads it."""
+    if not path:
+        return {}
+    try:
+        entries = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise BagError(f'{path}: cannot read QoS overrides: {exc}') from None
+    if not isinstance(entries, dict) or not all(isinstance(v, dict) for v in entries.values()):
+        raise BagError(f'{path}: QoS overrides must map each topic to its policies')
+    return {str(topic): QosInfo.from_metadata(policies) for topic, policies in entries.items()}
 
-    def __init__(self, bag: Bag, topics: list[str]):
-        super().__init__('ebts_bag_player')
-        self.paused = False
+
+def remappings(rules: list[str] | None) -> dict[str, str]:
+    """``--remap old:=new`` rules, topic to topic."""
+    out = {}
+    for rule in rules or []:
+        old, sep, new = rule.partition(':=')
+        if not sep or not old or not new:
+            raise BagError(f'--remap takes old_topic:=new_topic, got {rule!r}')
+        out[old] = new
+    return out
+
+
+def selected_topics(bag: Bag, args: argparse.Namespace) -> list[str]:
+    """The topics to play: ``--topics`` and ``-e``, less ``--exclude-topics`` and ``-x`` (rosbag2's rule)."""
+    for topic in args.topics or []:
+        if topic not in bag.topics:
+            raise BagError(f'the bag has no topic {topic}')
+    try:
+        include = re.compile(args.regex) if args.regex else None
+        exclude = re.compile(args.exclude_regex) if args.exclude_regex else None
+    except re.error as exc:
+        raise BagError(f'not a regular expression: {exc}') from None
+    chosen = [
+        t
+        for t in bag.topics
+        if (not args.topics and include is None) or t in (args.topics or []) or (include and include.search(t))
+    ]
+    return [t for t in chosen if t not in (args.exclude_topics or []) and not (exclude and exclude.search(t))]
+
+
+class Player(Node):
+    """Publishers for a bag's topics, rosbag2's player services and /clock."""
+
+    def __init__(self, bag: Bag, topics: list[str], remap: dict[str, str], overrides: dict[str, QosInfo]):
+        super().__init__('rosbag2_player')
+        self.playback: Playback | None = None
         self.publishers_: dict[str, Any] = {}
         for topic in topics:
-            publisher = recorded_publisher(self, topic, bag.topics[topic])
+            publisher = recorded_publisher(self, remap.get(topic, topic), bag.topics[topic], overrides.get(topic))
             if publisher is None:
                 self.get_logger().warning(
                     f'{topic}: type {bag.topics[topic].type_name!r} is not installed here; not played'
                 )
                 continue
             self.publishers_[topic] = publisher
-        self.create_service(Trigger, '~/pause', self._pause)
-        self.create_service(Trigger, '~/resume', self._resume)
+        for name, handler in [
+            ('pause', self._pause),
+            ('resume', self._resume),
+            ('toggle_paused', self._toggle),
+            ('is_paused', self._is_paused),
+            ('play_next', self._play_next),
+        ]:
+            self.create_service(Trigger, f'~/{name}', handler)
+        self.create_service(SetRate, '~/set_rate', self._set_rate)
         self.clock_pub = self.create_publisher(Clock, '/clock', 10)
 
-    def _pause(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.paused = True
-        response.success, response.message = True, 'paused'
+    def _answer(self, response: Any, success: bool, message: str) -> Any:
+        response.success, response.message = success, message
         return response
 
+    def _pause(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        assert self.playback is not None
+        self.playback.set_paused(True, time.monotonic())
+        return self._answer(response, True, 'paused')
+
     def _resume(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.paused = False
-        response.success, response.message = True, 'resumed'
+        assert self.playback is not None
+        self.playback.set_paused(False, time.monotonic())
+        return self._answer(response, True, 'resumed')
+
+    def _toggle(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        assert self.playback is not None
+        self.playback.set_paused(not self.playback.paused, time.monotonic())
+        return self._answer(response, True, 'paused' if self.playback.paused else 'resumed')
+
+    def _is_paused(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        assert self.playback is not None
+        paused = self.playback.paused
+        return self._answer(response, paused, 'paused' if paused else 'playing')
+
+    def _play_next(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        assert self.playback is not None
+        played = self.playback.paused and self.playback.play_next(self, time.monotonic())
+        return self._answer(response, played, 'played the next message' if played else 'not paused, or at the end')
+
+    def _set_rate(self, request: SetRate.Request, response: SetRate.Response) -> SetRate.Response:
+        assert self.playback is not None
+        response.success = bool(request.rate > 0)
+        if response.success:
+            self.playback.set_rate(float(request.rate), time.monotonic())
+            self.get_logger().info(f'Set rate to {request.rate:g}')
         return response
 
     def publish_clock(self, bag_time_ns: int) -> None:
@@ -99,58 +197,165 @@ class Player(Node):
         msg.clock = Time(sec=bag_time_ns // 1_000_000_000, nanosec=bag_time_ns % 1_000_000_000)
         self.clock_pub.publish(msg)
 
+    def publish(self, message: BagMessage) -> None:
+        """Publish one recorded message's bytes on its topic."""
+        self.publishers_[message.topic].publish(message.data)
 
-def _played(bag: Bag, topics: list[str], start_offset: float) -> list[BagMessage]:
+
+@dataclass
+class Playback:
+    """Where playback is: the next message, the rate, and which bag time a wall-clock instant maps to."""
+
+    messages: list[BagMessage]
+    rate: float
+    paused: bool
+    clock_topics: frozenset[str] = frozenset()
+    index: int = 0
+    bag_anchor: int = 0  # bag time [ns] at wall_anchor
+    wall_anchor: float = 0.0
+
+    def restart(self, now: float) -> None:
+        """From the first message again."""
+        self.index, self.bag_anchor, self.wall_anchor = 0, self.messages[0].log_time, now
+
+    def bag_time(self, now: float) -> int:
+        """The bag time that wall-clock instant ``now`` stands for."""
+        if self.paused:
+            return self.bag_anchor
+        return self.bag_anchor + round((now - self.wall_anchor) * self.rate * 1e9)
+
+    def set_paused(self, paused: bool, now: float) -> None:
+        """Pause (bag time stops) or resume (it goes on from where it stopped)."""
+        self.bag_anchor, self.wall_anchor, self.paused = self.bag_time(now), now, paused
+
+    def set_rate(self, rate: float, now: float) -> None:
+        """Go on at ``rate`` from the present bag time."""
+        self.bag_anchor, self.wall_anchor, self.rate = self.bag_time(now), now, rate
+
+    @property
+    def done(self) -> bool:
+        """Every message played."""
+        return self.index >= len(self.messages)
+
+    def play_next(self, player: Player, now: float) -> bool:
+        """Publish the next message now, and move bag time to it; False at the end."""
+        if self.done:
+            return False
+        message = self.messages[self.index]
+        self.bag_anchor, self.wall_anchor = message.log_time, now
+        self._publish(player, message)
+        return True
+
+    def play_due(self, player: Player, now: float) -> bool:
+        """Publish the next message if its time has come; whether one was published."""
+        if self.done or self.paused or self.messages[self.index].log_time > self.bag_time(now):
+            return False
+        self._publish(player, self.messages[self.index])
+        return True
+
+    def seconds_to_next(self, now: float) -> float:
+        """Wall seconds until the next message is due (inf when paused or done)."""
+        if self.done or self.paused:
+            return float('inf')
+        return (self.messages[self.index].log_time - self.bag_time(now)) / 1e9 / self.rate
+
+    def _publish(self, player: Player, message: BagMessage) -> None:
+        player.publish(message)
+        if message.topic in self.clock_topics:
+            player.publish_clock(message.log_time)
+        self.index += 1
+
+
+def _played(bag: Bag, topics: list[str], args: argparse.Namespace) -> list[BagMessage]:
     chosen = set(topics)
     messages = [m for m in bag.messages() if m.topic in chosen]
     messages.sort(key=lambda m: m.log_time)  # stable: recorded order among equal times
-    first = bag.start_ns + round(start_offset * 1e9)
-    return [m for m in messages if m.log_time >= first]
+    first = bag.start_ns + round(float(args.start_offset) * 1e9)
+    last = float('inf')
+    if args.playback_duration is not None:
+        last = first + round(float(args.playback_duration) * 1e9)
+    if args.playback_until_sec is not None:
+        last = min(last, round(float(args.playback_until_sec) * 1e9))
+    if args.playback_until_nsec is not None:
+        last = min(last, int(args.playback_until_nsec))
+    return [m for m in messages if first <= m.log_time <= last]
 
 
-def play(
-    player: Player, messages: list[BagMessage], args: argparse.Namespace, stop: threading.Event, idle: Any
-) -> None:
-    """Publish ``messages`` at their recorded spacing divided by ``rate`` (forever with ``loop``).
+@contextmanager
+def keyboard(enabled: bool) -> Iterator[Any]:
+    """On a terminal (and unless disabled): a function returning the control keys pressed, the terminal in cbreak."""
+    if not enabled or not sys.stdin.isatty():
+        yield lambda: []
+        return
+    import termios
+    import tty
+
+    fd = sys.stdin.fileno()
+    saved = termios.tcgetattr(fd)
+    tty.setcbreak(fd)
+
+    def pressed() -> list[str]:
+        keys: list[str] = []
+        while select.select([fd], [], [], 0)[0]:
+            data = os.read(fd, 16)
+            while data:
+                key = next((k for k in KEYS if data.startswith(k)), data[:1])
+                if key in KEYS:
+                    keys.append(KEYS[key])
+                data = data[len(key) :]
+        return keys
+
+    try:
+        yield pressed
+    finally:
+        termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+
+
+def play(player: Player, playback: Playback, args: argparse.Namespace, stop: threading.Event, idle: Any) -> None:
+    """Publish the messages at their recorded spacing divided by the rate (forever with ``loop``).
 
     ``idle(seconds)`` waits while serving the node's services.
     """
-    if not messages:
+    if not playback.messages:
         return
-    rate = float(args.rate)
     clock_period = 1.0 / float(args.clock) if args.clock else None
-    while not stop.is_set():
-        origin = messages[0].log_time
-        wall_start = time.monotonic()
-        paused_for = 0.0
-        next_clock = 0.0
-        bar = tqdm(total=len(messages), desc='playing', unit='msg', disable=None, leave=False, file=sys.stderr)
-        for m in messages:
-            due = (m.log_time - origin) / 1e9 / rate
-            while not stop.is_set():
-                if player.paused:
-                    began = time.monotonic()
-                    while player.paused and not stop.is_set():
-                        idle(0.05)
-                    paused_for += time.monotonic() - began
-                    continue
-                now = time.monotonic() - wall_start - paused_for
+    log = player.get_logger()
+    with keyboard(not args.disable_keyboard_controls) as pressed:
+        if sys.stdin.isatty() and not args.disable_keyboard_controls:
+            for text in KEY_HINTS:
+                log.info(f'Press {text}')
+        while not stop.is_set():
+            playback.restart(time.monotonic())
+            if playback.paused:
+                playback.set_paused(True, time.monotonic())
+            bar = tqdm(
+                total=len(playback.messages), desc='playing', unit='msg', disable=None, leave=False, file=sys.stderr
+            )
+            next_clock = 0.0
+            while not stop.is_set() and not playback.done:
+                now = time.monotonic()
+                for key in pressed():
+                    if key == 'toggle':
+                        playback.set_paused(not playback.paused, now)
+                    elif key == 'next' and playback.paused:
+                        bar.update(playback.play_next(player, now))
+                    elif key in ('faster', 'slower'):
+                        playback.set_rate(playback.rate * (1.1 if key == 'faster' else 0.9), now)
+                        log.info(f'Set rate to {playback.rate:g}')
                 if clock_period is not None and now >= next_clock:
-                    player.publish_clock(origin + round(now * rate * 1e9))
+                    player.publish_clock(playback.bag_time(now))
                     next_clock = now + clock_period
-                wait = due - now
-                if wait <= 0:
-                    break
-                idle(min(wait, clock_period or wait, 0.05))
-            if stop.is_set():
-                break
-            player.publishers_[m.topic].publish(m.data)
-            if clock_period is not None and due >= next_clock:
-                player.publish_clock(m.log_time)
-            bar.update(1)
-        bar.close()
-        if not args.loop:
-            return
+                if playback.play_due(player, now):
+                    bar.update(1)
+                    continue
+                wait = min(playback.seconds_to_next(now), 0.05)
+                if clock_period is not None:
+                    wait = min(wait, max(0.0, next_clock - now))
+                idle(wait)
+            bar.n = playback.index
+            bar.close()
+            if not args.loop:
+                return
 
 
 # -- verify-agent -------------------------------------------------------------------------
@@ -333,15 +538,13 @@ def play_main(args: argparse.Namespace, bag: Bag) -> int:
         return fail(PROG, f'--rate must be > 0, got {args.rate}', 2)
     if args.clock is not None and args.clock <= 0:
         return fail(PROG, f'--clock must be > 0 Hz, got {args.clock}', 2)
-    topics = list(args.topics or bag.topics)
-    for topic in topics:
-        if topic not in bag.topics:
-            raise BagError(f'the bag has no topic {topic}')
+    topics = selected_topics(bag, args)
+    remap, overrides = remappings(args.remap), qos_overrides(args.qos_profile_overrides_path)
 
     def run(stop: threading.Event) -> int:
         if args.verify_agent:
             return verify_agents(bag, float(args.agent_timeout), stop)
-        player = Player(bag, topics)
+        player = Player(bag, topics, remap, overrides)
         executor = SingleThreadedExecutor()
         executor.add_node(player)
 
@@ -351,9 +554,17 @@ def play_main(args: argparse.Namespace, bag: Bag) -> int:
                 executor.spin_once(timeout_sec=min(left, 0.05))
 
         try:
-            player.paused = bool(args.start_paused)
+            messages = _played(bag, list(player.publishers_), args)
+            clock_topics = frozenset(args.clock_topics or ())
+            playback = Playback(messages, float(args.rate), bool(args.start_paused), clock_topics)
+            player.playback = playback
+            span = (messages[-1].log_time - messages[0].log_time) / 1e9 if messages else 0.0
+            player.get_logger().info(
+                f'Playing {bag.path}: {len(messages)} messages on {len(player.publishers_)} topics, '
+                f'{span:.3f} s of the bag at rate {args.rate:g}' + (' (paused)' if args.start_paused else '')
+            )
             idle(max(0.0, float(args.delay)))
-            play(player, _played(bag, list(player.publishers_), float(args.start_offset)), args, stop, idle)
+            play(player, playback, args, stop, idle)
             idle(0.2)  # let reliable subscribers take the last messages before the publishers go
             return 0
         finally:
