@@ -202,8 +202,12 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument('path')
     play.add_argument('-r', '--rate', type=float, default=1.0, help='playback speed factor')
     play.add_argument('--topics', nargs='+', metavar='T', help='play only these topics (default: every topic)')
-    play.add_argument('-e', '--regex', metavar='RE', help='play also the topics this regular expression finds')
-    play.add_argument('-x', '--exclude-regex', metavar='RE', help='leave out the topics this expression finds')
+    play.add_argument(
+        '-e', '--regex', metavar='RE', help='play also the topics this regular expression finds (default: none)'
+    )
+    play.add_argument(
+        '-x', '--exclude-regex', metavar='RE', help='leave out the topics this expression finds (default: none)'
+    )
     play.add_argument('--exclude-topics', nargs='+', metavar='T', help='leave out these topics (default: none)')
     play.add_argument('-l', '--loop', action='store_true', help='play again from the start when done')
     play.add_argument('--start-offset', type=float, default=0.0, metavar='S', help='skip the first S seconds')
@@ -220,7 +224,10 @@ def build_parser() -> argparse.ArgumentParser:
         '--clock', type=float, nargs='?', const=40.0, default=None, metavar='HZ', help='publish /clock (default 40 Hz)'
     )
     play.add_argument(
-        '--clock-topics', nargs='+', metavar='T', help='publish /clock at the time of each message of these topics'
+        '--clock-topics',
+        nargs='+',
+        metavar='T',
+        help='publish /clock at the time of each message of these topics (default: none)',
     )
     play.add_argument(
         '-m', '--remap', nargs='+', metavar='OLD:=NEW', help='publish topic OLD as NEW (default: no remapping)'
