@@ -39,6 +39,7 @@ PROVIDERS = {
             'rosgraph_msgs',
             'std_srvs',
             'visualization_msgs',
+            'lifecycle_msgs',
         )
     },
     'rcl_interfaces': 'rcl_interfaces',
