@@ -7,6 +7,8 @@ PATH is a run directory, a deployment bag, any rosbag2 directory or one
     check PATH [--recover OUT]
     export PATH --topic T [--format csv|ndjson] [--start S] [--end E] [-o FILE]
     filter PATH OUT [--topics T ...] [--exclude-topics T ...] [--start S] [--end E] [--generations A:B]
+    convert -i PATH [mcap] -o OUTPUT_OPTIONS.yaml
+    reindex DIRECTORY [-s mcap]
     play PATH [--rate R] [--topics T ...] [-e RE] [-x RE] [--exclude-topics T ...] [--loop] [--start-offset S]
          [--playback-duration S] [--playback-until-sec T] [--clock [HZ]] [--clock-topics T ...] [-m OLD:=NEW ...]
          [--qos-profile-overrides-path FILE] [-p] [--disable-keyboard-controls] [--delay S] [--verify-agent]
@@ -16,7 +18,8 @@ instants or @nanoseconds. Exit status: 0 done; 1 nothing usable or bad
 input (one line on stderr); 2 bad arguments; 3 ``check`` found problems but
 messages are readable (``--recover`` keeps them); 4 ``play --verify-agent``
 found an agent that acts otherwise than recorded. Only ``play`` needs rclpy;
-no verb ever writes to its input.
+no verb but ``reindex`` writes to its input, and ``reindex`` writes only its
+metadata.yaml.
 """
 
 from __future__ import annotations
@@ -34,9 +37,11 @@ from ..cli import HelpFormatter, fail
 from ..recording.bag_files import Bag, BagError, open_bag
 from ..write_errors import describe_os_error, naming
 from .check import check_bag, recoverable
+from .convert import read_output_options
 from .export import FORMATS, rows, write_rows
 from .info import render, summarize
-from .rewrite import write_selection
+from .reindex import reindex
+from .rewrite import check_output, write_selection
 from .selection import Selection
 
 PROG = 'bag'
@@ -133,6 +138,31 @@ def _filter(args: argparse.Namespace) -> int:
     return 0
 
 
+def _convert(args: argparse.Namespace) -> int:
+    path, *storage = args.input
+    if storage not in ([], ['mcap']):
+        raise BagError(f"storage {' '.join(storage)!r} is not supported: EBTS reads MCAP bags only (-i {path} mcap)")
+    outputs = read_output_options(Path(args.output_options))
+    bag = _open(path)
+    for output in outputs:  # every output is checked before the first is written
+        check_output(bag, output.uri)
+        output.selection.check(bag)
+    for output in outputs:
+        count = write_selection(bag, output.uri, output.selection.messages(bag))
+        print(f'{count} messages written to {output.uri}')
+    return 0
+
+
+def _reindex(args: argparse.Namespace) -> int:
+    done = reindex(Path(args.path))
+    for name in done.skipped:
+        print(f'skipped {name}: not an MCAP file')
+    for damage in done.damaged:
+        print(f'read in part: {damage}')
+    print(f'{args.path}/metadata.yaml rebuilt: {done.files} files, {done.messages} messages, {done.topics} topics')
+    return 0
+
+
 def _play(args: argparse.Namespace) -> int:
     from .play import play_main  # the one verb that needs rclpy
 
@@ -144,7 +174,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         formatter_class=HelpFormatter,
         prog=PROG,
-        description='Inspect, check, export, filter and play bags: run directories, deployment bags, .mcap files.',
+        description=(
+            'Inspect, check, export, filter, convert, reindex and play bags: '
+            'run directories, deployment bags, .mcap files.'
+        ),
     )
     verbs = parser.add_subparsers(dest='verb', metavar='VERB', required=True)
 
@@ -193,6 +226,30 @@ def build_parser() -> argparse.ArgumentParser:
         '--generations', metavar='A:B', help='keep generations A to B (messages without one stay; default: all)'
     )
     cut.set_defaults(func=_filter)
+
+    convert = verbs.add_parser(
+        'convert',
+        formatter_class=HelpFormatter,
+        help="write bags chosen by a rosbag2 output options file (topics, a time window; mcap)",
+    )
+    convert.add_argument(
+        '-i', '--input', nargs='+', required=True, metavar=('PATH', 'STORAGE'), help='the bag to read (storage: mcap)'
+    )
+    convert.add_argument(
+        '-o',
+        '--output-options',
+        required=True,
+        metavar='OUTPUT_OPTIONS.yaml',
+        help='YAML with output_bags: uri, storage_id, topics, exclude_topics, all_topics, start_time_ns, end_time_ns',
+    )
+    convert.set_defaults(func=_convert)
+
+    rebuild = verbs.add_parser(
+        'reindex', formatter_class=HelpFormatter, help="rebuild a bag directory's metadata.yaml from its MCAP files"
+    )
+    rebuild.add_argument('path', metavar='DIRECTORY', help='the bag directory')
+    rebuild.add_argument('-s', '--storage', type=_storage, default='mcap', help='storage id of the bag (mcap only)')
+    rebuild.set_defaults(func=_reindex)
 
     play = verbs.add_parser(
         'play',

@@ -34,8 +34,8 @@ class Selection:
     end: str | None = None
     generations: str | None = None
 
-    def messages(self, bag: Bag) -> Iterator[BagMessage]:
-        """The selected messages, in bag order; BagError for an unknown topic or a bad bound."""
+    def check(self, bag: Bag) -> tuple[int | None, int | None, int | None, int | None]:
+        """The log-time and generation bounds; BagError for an unknown topic or a bad bound (before any output)."""
         for topic in (*self.topics, *self.exclude_topics):
             if topic not in bag.topics:
                 raise BagError(f'the bag has no topic {topic} (it has {", ".join(bag.topics) or "none"})')
@@ -46,6 +46,16 @@ class Selection:
             first, last = parse_generations(self.generations) if self.generations is not None else (None, None)
         except ValueError as exc:
             raise BagError(str(exc)) from None
+        return low, high, first, last
+
+    def messages(self, bag: Bag) -> Iterator[BagMessage]:
+        """The selected messages, in bag order; BagError for an unknown topic or a bad bound."""
+        low, high, first, last = self.check(bag)
+        return self._chosen(bag, low, high, first, last)
+
+    def _chosen(
+        self, bag: Bag, low: int | None, high: int | None, first: int | None, last: int | None
+    ) -> Iterator[BagMessage]:
         keep = set(self.topics)
         drop = set(self.exclude_topics)
         by_generation = self.generations is not None

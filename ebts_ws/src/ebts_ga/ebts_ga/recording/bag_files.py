@@ -142,13 +142,9 @@ class Bag:
         if self.metadata and isinstance(self.metadata.get('custom_data'), dict):
             return {str(k): str(v) for k, v in self.metadata['custom_data'].items()}
         for scan in self.scans:
-            text = scan.metadata.get('rosbag2', {}).get('serialized_metadata')
-            if text:
-                try:
-                    info = yaml.safe_load(text)
-                    return {str(k): str(v) for k, v in (info.get('custom_data') or {}).items()}
-                except (yaml.YAMLError, AttributeError):
-                    continue
+            found = recorded_custom_data(scan)
+            if found is not None:
+                return found
         return {}
 
     @property
@@ -192,6 +188,18 @@ def _topic_schema(scan: ScannedFile, channel_id: int) -> TopicSchema:
     )
 
 
+def recorded_custom_data(scan: ScannedFile) -> dict[str, str] | None:
+    """The custom data of a file's rosbag2 metadata record (written when it was closed); None without one."""
+    text = scan.metadata.get('rosbag2', {}).get('serialized_metadata')
+    if not text:
+        return None
+    try:
+        info = yaml.safe_load(text)
+        return {str(k): str(v) for k, v in (info.get('custom_data') or {}).items()}
+    except (yaml.YAMLError, AttributeError):
+        return None
+
+
 def codec_for(schema: TopicSchema) -> Callable[[bytes], dict[str, Any]]:
     """The decoder of a topic's messages; UndecodableError when this tool cannot decode them."""
     return schema.decoder
@@ -210,7 +218,13 @@ def _file_order(path: Path) -> tuple[str, int, str]:
     return (match[1], int(match[2]), '') if match else (path.stem, -1, path.name)
 
 
-def _read_metadata(directory: Path) -> tuple[dict[str, Any] | None, str]:
+def mcap_files(directory: Path) -> list[Path]:
+    """The directory's .mcap files in rosbag2's order (``<name>_0.mcap``, ``<name>_1.mcap``, ...)."""
+    return sorted((p for p in directory.glob('*.mcap') if p.is_file()), key=_file_order)
+
+
+def read_metadata(directory: Path) -> tuple[dict[str, Any] | None, str]:
+    """``directory``/metadata.yaml's rosbag2_bagfile_information, or None and why it is not usable."""
     path = directory / 'metadata.yaml'
     if not path.exists():
         return None, 'metadata.yaml is missing'
@@ -235,8 +249,8 @@ def open_bag(path: str | os.PathLike[str], progress: Callable[[int, int], None] 
         given = given.parent
     if given.is_file():
         return Bag(given, None, [given], None, 'a single MCAP file (no metadata.yaml)', progress=progress)
-    metadata, problem = _read_metadata(given)
-    present = sorted((p for p in given.glob('*.mcap') if p.is_file()), key=_file_order)
+    metadata, problem = read_metadata(given)
+    present = mcap_files(given)
     files: list[Path] = []
     missing: list[str] = []
     if metadata is not None:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -138,6 +139,46 @@ class TopicInfo:
     def hash(self) -> str:
         """The type description hash to record."""
         return self.type_hash or type_hash(self.type_name)
+
+
+def bag_information(
+    files: Sequence[FileInfo], topics: Iterable[TopicInfo], custom_data: dict[str, str]
+) -> dict[str, Any]:
+    """The ``rosbag2_bagfile_information`` of a bag of these files and topics (metadata.yaml, version 9)."""
+    starts = [f.starting_ns for f in files if f.message_count]
+    ends = [f.ending_ns for f in files if f.message_count]
+    start = min(starts) if starts else 0
+    return {
+        'version': METADATA_VERSION,
+        'storage_identifier': 'mcap',
+        'duration': {'nanoseconds': (max(ends) - start) if ends else 0},
+        'starting_time': {'nanoseconds_since_epoch': start},
+        'message_count': sum(f.message_count for f in files),
+        'topics_with_message_count': [
+            {
+                'topic_metadata': {
+                    'name': t.name,
+                    'type': t.type_name,
+                    'serialization_format': 'cdr',
+                    'offered_qos_profiles': [t.qos.as_metadata()],
+                    'type_description_hash': t.hash,
+                },
+                'message_count': t.count,
+            }
+            for t in topics
+        ],
+        'compression_format': '',
+        'compression_mode': '',
+        'relative_file_paths': [f.path for f in files],
+        'files': [f.as_metadata() for f in files],
+        'custom_data': custom_data,
+        'ros_distro': 'jazzy',
+    }
+
+
+def write_bag_information(directory: Path, information: dict[str, Any]) -> None:
+    """Atomically (re)write ``directory``/metadata.yaml (not fsynced)."""
+    write_atomic(directory / 'metadata.yaml', _dump({'rosbag2_bagfile_information': information}), durable=False)
 
 
 class BagWriter:
@@ -283,45 +324,14 @@ class BagWriter:
         self.write_metadata()
 
     def _info(self) -> dict[str, Any]:
-        files = [*self.files, self.file]
-        starts = [f.starting_ns for f in files if f.message_count]
-        ends = [f.ending_ns for f in files if f.message_count]
-        start = min(starts) if starts else 0
-        return {
-            'version': METADATA_VERSION,
-            'storage_identifier': 'mcap',
-            'duration': {'nanoseconds': (max(ends) - start) if ends else 0},
-            'starting_time': {'nanoseconds_since_epoch': start},
-            'message_count': sum(f.message_count for f in files),
-            'topics_with_message_count': [
-                {
-                    'topic_metadata': {
-                        'name': t.name,
-                        'type': t.type_name,
-                        'serialization_format': 'cdr',
-                        'offered_qos_profiles': [t.qos.as_metadata()],
-                        'type_description_hash': t.hash,
-                    },
-                    'message_count': t.count,
-                }
-                for t in self.topics.values()
-            ],
-            'compression_format': '',
-            'compression_mode': '',
-            'relative_file_paths': [f.path for f in files],
-            'files': [f.as_metadata() for f in files],
-            'custom_data': self.custom_data,
-            'ros_distro': 'jazzy',
-        }
+        return bag_information([*self.files, self.file], self.topics.values(), self.custom_data)
 
     def write_metadata(self) -> None:
         """Atomically (re)write metadata.yaml.
 
         Not fsynced: it is rewritten after every flush of the (fsynced) MCAP file.
         """
-        write_atomic(
-            self.directory / 'metadata.yaml', _dump({'rosbag2_bagfile_information': self._info()}), durable=False
-        )
+        write_bag_information(self.directory, self._info())
 
     def __enter__(self) -> 'BagWriter':
         return self

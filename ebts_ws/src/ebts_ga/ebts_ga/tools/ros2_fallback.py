@@ -10,8 +10,8 @@ environment hook of ebts_ga). It mirrors ros2cli where it is implemented:
   ``--ros-args ...`` included, pass through untouched. The executable replaces
   this process (exec), so its PID is the one the caller started.
 * ``ros2 pkg list``, ``ros2 pkg prefix PKG``, ``ros2 pkg executables [PKG]``.
-* ``ros2 bag info PATH`` and ``ros2 bag play PATH [...]`` run EBTS's bag tool
-  (``ros2 run ebts_ga bag info|play``), whose flags are the subset of
+* ``ros2 bag info|play|convert|reindex ...`` run EBTS's bag tool
+  (``ros2 run ebts_ga bag VERB ...``), whose flags are the subset of
   ros2bag's that it implements.
 * ``ros2 topic``, ``node``, ``param``, ``service`` and ``lifecycle``: the
   subset of ros2cli's verbs in :mod:`ebts_ga.tools.ros2_graph`, to observe and
@@ -115,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         formatter_class=HelpFormatter,
         prog='ros2',
-        description='EBTS fallback ros2 command: run, pkg, bag info and play, and a subset of '
+        description='EBTS fallback ros2 command: run, pkg, bag info, play, convert and reindex, and a subset of '
         'topic, node, param, service and lifecycle.',
     )
     verbs = parser.add_subparsers(dest='verb', metavar='VERB')
@@ -138,9 +138,11 @@ def build_parser() -> argparse.ArgumentParser:
     exes.add_argument('package_name', nargs='?')
     pkg.set_defaults(func=_pkg)
     bag = verbs.add_parser(
-        'bag', formatter_class=HelpFormatter, help='Various rosbag related sub-commands (info and play, by EBTS)'
+        'bag',
+        formatter_class=HelpFormatter,
+        help='Various rosbag related sub-commands (info, play, convert and reindex, by EBTS)',
     )
-    bag.add_argument('bag_verb', choices=['info', 'play'])
+    bag.add_argument('bag_verb', choices=['info', 'play', 'convert', 'reindex'])
     bag.add_argument('argv', nargs=argparse.REMAINDER, help='the verb\'s arguments')
     bag.set_defaults(func=_bag)
     add_verbs(verbs, HelpFormatter)
