@@ -4,7 +4,7 @@ Each coordinator session writes one MCAP file (``<name>_<k>.mcap``; a
 resumed run adds the next k). Messages are CDR (as rosbag2 stores them) under
 ``ros2msg`` schemas holding full definitions, and each channel carries
 ``offered_qos_profiles`` and ``topic_type_hash`` as rosbag2's MCAP plugin
-writes them, so rosbags, mcap-ros2-support, Foxglove and ``ros2 bag`` read
+writes them, so rosbags, Foxglove and ``ros2 bag`` read
 the bag without EBTS. Alignment padding is zeroed before a message is
 written (rclpy leaves stale bytes of earlier messages there), so a
 deterministic run records byte-identical messages. ``flush`` closes the
