@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every benchmark PERFORMANCE.md reports, one after the other, on a quiet machine (they take both cores;
+# Every benchmark docs/performance.md reports, one after the other, on a quiet machine (they take both cores;
 # about 50 minutes on this workplace's 2-core machines, most of it the two paper-scale runs).
 # Each prints every round; the JSON results land in bench/results/. Usage: bash bench/run_all.sh
 set -euo pipefail

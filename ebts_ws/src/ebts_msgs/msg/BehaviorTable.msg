@@ -9,4 +9,4 @@ float64 fitness        # fitness of the table (NaN if unknown)
 uint32 generation      # generation in which it was found
 uint64 seed            # seed of the run
 string readings_json   # the task model's structural readings it was evolved under, a JSON object ('' = not recorded: the first ones)
-uint8[] signature      # HMAC-SHA256 under the run key of this message with signature empty (empty: unsigned); README "Signed traffic"
+uint8[] signature      # HMAC-SHA256 under the run key of this message with signature empty (empty: unsigned); docs/networking.md, "Signed traffic"

@@ -3,4 +3,4 @@ string run_id          # the run; a worker that does not know it answers with an
 string worker_id       # the worker this request is assigned to; others ignore it
 uint64 request_id      # unique within the run; echoed in the result
 Genome[] genomes       # the genomes to evaluate
-uint8[] signature      # HMAC-SHA256 under the run key of this message with signature empty (empty: unsigned); README "Signed traffic"
+uint8[] signature      # HMAC-SHA256 under the run key of this message with signature empty (empty: unsigned); docs/networking.md, "Signed traffic"

@@ -7,4 +7,4 @@ uint32 genome_length   # G = 2^n * m
 string task_params_json  # every task parameter, as a JSON object
 string ga_params_json    # every GA parameter (population, elites, crossover, rates, seed...), as JSON
 string ebts_version    # version of EBTS that runs the coordinator
-uint8[] signature      # HMAC-SHA256 under the run key of this message with signature empty (empty: unsigned); README "Signed traffic"
+uint8[] signature      # HMAC-SHA256 under the run key of this message with signature empty (empty: unsigned); docs/networking.md, "Signed traffic"

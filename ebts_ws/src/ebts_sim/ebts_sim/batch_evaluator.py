@@ -15,7 +15,7 @@ depends on the batch. Every chunk of a batch starts in a new world holding
 its arenas alone: a world carries its history in Bullet's pair cache,
 contact manifolds and broadphase tree, and an episode's outcome was seen to
 depend on what its world had simulated hundreds of generations before
-(PERFORMANCE.md, "Tried and left"); a world that keeps the slots of a larger
+(docs/performance-log.md, 2026-12-17, "Tried and left"); a world that keeps the slots of a larger
 batch also steps them all (a 2-episode hand batch took 4x as long after a
 40-arena batch). A new world of 40 arenas (the reset and every body) takes
 2.5-3.5 ms for the collective task and 18-24 ms for the hand task.

@@ -2,7 +2,7 @@
 
 Floating-point results can differ between hosts where the code differs
 (another PyBullet, numpy, numba or glibc build, another architecture; an
-x86-64 host's SIMD level does not change them: README, "Determinism"). A
+x86-64 host's SIMD level does not change them: docs/determinism.md). A
 worker therefore evaluates fixed canary genomes under the run's task
 parameters when it learns the run, and hashes every number of those
 evaluations by its exact bits, together with the versions of PyBullet,

@@ -5,7 +5,7 @@ the agent's namespace) and turns one complete set of readings into the
 table's bits, or says why the set is unusable. The live world uses the same
 codec the other way round (``encode`` readings, ``decode_command``), so what
 an agent computes from the world's messages is exactly what the evaluator
-computes. The conventions (README, "Deployment"):
+computes. The conventions (docs/deployment.md, "Topics"):
 
 Collective robot (``sensor_msgs/Range``, radiation_type INFRARED, on
 ``ir/front``, ``ir/left``, ``ir/right``): ``range`` is the free distance

@@ -107,7 +107,7 @@ class CollectiveEvaluator(BatchEvaluator):
     # rays, the bits, the drive) is compiled (frame_numerics): as numpy calls
     # on small arrays it had a fixed cost per frame, whatever the arenas,
     # which a worker's half of a generation pays as often as the whole
-    # generation in one process (PERFORMANCE.md).
+    # generation in one process (docs/performance-log.md, 2026-12-21).
     def _begin(self, episodes: Sequence[int]) -> None:
         p, w = self.params, self.world
         a, k = len(episodes), self.agents

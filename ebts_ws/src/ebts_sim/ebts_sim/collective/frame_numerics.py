@@ -4,11 +4,11 @@ Why compiled: a frame of a batch did about 65 numpy calls on arrays of a
 few hundred numbers, and each costs microseconds whatever its size. A worker
 that simulates half of a generation pays that fixed work as often as one
 process that simulates all of it, so it bounded how far two workers could
-get from twice one process (PERFORMANCE.md). Here each step is one call
+get from twice one process (docs/performance-log.md, 2026-12-21). Here each step is one call
 whose cost grows with the robots alone.
 
 Every number comes from one fixed formula, so that it has the same bits on
-every x86-64 host whatever its SIMD level (README, "Determinism"): a
+every x86-64 host whatever its SIMD level (docs/determinism.md): a
 direction ``exp(1j h)`` is ``portable_math.sin_cos(h)``, never libm's sin
 and cos (glibc picks an FMA build of them by the CPU); a product of complex
 numbers a b is ``(fma(ar, br, -(ai bi)), fma(ar, bi, ai br))``
