@@ -58,9 +58,9 @@ class Watcher:
         )
         self.node.create_subscription(
             EvaluationResult,
-            ifc.RESULTS_TOPIC.name,
+            ifc.RESULTS.name,
             lambda m: self.results.append((time.monotonic(), m)),
-            ifc.RESULTS_TOPIC.qos,
+            ifc.RESULTS.qos,
         )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)

@@ -186,7 +186,7 @@ def test_a_worker_that_dies_is_replaced_and_the_campaign_ends_as_if_it_had_not(p
             ['--conditions', 'collective:4@d', '--seeds', '1', '--variant', 'd={"start_spots": [1, 4]}'],
             'condition collective:4@d: start_spots names 2 spots for 4 robots',
         ),
-        (['--conditions', 'hand:2@d', '--seeds', '1', '--variant', 'd=[1]'], 'variant d: must be a JSON object'),
+        (['--conditions', 'hand:2@d', '--seeds', '1', '--variant', 'd=[1]'], 'variant d must be a JSON object'),
         (
             ['--conditions', 'hand:2@d', '--seeds', '1', '--variant', 'd={"warp": 1}'],
             'unknown HandParams parameters: warp',

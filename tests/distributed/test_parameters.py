@@ -38,7 +38,7 @@ def test_params_file_configures_a_run(procs, tmp_path):
 @pytest.mark.parametrize(
     'args,message',
     [
-        (['-p', 'agents:=two'], 'parameter agents must be a int'),
+        (['-p', 'agents:=two'], 'parameter agents must be an integer'),
         (['-p', 'task:=juggling'], "task must be one of"),
         (['-p', 'run_id:=../elsewhere'], 'run_id may hold'),
         (['-p', 'crossover:=sexual'], 'crossover must be one of'),
@@ -100,4 +100,4 @@ def test_bad_worker_parameter_gives_one_clear_line(ros_env):
         timeout=60,
     )
     assert result.returncode == 2 and 'Traceback' not in result.stderr
-    assert 'worker: error: parameter heartbeat_period must be a float' in result.stderr
+    assert 'worker: error: parameter heartbeat_period must be a number' in result.stderr

@@ -59,9 +59,15 @@ def test_the_core_imports_no_ros_no_physics_and_nothing_outside_itself():
     assert bad == {}
 
 
-def test_topic_registry_imports_only_qos_types():
-    names = imported_modules(EBTS_GA)['ebts_ga/ros/interfaces.py']
-    assert names == {'__future__', 'dataclasses', 'rclpy.qos'}
+def test_topic_registry_imports_only_qos_types_and_topic_names_import_nothing():
+    modules = imported_modules(EBTS_GA)
+    assert modules['ebts_ga/ros/interfaces.py'] == {
+        '__future__',
+        'dataclasses',
+        'rclpy.qos',
+        'ebts_ga.ros.topic_names',
+    }
+    assert modules['ebts_ga/ros/topic_names.py'] == {'__future__'}  # the bag tools read bags by them without ROS
 
 
 @pytest.mark.parametrize(

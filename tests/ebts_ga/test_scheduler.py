@@ -41,7 +41,7 @@ def test_a_request_that_times_out_goes_to_another_worker_and_counts_as_no_attemp
     s.answer(first['a'].request_id, 'a')
     for index in first['a'].indices:
         s.done(index)
-    events = s.check(6.0)  # b's request is overdue: b heartbeats, but answers nothing that fits
+    events = s.expire_overdue(6.0)  # b's request is overdue: b heartbeats, but answers nothing that fits
     assert [t.request_id for t in events.timed_out] == [first['b'].request_id]
     [again] = s.assign(6.0)  # a's share of the two; the other waits for a, not for b, although b is idle
     assert again.worker_id == 'a' and again.indices[0] in first['b'].indices

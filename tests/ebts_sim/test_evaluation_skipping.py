@@ -195,7 +195,7 @@ class Recording(SkippingFitness):
 
     def __call__(self, genomes):
         episodes_before = self.simulated_episodes
-        plan = self.archives.plan(genomes, range(len(genomes)))
+        plan = self.skipping.plan(genomes, range(len(genomes)))
         fitness = super().__call__(genomes)
         assert self.simulated_episodes - episodes_before == sum(len(e) for e in plan.simulate.values())
         self.reused += [(genomes[i], fitness[i]) for i in plan.reused]

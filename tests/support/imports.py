@@ -19,7 +19,10 @@ def imported_modules(package_dir: Path) -> dict[str, set[str]]:
             elif isinstance(node, ast.ImportFrom):
                 if node.level:  # relative: resolve against this file's package
                     base = list(here[: -node.level])
-                    names.add('.'.join([*base, node.module] if node.module else base))
+                    if node.module:
+                        names.add('.'.join([*base, node.module]))
+                    else:  # from . import a: module a of this package
+                        names.update('.'.join([*base, alias.name]) for alias in node.names)
                 else:
                     names.add(node.module or '')
         found[str(path.relative_to(package_dir.parent))] = names

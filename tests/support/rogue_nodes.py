@@ -32,7 +32,7 @@ class ImpostorWorker(ProbeNode):
         self.worker_id = worker_id
         self.fingerprints: dict[str, str] = {}  # run -> fingerprint copied from a real worker
         self.answered = 0
-        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS.name, ifc.RESULTS.qos)
         self.pub_status = self.node.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
         self.node.create_subscription(WorkerStatus, ifc.WORKERS.name, self._other_worker, ifc.WORKERS.qos)
         self.node.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos)
@@ -195,13 +195,11 @@ class Interceptor(ProbeNode):
 
     def listen(self) -> None:
         """Create its endpoints (after the subclass's own state) and start spinning."""
-        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.pub_results = self.node.create_publisher(EvaluationResult, ifc.RESULTS.name, ifc.RESULTS.qos)
         self.requests = self.node.create_subscription(
             EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos
         )
-        self.results = self.node.create_subscription(
-            EvaluationResult, ifc.RESULTS_TOPIC.name, self._result, ifc.RESULTS_TOPIC.qos
-        )
+        self.results = self.node.create_subscription(EvaluationResult, ifc.RESULTS.name, self._result, ifc.RESULTS.qos)
         self.start()
 
     def hears_a_worker(self) -> bool:

@@ -15,9 +15,7 @@ class Probe(ProbeNode):
         super().__init__(domain_id, 'ebts_test_probe')
         self.on_request = on_request
         self.node.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._request, ifc.REQUESTS.qos)
-        self.node.create_subscription(
-            EvaluationResult, ifc.RESULTS_TOPIC.name, self.keeper('results'), ifc.RESULTS_TOPIC.qos
-        )
+        self.node.create_subscription(EvaluationResult, ifc.RESULTS.name, self.keeper('results'), ifc.RESULTS.qos)
         self.node.create_subscription(WorkerStatus, ifc.WORKERS.name, self.keeper('workers'), ifc.WORKERS.qos)
         self.pub_run = self.node.create_publisher(RunInfo, ifc.RUN_INFO.name, ifc.RUN_INFO.qos)
         self.pub_request = self.node.create_publisher(EvaluationRequest, ifc.REQUESTS.name, ifc.REQUESTS.qos)

@@ -29,6 +29,7 @@ import numpy as np
 from ebts_msgs.msg import Fitness
 
 from .core.tasks import BEHAVIOURS
+from .core.tasks.scoring import fitness_sum
 from .run_config import RunConfig
 
 # every STATUS_* constant of the message, by value: OK, BAD_GENOME, UNKNOWN_RUN, UNKNOWN_TASK, FAILED
@@ -56,11 +57,6 @@ class AnswerShape:
         params = config.params()
         frames = params.scoring.frames
         return cls(params.episodes, config.spec.rows, config.agents * frames, frames)
-
-
-def episode_sum(episodes: Sequence[Any]) -> float:
-    """An evaluation's fitness from its episodes (in episode order): the sum of E1 + E2, as a worker adds it."""
-    return sum(float(e.e1) + float(e.e2) for e in episodes)
 
 
 def check_results(
@@ -93,7 +89,7 @@ def _check_ok(result: Any, shape: AnswerShape, asked: list[int], where: str) -> 
     fitness = result.fitness
     if not isinstance(fitness, float):
         raise MalformedAnswerError(f'{where} has fitness {fitness!r}, not a float')
-    summed = episode_sum(episodes)
+    summed = fitness_sum(episodes)
     if not (fitness == summed or (math.isnan(fitness) and math.isnan(summed))):
         raise MalformedAnswerError(f'{where} has fitness {fitness!r}, its episodes sum to {summed!r}')
     total = np.zeros(shape.rows, dtype=np.int64)

@@ -28,6 +28,7 @@ from typing import Any
 
 from .core import get_task
 from .core.atomic_write import write_atomic
+from .core.typed_values import json_object
 
 CAMPAIGN_FILE = 'campaign.json'
 LOG_FILE = 'campaign_log.jsonl'
@@ -124,15 +125,10 @@ class CampaignSpec:
                 raise CampaignError(f'variant {condition.variant!r} is not defined (--variant NAME=JSON)')
             texts.append((f'variant {condition.variant}', self.variants[condition.variant]))
         for where, text in texts:
-            if not text.strip():
-                continue
             try:
-                value = json.loads(text)
+                merged.update(json_object(where, text))
             except ValueError as exc:
-                raise CampaignError(f'{where}: not JSON ({exc})') from None
-            if not isinstance(value, dict):
-                raise CampaignError(f'{where}: must be a JSON object, got {text!r}')
-            merged.update(value)
+                raise CampaignError(str(exc)) from None
         return merged
 
     def runs(self) -> list['PlannedRun']:
@@ -168,6 +164,21 @@ class CampaignSpec:
             )
         except (KeyError, TypeError, AttributeError) as exc:
             raise CampaignError(f'{CAMPAIGN_FILE} lacks or mangles {exc}') from None
+
+
+def read_plan(directory: Path) -> CampaignSpec | None:
+    """The plan in ``directory``/campaign.json (None when there is none); CampaignError when it is damaged."""
+    path = directory / CAMPAIGN_FILE
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise CampaignError(f'{path}: {exc.strerror}') from None
+    try:
+        return CampaignSpec.from_dict(json.loads(text))
+    except ValueError as exc:  # json.JSONDecodeError or CampaignError
+        raise CampaignError(f'{path} is damaged: {exc}') from None
 
 
 @dataclass(frozen=True)
@@ -246,11 +257,8 @@ class Campaign:
         """Create the campaign (``spec`` given, new directory) or continue it (the same plan, or none given)."""
         directory = Path(directory)
         path = directory / CAMPAIGN_FILE
-        if path.exists():
-            try:
-                recorded = CampaignSpec.from_dict(json.loads(path.read_text()))
-            except ValueError as exc:  # json.JSONDecodeError or CampaignError
-                raise CampaignError(f'{path} is damaged: {exc}') from None
+        recorded = read_plan(directory)
+        if recorded is not None:
             if spec is not None and spec != recorded:
                 raise CampaignError(
                     f'{directory} is a campaign of another plan ({json.dumps(recorded.to_dict())}); '

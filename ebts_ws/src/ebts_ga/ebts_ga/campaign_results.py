@@ -16,12 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .bag_tools.info import GENERATIONS, RUN_INFO
 from .core import get_task
 from .core.tasks import BEHAVIOURS
 from .recording.bag_files import BagError, open_bag
-
-INDIVIDUALS = '/ebts/individuals'
+from .ros import topic_names
 
 
 class ResultsError(ValueError):
@@ -80,9 +78,9 @@ def run_results(path: str | Path) -> RunResults:
     """Read one run's bag (a run directory or any bag of it); ResultsError if it holds no run."""
     try:
         bag = open_bag(path)
-        infos = bag.decoded(RUN_INFO)
-        stats = bag.decoded(GENERATIONS)
-        individuals = bag.decoded(INDIVIDUALS)
+        infos = bag.decoded(topic_names.RUN_INFO)
+        stats = bag.decoded(topic_names.GENERATION_STATS)
+        individuals = bag.decoded(topic_names.INDIVIDUALS)
     except (BagError, OSError) as exc:
         raise ResultsError(f'{path}: {exc}') from None
     if not infos or not stats:

@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from .campaign import Campaign, PlannedRun
 from .child_processes import installed_executable, start_child, stop_children
+from .cli import progress_bar
 from .directory_lock import DirectoryLock
 from .local_workers import LocalWorkers
 
@@ -109,13 +110,13 @@ class CampaignRunner:
         c.logs_dir.mkdir(parents=True, exist_ok=True)
         key = c.spec.parameters.get('auth_key_file', '')  # the runs' key signs the workers' answers too
         pools = [LocalWorkers(self.workers, 'campaign', c.logs_dir / 'workers', auth_key_file=key)]
-        bar = tqdm(
-            total=sum(totals.values()),
+        bar = progress_bar(
+            sum(totals.values()),
+            'campaign',
+            'gen',
+            shown=self.show_progress,
             initial=sum(min(p.done, totals[n]) for n, p in progress.items()),
-            desc='campaign',
-            unit='gen',
-            disable=None if self.show_progress else True,
-            file=sys.stderr,
+            terminal_only=True,
         )
         running: list[RunningRun] = []
         plain = self.show_progress and bar.disable  # no terminal: a line of progress now and then instead

@@ -21,15 +21,33 @@ class ExecutableNotFoundError(RuntimeError):
     """An EBTS executable is not installed here; the message names the package or the path."""
 
 
+def executable_paths(package: str) -> list[str]:
+    """Every executable file under ``<prefix>/lib/<package>``, as ros2run lists them; PackageNotFoundError."""
+    base = os.path.join(get_package_prefix(package), 'lib', package)
+    found = []
+    for dirpath, dirnames, filenames in os.walk(base):
+        dirnames[:] = sorted(d for d in dirnames if not d.startswith('.'))
+        for filename in sorted(filenames):
+            path = os.path.join(dirpath, filename)
+            if os.access(path, os.X_OK):
+                found.append(path)
+    return found
+
+
+def matching_executables(package: str, name: str) -> list[str]:
+    """The executables named ``name`` of ``package``, found as ``ros2 run`` finds them; PackageNotFoundError."""
+    return [p for p in executable_paths(package) if os.path.basename(p) == name]
+
+
 def installed_executable(package: str, name: str) -> str:
-    """The path of an installed executable, found through the ament index as ``ros2 run`` finds it."""
+    """The path of an installed executable, found as ``ros2 run`` finds it; ExecutableNotFoundError if none."""
     try:
-        path = Path(get_package_prefix(package)) / 'lib' / package / name
+        matches = matching_executables(package, name)
     except PackageNotFoundError:
         raise ExecutableNotFoundError(f"the package '{package}' is not installed here") from None
-    if not os.access(path, os.X_OK):
-        raise ExecutableNotFoundError(f'no executable {name} at {path}')
-    return str(path)
+    if not matches:
+        raise ExecutableNotFoundError(f"no executable {name} in the package '{package}'")
+    return matches[0]
 
 
 def die_with_parent() -> None:

@@ -1,4 +1,4 @@
-"""What every EBTS command line shares: the one-line error, and argument types.
+"""What every EBTS command line shares: the one-line error, argument types, progress bars.
 
 A command that cannot do what it was asked prints exactly one line,
 ``<prog>: error: <what is wrong>``, on stderr and exits with a non-zero
@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from tqdm import tqdm
+
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """``--help`` with each option's default after its help, unless the help says it or the option is a flag."""
@@ -19,6 +21,29 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if 'default' in text or action.default in (None, argparse.SUPPRESS) or action.nargs == 0:
             return text
         return f'{text} (default: %(default)s)'
+
+
+def progress_bar(
+    total: int | None, desc: str, unit: str, *, shown: bool = True, initial: int = 0, terminal_only: bool = False
+) -> tqdm:
+    """A progress bar on stderr: the one policy of every EBTS command.
+
+    Shown unless the user turned it off (``shown``: ``--no-progress``,
+    ``progress:=false``). A long job (an evolution, a deployment) shows it
+    in a log too; a tool whose output is data (the bag verbs) or one that
+    prints plain progress lines instead (a campaign) asks for it on a
+    terminal only, where it disappears when done.
+    """
+    return tqdm(
+        total=total,
+        initial=initial,
+        desc=desc,
+        unit=unit,
+        file=sys.stderr,
+        disable=(None if terminal_only else False) if shown else True,
+        leave=not terminal_only,
+        dynamic_ncols=True,
+    )
 
 
 def fail(prog: str, message: object, status: int) -> int:

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .core import GenerationRecord, SimpleGA
-from .core.evaluation_archive import BatchPlan, EpisodeArchives, plan_everything
+from .core.evaluation_archive import BatchPlan, EvaluationSkipping
 from .run_outputs import write_run_outputs
 from .run_store import RunStore
 
@@ -78,14 +78,15 @@ class Evolution:
         saved_usage = (checkpoint or {}).get('usage', {})
         # row usage of the genomes in the population, by genome bytes: the best table's file shows it
         self.usage: dict[bytes, list[int]] = {bytes.fromhex(k): v for k, v in saved_usage.items()}
-        self.simulations = int((checkpoint or {}).get('simulations', self.ga.evaluations))
+        simulations = int((checkpoint or {}).get('simulations', self.ga.evaluations))
         self.episodes = self.config.params().episodes
-        self.simulated_episodes = int((checkpoint or {}).get('simulated_episodes', self.simulations * self.episodes))
+        simulated_episodes = int((checkpoint or {}).get('simulated_episodes', simulations * self.episodes))
         spec = self.config.spec
-        self.archives = EpisodeArchives(self.episodes, spec.rows, spec.m) if skip else None
-        if self.archives is not None:
-            for r in recorded:
-                self.archives.add(r.bits, r.episode, r.row_usage, r.generation, r.index, r.payload)
+        self.skipping = EvaluationSkipping(
+            self.episodes, spec.rows, spec.m, skip=skip, simulations=simulations, simulated_episodes=simulated_episodes
+        )
+        for r in recorded:
+            self.skipping.remember(r.bits, r.episode, r.row_usage, r.generation, r.index, r.payload)
 
     @property
     def done(self) -> bool:
@@ -106,10 +107,7 @@ class Evolution:
             return None
         self.batch = self.ga.ask()
         self.generation_started = self.clock()
-        missing = [int(i) for i in self.ga.missing]
-        if self.archives is None:
-            return plan_everything(missing, self.episodes)
-        return self.archives.plan(self.batch, missing)
+        return self.skipping.plan(self.batch, [int(i) for i in self.ga.missing])
 
     def report(
         self,
@@ -122,7 +120,10 @@ class Evolution:
         """The fitness of genome ``index`` (``answer`` is kept for the record); completes the generation if last.
 
         ``simulated``: (episode, its row usage, its outcome) of each episode that was simulated, in order.
+        A second report of a genome is ignored, as the GA ignores it: the first one counts, record included.
         """
+        if index in self.answers:
+            return None
         self.answers[index] = (answer, row_usage, list(simulated))
         generation = self.next_generation
         record = self.ga.report(index, fitness)
@@ -133,12 +134,7 @@ class Evolution:
         finished, self.answers = self.answers, {}
         assert self.batch is not None and self.ga.population is not None  # a generation was just completed
         for index in sorted(finished):  # in index order, so a resumed run refills them identically from the record
-            episodes = finished[index][2]
-            self.simulations += bool(episodes)
-            self.simulated_episodes += len(episodes)
-            if self.archives is not None:
-                for episode, usage, outcome in episodes:
-                    self.archives.add(self.batch[index], episode, usage, generation, index, outcome)
+            self.skipping.simulated(self.batch[index], generation, index, finished[index][2])
         rate = len(finished) / max(now - self.generation_started, 1e-9)
         population_keys = {g.tobytes() for g in self.ga.population}
         self.usage = {k: v for k, v in self.usage.items() if k in population_keys}
@@ -151,14 +147,22 @@ class Evolution:
             'ga': self.ga.to_dict(include_history=False),
             'elapsed_s': elapsed,
             'usage': {k.hex(): v for k, v in self.usage.items()},
-            'simulations': self.simulations,
-            'simulated_episodes': self.simulated_episodes,
+            'simulations': self.skipping.simulations,
+            'simulated_episodes': self.skipping.simulated_episodes,
         }
         self.batch = None
         best, best_fitness = self.ga.best()
         answers = {i: a for i, (a, _, _) in finished.items()}
         return CompletedGeneration(
-            record, answers, rate, elapsed, best, best_fitness, self.simulations, self.simulated_episodes, state
+            record,
+            answers,
+            rate,
+            elapsed,
+            best,
+            best_fitness,
+            self.skipping.simulations,
+            self.skipping.simulated_episodes,
+            state,
         )
 
     def save(self, done: CompletedGeneration) -> None:

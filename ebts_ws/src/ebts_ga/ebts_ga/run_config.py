@@ -12,7 +12,6 @@ worker or physics world exists. ``RunConfig.to_dict`` is ``run.json``;
 
 from __future__ import annotations
 
-import json
 import re
 import secrets
 import socket
@@ -23,6 +22,7 @@ from typing import Any
 
 from . import __version__
 from .core import GAConfig, SimpleGA, TableSpec, Task, TaskParams, get_task
+from .core.typed_values import json_object
 
 _RUN_ID = re.compile(r'[A-Za-z0-9][A-Za-z0-9._-]*')
 
@@ -124,17 +124,14 @@ def _checked_run_id(run_id: str) -> str:
 
 def parse_task_params(text: str | Mapping[str, Any] | None) -> dict[str, Any]:
     """Task parameter overrides from a JSON object text (or a mapping, or nothing)."""
-    if text is None or text == '':
+    if text is None:
         return {}
     if isinstance(text, Mapping):
         return dict(text)
     try:
-        overrides = json.loads(text)
+        return json_object('task_params', text)
     except ValueError as exc:
-        raise SettingsError(f'task_params is not JSON: {exc}') from None
-    if not isinstance(overrides, dict):
-        raise SettingsError('task_params must be a JSON object')
-    return overrides
+        raise SettingsError(str(exc)) from None
 
 
 def resolve_run_config(

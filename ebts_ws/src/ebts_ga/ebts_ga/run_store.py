@@ -39,7 +39,7 @@ import yaml
 from .core import GenerationRecord
 from .core.atomic_write import write_atomic
 from .directory_lock import DirectoryInUseError, DirectoryLock
-from .recording.bag_files import BagError, BagMessage, codec_for, open_bag
+from .recording.bag_files import BagError, BagMessage, open_bag
 from .recording.bag_writer import BagWriter, FileInfo, QosInfo, TopicInfo
 from .recording.cdr import CdrError
 from .run_config import RunConfig, SettingsError
@@ -268,7 +268,7 @@ def _file_messages(path: Path) -> list[BagMessage]:
 def _belongs_to_complete_generation(message: BagMessage, last_generation: int) -> bool:
     """Keep run-wide messages and those of generations up to ``last_generation`` (and none that do not decode)."""
     try:
-        generation = codec_for(message.schema)(message.data).get('generation')
+        generation = message.schema.decoder(message.data).get('generation')
     except (CdrError, ValueError):
         return False
     return generation is None or int(generation) <= last_generation

@@ -252,7 +252,7 @@ class Scheduler:
                 del self.outstanding[request_id]
                 self._retire(request_id, 're-assigned')
 
-    def check(self, now: float) -> Events:
+    def expire_overdue(self, now: float) -> Events:
         """Expire silent workers and overdue requests; their genomes return to the pool."""
         events = Events()
         for state in self.workers.values():

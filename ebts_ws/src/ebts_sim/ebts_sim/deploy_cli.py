@@ -21,9 +21,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import rclpy
-from tqdm import tqdm
 
-from ebts_ga.cli import HelpFormatter, fail, positive_int
+from ebts_ga.cli import HelpFormatter, fail, positive_int, progress_bar
 from ebts_ga.core import TableFileError
 from ebts_ga.ros.dds_profile import DdsSettingsError
 from ebts_ga.ros.node_main import init_without_signal_handlers
@@ -85,13 +84,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DdsSettingsError as exc:
         return fail('deploy', exc, 2)
     frames = target.params.scoring.frames * len(episodes)
-    bar = tqdm(
-        total=frames,
-        unit='frame',
-        file=sys.stderr,
-        disable=args.no_progress,
-        dynamic_ncols=True,
-        desc=f'deploy {target.task} x{target.agents} ({args.mode})',
+    bar = progress_bar(
+        frames, f'deploy {target.task} x{target.agents} ({args.mode})', 'frame', shown=not args.no_progress
     )
     try:
         result = deploy(target, episodes, args.mode, out, args.rate, progress=bar.update, stop=stop)

@@ -34,10 +34,10 @@ from ebts_ga.child_processes import ExecutableNotFoundError, installed_executabl
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
 from ebts_ga.core.tasks import BEHAVIOURS, Behaviour, CollectiveParams, TaskParams
 from ebts_ga.recording.bag_files import BagError, UndecodableError, open_bag
-from ebts_ga.recording.bag_files import codec_for as codec_for_schema
 from ebts_ga.recording.bag_writer import BagWriter
 from ebts_ga.recording.cdr import CdrError
 from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros import topic_names
 from ebts_ga.ros.convert import bits_from_msg, yaw_quaternion
 from ebts_ga.ros.recorded_qos import recorded_qos
 from ebts_ga.ros.sensor_codec import Codec, agent_namespace, codec_for
@@ -103,7 +103,7 @@ def _target_of_bag(path: Path, agents: int | None) -> Target:
         last = deque(bag.topic_messages(ifc.BEST_TABLE.name), maxlen=1)  # only the last one is decoded
         if not last:
             raise DeploymentError(f'{path} records no {ifc.BEST_TABLE.name}: no table to deploy')
-        best = codec_for_schema(last[0].schema)(last[0].data)
+        best = last[0].schema.decoder(last[0].data)
     except (BagError, ReplayError, CdrError, UndecodableError) as exc:
         raise DeploymentError(f'{path}: {exc}') from None
     try:
@@ -150,11 +150,11 @@ class Recorder(Node):
         self.frame_seconds = frame_seconds
         self.kept = Recorded()
         topics: list[tuple[str, type, Any]] = [
-            ('/clock', Clock, ifc.SENSORS),
-            ('/world/object', Odometry, ifc.SENSORS),
-            ('/world/markers', MarkerArray, ifc.SENSORS),
-            ('/world/episode', WorldEpisode, ifc.LATCHED),
-            ('/robot_description', String, ifc.LATCHED),
+            (topic_names.CLOCK, Clock, ifc.SENSORS),
+            (topic_names.WORLD_OBJECT, Odometry, ifc.SENSORS),
+            (topic_names.WORLD_MARKERS, MarkerArray, ifc.SENSORS),
+            (topic_names.WORLD_EPISODE, WorldEpisode, ifc.LATCHED),
+            (topic_names.ROBOT_DESCRIPTION, String, ifc.LATCHED),
         ]
         for name, codec in zip(names, codecs, strict=True):
             topics += [(f'{name}/{t}', k, ifc.SENSORS) for t, k in codec.inputs.items()]
@@ -167,7 +167,7 @@ class Recorder(Node):
         for topic, msg_type, qos in topics:
             bag.add_topic(topic, _type_name(msg_type), recorded_qos(qos))
             sub = self.create_subscription(msg_type, topic, self._keeper(topic, msg_type), qos, raw=True)
-            if topic != '/robot_description':
+            if topic != topic_names.ROBOT_DESCRIPTION:
                 self.subscriptions_expecting_publishers.append(sub)
         self.resume = self.create_client(Trigger, '/ebts_world/resume')
         self.started = False
@@ -188,7 +188,7 @@ class Recorder(Node):
 
         def keep(data: bytes) -> None:
             self.bag.write_serialized(topic, data)
-            if msg_type is Clock and topic == '/clock':
+            if msg_type is Clock and topic == topic_names.CLOCK:
                 self.kept.frames += 1
             elif msg_type is AgentStep:
                 step = deserialize_message(data, AgentStep)

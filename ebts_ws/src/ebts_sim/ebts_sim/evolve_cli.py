@@ -17,9 +17,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from tqdm import tqdm
-
-from ebts_ga.cli import HelpFormatter, fail, positive_int, probability
+from ebts_ga.cli import HelpFormatter, fail, positive_int, probability, progress_bar
 from ebts_ga.core import TASKS, GenerationRecord, SimpleGA
 from ebts_ga.core.operators import CROSSOVERS
 from ebts_ga.run_config import RunConfig, SettingsError, resolve_run_config
@@ -74,14 +72,7 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
 def run(config: RunConfig, output_dir: Path, show_progress: bool, skip: bool = True) -> Path:
     """Evolve (``skip``: with evaluation skipping) and write the outputs; returns the output directory."""
     output_dir.mkdir(parents=True, exist_ok=True)
-    bar = tqdm(
-        total=config.generations,
-        desc=f'{config.task} x{config.agents}',
-        unit='gen',
-        file=sys.stderr,
-        disable=not show_progress,
-        dynamic_ncols=True,
-    )
+    bar = progress_bar(config.generations, f'{config.task} x{config.agents}', 'gen', shown=show_progress)
     started = last = time.perf_counter()
 
     def on_generation(ga: SimpleGA, record: GenerationRecord) -> None:

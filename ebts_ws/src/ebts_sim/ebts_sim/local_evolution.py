@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ebts_ga.core import GenerationRecord, SimpleGA, evolve
-from ebts_ga.core.evaluation_archive import EpisodeArchives, plan_everything
+from ebts_ga.core.evaluation_archive import EvaluationSkipping
 from ebts_ga.core.tasks import EpisodeOutcome, total
 from ebts_ga.run_config import RunConfig
 
@@ -26,24 +26,31 @@ class SkippingFitness:
 
     With ``skip`` an episode of a genome that agrees with an archived
     simulation of that episode on every row it used takes that outcome
-    without being simulated (see ebts_ga.core.evaluation_archive), as in a
-    distributed run; only the other episodes are simulated.
+    without being simulated (the core's EvaluationSkipping, as in a
+    distributed run); only the other episodes are simulated.
     """
 
     def __init__(self, evaluator: BatchEvaluator, skip: bool = True):
         self.evaluator = evaluator
-        spec, self.episodes = evaluator.spec, evaluator.episodes_per_evaluation
-        self.archives = EpisodeArchives(self.episodes, spec.rows, spec.m) if skip else None
+        spec = evaluator.spec
+        self.skipping = EvaluationSkipping(evaluator.episodes_per_evaluation, spec.rows, spec.m, skip=skip)
         self.generation = 0
-        self.simulations = 0  # genomes with at least one episode simulated
-        self.simulated_episodes = 0
         self.evaluations = 0
+
+    @property
+    def simulations(self) -> int:
+        """Genomes simulated on at least one episode so far."""
+        return self.skipping.simulations
+
+    @property
+    def simulated_episodes(self) -> int:
+        """Episodes simulated so far."""
+        return self.skipping.simulated_episodes
 
     def __call__(self, genomes: npt.NDArray[np.uint8]) -> npt.NDArray[np.float64]:
         """The fitness of each genome of one generation's batch."""
         indices = range(len(genomes))
-        archives = self.archives
-        plan = plan_everything(indices, self.episodes) if archives is None else archives.plan(genomes, indices)
+        plan = self.skipping.plan(genomes, indices)
         outcomes: dict[int, list[EpisodeOutcome]] = {
             i: [m.payload for m in reused.values()] for i, reused in plan.reused.items()
         }
@@ -52,12 +59,9 @@ class SkippingFitness:
             batch = self.evaluator.evaluate_episodes(genomes[simulate], [plan.simulate[i] for i in simulate])
             for i, evaluation, usage in zip(simulate, batch.evaluations, batch.episode_usage, strict=True):
                 outcomes.setdefault(i, []).extend(evaluation.episodes)
-                if self.archives is not None:
-                    for outcome, episode_usage in zip(evaluation.episodes, usage, strict=True):
-                        self.archives.add(genomes[i], outcome.episode, episode_usage, self.generation, i, outcome)
+                done = [(o.episode, u, o) for o, u in zip(evaluation.episodes, usage, strict=True)]
+                self.skipping.simulated(genomes[i], self.generation, i, done)
         self.generation += 1
-        self.simulations += len(simulate)
-        self.simulated_episodes += sum(len(e) for e in plan.simulate.values())
         self.evaluations += len(genomes)
         return np.array([total(outcomes[i]).fitness for i in indices], dtype=np.float64)
 

@@ -23,10 +23,11 @@ import numpy as np
 
 from ebts_ga.core import BehaviorTable, get_task
 from ebts_ga.core.tasks import BEHAVIOURS, TaskParams
-from ebts_ga.recording.bag_files import Bag, BagError, UndecodableError, codec_for, open_bag
+from ebts_ga.recording.bag_files import Bag, BagError, UndecodableError, open_bag
 from ebts_ga.recording.bag_writer import BagWriter
 from ebts_ga.recording.cdr import CdrError
 from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros import topic_names
 from ebts_ga.ros.convert import agent_step_msg, episode_msgs, time_msg, world_episode_msg
 from ebts_ga.ros.recorded_qos import recorded_qos
 
@@ -54,7 +55,7 @@ def _decoded(bag: Bag, topic: str) -> list[dict[str, Any]]:
     out = []
     for m in bag.topic_messages(topic):
         try:
-            out.append(codec_for(m.schema)(m.data))
+            out.append(m.schema.decoder(m.data))
         except (CdrError, UndecodableError) as exc:
             raise ReplayError(f'a message on {topic} does not decode: {exc}') from None
     return out
@@ -182,7 +183,7 @@ def _world_bag(run: RecordedRun, genome: np.ndarray, episodes: list[int], out: P
             outcome = arena.outcome()
             outcomes.append(outcome)
             msg = world_episode_msg(time_msg(frame * frame_seconds), run.task, run.agents, outcome, arena.frames, 0, 0)
-            write('/world/episode', msg, frame * round(frame_seconds * 1e9), ifc.LATCHED)
+            write(topic_names.WORLD_EPISODE, msg, frame * round(frame_seconds * 1e9), ifc.LATCHED)
     finally:
         arena.close()
         bag.close()

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ebts_ga.core.tasks import CollectiveParams, TaskParams
+from ebts_ga.ros import topic_names
 from ebts_ga.ros.convert import clock_msg, odometry_msg
 from ebts_ga.ros.sensor_codec import Codec, agent_namespace, codec_for
 
@@ -39,7 +40,7 @@ def frame_messages(
     task: str, params: TaskParams, agents: list[AgentFrame], sensed: SensedFrame, stamp: Any, markers: bool = True
 ) -> list[tuple[str, Any]]:
     """(topic, message) of everything the world publishes for one frame, clock first."""
-    out: list[tuple[str, Any]] = [('/clock', clock_msg(stamp))]
+    out: list[tuple[str, Any]] = [(topic_names.CLOCK, clock_msg(stamp))]
     for i, agent in enumerate(agents):
         raw = {k: v[i] for k, v in sensed.raw.items()}
         for topic, msg in agent.codec.encode(sensed.bits[i], raw, stamp, agent.frame_id).items():
@@ -52,7 +53,7 @@ def frame_messages(
             (x, y), yaw = state['tips'][i], float(state['distal'][i])
         out.append((f'{agent.name}/odom', odometry_msg(stamp, agent.frame_id, x * s, y * s, yaw)))
     ox, oy = state['object']
-    out.append(('/world/object', odometry_msg(stamp, 'object', ox * s, oy * s, 0.0)))
+    out.append((topic_names.WORLD_OBJECT, odometry_msg(stamp, 'object', ox * s, oy * s, 0.0)))
     if markers:
-        out.append(('/world/markers', world_markers(task, params, state, sensed.bits, stamp)))
+        out.append((topic_names.WORLD_MARKERS, world_markers(task, params, state, sensed.bits, stamp)))
     return out

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..recording.bag_files import Bag, BagMessage, UndecodableError, codec_for
+from ..recording.bag_files import Bag, BagMessage, UndecodableError
 from ..recording.cdr import CdrError
 
 OK, USABLE_WITH_LOSS, NOTHING_USABLE = 0, 3, 1
@@ -108,7 +108,7 @@ def check_bag(bag: Bag, progress: Any = None) -> CheckReport:
         counts[m.topic] += 1
         report.messages += 1
         try:
-            codec_for(m.schema)(m.data)
+            m.schema.decoder(m.data)
         except (CdrError, UndecodableError) as exc:
             report.undecodable += 1
             if isinstance(exc, CdrError):

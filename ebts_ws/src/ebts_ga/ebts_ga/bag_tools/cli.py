@@ -30,10 +30,9 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from tqdm import tqdm
-
-from ..cli import HelpFormatter, fail
+from ..cli import HelpFormatter, fail, progress_bar
 from ..recording.bag_files import Bag, BagError, open_bag
 from ..write_errors import describe_os_error, naming
 from .check import check_bag, recoverable
@@ -47,9 +46,9 @@ from .selection import Selection
 PROG = 'bag'
 
 
-def _progress(what: str, total: int | None = None) -> tqdm:
+def _progress(what: str, total: int | None = None) -> Any:
     """A progress bar on stderr, shown only on a terminal."""
-    return tqdm(total=total, desc=what, unit='msg', disable=None, leave=False, file=sys.stderr)
+    return progress_bar(total, what, 'msg', terminal_only=True)
 
 
 def _open(path: str) -> Bag:

@@ -17,7 +17,7 @@ import math
 from collections.abc import Iterable, Iterator
 from typing import IO, Any
 
-from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError, codec_for
+from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError
 from ..recording.cdr import CdrError
 
 FORMATS = ('csv', 'ndjson')
@@ -48,7 +48,7 @@ def rows(bag: Bag, messages: Iterable[BagMessage], start_ns: int) -> Iterator[di
     """Flat rows of ``messages``; BagError (one line) at the first that does not decode."""
     for m in messages:
         try:
-            decoded = codec_for(m.schema)(m.data)
+            decoded = m.schema.decoder(m.data)
         except (CdrError, UndecodableError) as exc:
             raise BagError(f'a message on {m.topic} at {m.log_time} ns does not decode: {exc}') from None
         yield flatten(decoded, '', {'log_time_ns': m.log_time, 'time_s': (m.log_time - start_ns) / 1e9})

@@ -14,12 +14,8 @@ from typing import Any
 
 from ..recording.bag_files import Bag, BagMessage
 from ..recording.cdr import constants
+from ..ros import topic_names
 from .times import show_duration, show_time
-
-RUN_INFO = '/ebts/run_info'
-GENERATIONS = '/ebts/generation_stats'
-WORKER_EVENTS = '/ebts/worker_events'
-WORLD_EPISODES = '/world/episode'
 
 
 def _size(n: int) -> str:
@@ -57,9 +53,9 @@ def bag_state(bag: Bag) -> dict[str, Any]:
 
 
 def _run_view(bag: Bag) -> dict[str, Any]:
-    infos = bag.decoded(RUN_INFO)
+    infos = bag.decoded(topic_names.RUN_INFO)
     info = infos[0] if infos else {}
-    stats = bag.decoded(GENERATIONS)
+    stats = bag.decoded(topic_names.GENERATION_STATS)
     try:
         ga = json.loads(info.get('ga_params_json') or '{}')
         task_params = json.loads(info.get('task_params_json') or '{}')
@@ -68,11 +64,11 @@ def _run_view(bag: Bag) -> dict[str, Any]:
     generations = sorted({int(s['generation']) for s in stats})
     usable = [s for s in stats if isinstance(s['best'], float) and math.isfinite(s['best'])]
     best = max(usable, key=lambda s: (s['best'], -s['generation'])) if usable else None
-    events = list(bag.topic_messages(WORKER_EVENTS))
+    events = list(bag.topic_messages(topic_names.WORKER_EVENTS))
     names = _event_names(events[0] if events else None)
     workers: dict[str, Counter[str]] = defaultdict(Counter)
     physics = None
-    for event in bag.decoded(WORKER_EVENTS):
+    for event in bag.decoded(topic_names.WORKER_EVENTS):
         name = names.get(event['event'], str(event['event']))
         workers[event['worker_id']][name] += 1
         if name == 'PHYSICS' and physics is None:
@@ -101,7 +97,7 @@ def _run_view(bag: Bag) -> dict[str, Any]:
 
 
 def _deployment_view(bag: Bag) -> dict[str, Any]:
-    episodes = bag.decoded(WORLD_EPISODES)
+    episodes = bag.decoded(topic_names.WORLD_EPISODE)
     first = episodes[0] if episodes else {}
     return {
         'task': first.get('task', bag.custom_data.get('ebts_deployment', '')),

@@ -44,14 +44,14 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
-from tqdm import tqdm
 
 from ebts_msgs.srv import SetRate
 
-from ..cli import fail
-from ..recording.bag_files import Bag, BagError, BagMessage, TopicSchema, UndecodableError, codec_for
+from ..cli import fail, progress_bar
+from ..recording.bag_files import Bag, BagError, BagMessage, TopicSchema, UndecodableError
 from ..recording.bag_writer import QosInfo
 from ..recording.cdr import CdrError
+from ..ros import topic_names
 from ..ros.node_main import node_main, spin_until
 from ..ros.recorded_qos import profile_of
 
@@ -152,7 +152,7 @@ class Player(Node):
         ]:
             self.create_service(Trigger, f'~/{name}', handler)
         self.create_service(SetRate, '~/set_rate', self._set_rate)
-        self.clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self.clock_pub = self.create_publisher(Clock, topic_names.CLOCK, 10)
 
     def _answer(self, response: Any, success: bool, message: str) -> Any:
         response.success, response.message = success, message
@@ -328,9 +328,7 @@ def play(player: Player, playback: Playback, args: argparse.Namespace, stop: thr
             playback.restart(time.monotonic())
             if playback.paused:
                 playback.set_paused(True, time.monotonic())
-            bar = tqdm(
-                total=len(playback.messages), desc='playing', unit='msg', disable=None, leave=False, file=sys.stderr
-            )
+            bar = progress_bar(len(playback.messages), 'playing', 'msg', terminal_only=True)
             next_clock = 0.0
             while not stop.is_set() and not playback.done:
                 now = time.monotonic()
@@ -401,7 +399,7 @@ def recorded_agents(bag: Bag) -> list[RecordedAgent]:
             continue
         agent = by_ns[ns]
         try:
-            decoded = codec_for(m.schema)(m.data)
+            decoded = m.schema.decoder(m.data)
         except (CdrError, UndecodableError) as exc:
             raise BagError(f'a message on {m.topic} does not decode: {exc}') from None
         if m.topic == f'{ns}/trace':
@@ -457,7 +455,7 @@ class AgentVerifier(Node):
         msg_type = message_class(schema.type_name)
         if msg_type is None:
             raise BagError(f'{topic}: type {schema.type_name} is not installed here')
-        decode = codec_for(schema)
+        decode = schema.decoder
         qos = profile_of(QosInfo(depth=1000))
         on_data: Any = lambda data: callback(ns, decode(data))  # noqa: E731 - raw=True hands over the CDR bytes
         self.create_subscription(msg_type, topic, on_data, qos, raw=True)
@@ -489,7 +487,7 @@ def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
             return fail(PROG, f'no running agent for every one of {names} within {timeout:g} s', 1)
         frames = sorted(set().union(*(a.traces for a in agents)))
         commands = {a.namespace: a.command_at() for a in agents}
-        bar = tqdm(total=len(frames), desc='verifying', unit='frame', disable=None, leave=False, file=sys.stderr)
+        bar = progress_bar(len(frames), 'verifying', 'frame', terminal_only=True)
         for number, stamp in enumerate(frames, 1):
             before = {a.namespace: len(verifier.commands[a.namespace]) for a in agents}
             for agent in agents:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError, codec_for
+from ..recording.bag_files import Bag, BagError, BagMessage, UndecodableError
 from ..recording.cdr import CdrError
 from .times import parse_time
 
@@ -66,7 +66,7 @@ class Selection:
                 continue
             if by_generation:
                 try:
-                    generation = codec_for(m.schema)(m.data).get('generation')
+                    generation = m.schema.decoder(m.data).get('generation')
                 except (CdrError, UndecodableError):
                     continue  # its generation cannot be told
                 if generation is not None and (

@@ -139,3 +139,52 @@ class EpisodeArchives:
 def plan_everything(indices: Iterable[int], episodes: int) -> BatchPlan:
     """The plan without skipping: every episode of every genome is simulated."""
     return BatchPlan({int(i): list(range(episodes)) for i in indices}, {})
+
+
+class EvaluationSkipping:
+    """The driver of a run's skipping, the same in a distributed run and in one process.
+
+    It plans each batch (every episode simulated when skipping is off), keeps
+    each genome's simulated episodes in the archives, in the order given, and
+    counts the genomes simulated on at least one episode and the episodes
+    simulated. A run's result does not depend on ``skip``; its cost does.
+    """
+
+    def __init__(
+        self,
+        episodes: int,
+        rows: int,
+        actuator_bits: int,
+        *,
+        skip: bool,
+        simulations: int = 0,
+        simulated_episodes: int = 0,
+    ):
+        """``simulations`` and ``simulated_episodes``: the counts so far (a resumed run's checkpoint)."""
+        self.episodes = episodes
+        self.archives = EpisodeArchives(episodes, rows, actuator_bits) if skip else None
+        self.simulations = simulations
+        self.simulated_episodes = simulated_episodes
+
+    def plan(self, genomes: npt.NDArray[np.uint8], indices: Iterable[int]) -> BatchPlan:
+        """Which episodes of genomes ``indices`` to simulate, and which archived ones each reuses."""
+        if self.archives is None:
+            return plan_everything(indices, self.episodes)
+        return self.archives.plan(genomes, indices)
+
+    def remember(
+        self, genome: npt.ArrayLike, episode: int, row_usage: npt.ArrayLike, generation: int, index: int, payload: Any
+    ) -> None:
+        """Archive one simulated episode without counting it (a resumed run refilling its archives)."""
+        if self.archives is not None:
+            self.archives.add(genome, episode, row_usage, generation, index, payload)
+
+    def simulated(
+        self, genome: npt.ArrayLike, generation: int, index: int, episodes: Iterable[tuple[int, npt.ArrayLike, Any]]
+    ) -> None:
+        """Count genome ``index`` of ``generation`` and archive its simulated (episode, row usage, outcome)s."""
+        done = list(episodes)
+        self.simulations += bool(done)
+        self.simulated_episodes += len(done)
+        for episode, usage, outcome in done:
+            self.remember(genome, episode, usage, generation, index, outcome)

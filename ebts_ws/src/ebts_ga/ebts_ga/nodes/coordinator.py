@@ -30,7 +30,6 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.serialization import deserialize_message, serialize_message
-from tqdm import tqdm
 
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ebts_msgs.msg import (
@@ -50,12 +49,12 @@ from ..answers import (
     MalformedAnswerError,
     check_results,
     episode_difference,
-    episode_sum,
     status_name,
 )
-from ..cli import fail
+from ..cli import fail, progress_bar
 from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
 from ..core.evaluation_archive import BatchPlan
+from ..core.tasks.scoring import fitness_sum
 from ..evolution import CompletedGeneration, Evolution, Simulated
 from ..local_workers import LocalWorkerError, LocalWorkers, worker_executable
 from ..recording.bag_writer import BagWriter
@@ -131,11 +130,13 @@ class Coordinator(Node):
         self.cannot_write = ''  # why the run stopped writing (a full disk, say): nothing more is written
         self.signer = Signer(key)
         self.forged = 0  # forged messages seen this session
-        self._told: set[tuple[str, str]] = set()  # (worker, why) already logged and recorded once
+        self._events_told: set[tuple[str, str]] = set()  # (worker, why) already logged and recorded once
         self._last_beat: dict[str, tuple[int, int]] = {}  # worker -> stamp of its newest signed heartbeat
         self.physics = self.store.physics()  # the run's physics fingerprint, once a first worker brought one
         # Work is shared out by episode: unit u is episode u % episodes of genome u // episodes.
-        self._known: dict[int, dict[int, tuple[EpisodeResult, str]]] = {}  # genome -> episode -> (outcome, workers)
+        self._episode_results: dict[
+            int, dict[int, tuple[EpisodeResult, str]]
+        ] = {}  # genome -> episode -> (outcome, workers)
         self._first_answers: dict[int, tuple[EpisodeResult, str]] = {}  # unit -> its evaluation awaiting a check
         self.checked = 0  # evaluations repeated on a second worker, all identical
         self._waiting_for_checker = False
@@ -157,7 +158,7 @@ class Coordinator(Node):
         self.pub_individuals = self.create_publisher(Individual, ifc.INDIVIDUALS.name, ifc.INDIVIDUALS.qos)
         self.pub_events = self.create_publisher(WorkerEvent, ifc.WORKER_EVENTS.name, ifc.WORKER_EVENTS.qos)
         self.create_subscription(WorkerStatus, ifc.WORKERS.name, self._on_heartbeat, ifc.WORKERS.qos)
-        self.create_subscription(EvaluationResult, ifc.RESULTS_TOPIC.name, self._on_result, ifc.RESULTS_TOPIC.qos)
+        self.create_subscription(EvaluationResult, ifc.RESULTS.name, self._on_result, ifc.RESULTS.qos)
         self._emit(self.pub_run, ifc.RUN_INFO.name, self.signer.sign(run_info_msg(self.config, self._stamp())))
         self.bag.flush()
         self._started_work = False
@@ -165,14 +166,8 @@ class Coordinator(Node):
         self._recording: Iterator[None] | None = None  # the steps left of the generation being recorded
         self.started = time.monotonic()
         ga = self.evolution.ga
-        self.progress = tqdm(
-            total=self.config.generations,
-            initial=ga.generation + 1,
-            unit='gen',
-            file=sys.stderr,
-            desc=self.run_id,
-            disable=not o.progress,
-            dynamic_ncols=True,
+        self.progress = progress_bar(
+            self.config.generations, self.run_id, 'gen', shown=bool(o.progress), initial=ga.generation + 1
         )
         self.local = LocalWorkers(
             o.local_workers, self.run_id, self.store.directory / 'workers', executable, o.auth_key_file
@@ -210,10 +205,10 @@ class Coordinator(Node):
         if kind in WARNED_EVENTS:
             self.get_logger().warning(f'worker {worker_id}: {detail}')
 
-    def _once(self, worker_id: str, kind: int, detail: str) -> None:
+    def _event_once(self, worker_id: str, kind: int, detail: str) -> None:
         """Record (and log) an event about a worker's standing only the first time it happens."""
-        if (worker_id, detail) not in self._told:
-            self._told.add((worker_id, detail))
+        if (worker_id, detail) not in self._events_told:
+            self._events_told.add((worker_id, detail))
             self._event(worker_id, kind, detail)
             if kind == WorkerEvent.FORGED:
                 self.get_logger().warning(f'worker {worker_id}: {detail}')
@@ -224,14 +219,14 @@ class Coordinator(Node):
             self._event(worker_id, WorkerEvent.FORGED, detail)
         elif self.forged == FORGED_RECORDED + 1:
             self._event(worker_id, WorkerEvent.FORGED, f'more than {FORGED_RECORDED} forged messages: no more recorded')
-        if (worker_id, 'forged') not in self._told:
-            self._told.add((worker_id, 'forged'))
+        if (worker_id, 'forged') not in self._events_told:
+            self._events_told.add((worker_id, 'forged'))
             self.get_logger().warning(f'messages claiming to be from worker {worker_id} are forged: {detail}')
 
     def _on_heartbeat(self, msg: WorkerStatus) -> None:
         why = self.signer.refusal(msg)
         if why:
-            self._once(msg.worker_id, WorkerEvent.FORGED, f'its heartbeats are {why}; it gets no work')
+            self._event_once(msg.worker_id, WorkerEvent.FORGED, f'its heartbeats are {why}; it gets no work')
             return
         if self.signer.enabled:  # a signed heartbeat replayed later must not keep a dead worker alive
             stamp = (msg.stamp.sec, msg.stamp.nanosec)
@@ -250,7 +245,7 @@ class Coordinator(Node):
         runs, prints = list(msg.runs), list(msg.fingerprints)
         fingerprint = prints[runs.index(self.run_id)] if len(prints) == len(runs) else ''
         if not fingerprint:
-            self._once(msg.worker_id, WorkerEvent.REFUSED, 'it sends no physics fingerprint; it gets no work')
+            self._event_once(msg.worker_id, WorkerEvent.REFUSED, 'it sends no physics fingerprint; it gets no work')
             return False
         if self.physics is None:
             self.physics = fingerprint
@@ -258,7 +253,7 @@ class Coordinator(Node):
             self._event(msg.worker_id, WorkerEvent.PHYSICS, fingerprint)
             self.get_logger().info(f'physics fingerprint of the run: {fingerprint} (from worker {msg.worker_id})')
         if fingerprint != self.physics:
-            self._once(
+            self._event_once(
                 msg.worker_id,
                 WorkerEvent.REFUSED,
                 f'its physics fingerprint {fingerprint} differs from the run\'s {self.physics}; it gets no work',
@@ -287,7 +282,7 @@ class Coordinator(Node):
             why = self.scheduler.rejection(msg.request_id, msg.worker_id)
             self._event(msg.worker_id, WorkerEvent.MALFORMED if why.malformed else WorkerEvent.LATE_RESULT, why.detail)
             return
-        work = self._work(assignment.indices)
+        work = self._episodes_by_genome(assignment.indices)
         try:  # every field, before anything reaches the GA or the record
             check_results(msg.results, assignment.generation, work, self.shape)
         except MalformedAnswerError as exc:
@@ -306,7 +301,7 @@ class Coordinator(Node):
                     return  # that generation is complete (its last answer came in this message), or the run stops
                 self._accept(index, episode, msg.worker_id)
 
-    def _work(self, units: list[int]) -> list[tuple[int, list[int]]]:
+    def _episodes_by_genome(self, units: list[int]) -> list[tuple[int, list[int]]]:
         """Units as (genome index, its episodes), genome by genome, in order."""
         return by_genome(units, self.episodes)
 
@@ -331,8 +326,8 @@ class Coordinator(Node):
             self.checked += 1
             episode, worker_id = first
         self.scheduler.done(unit)
-        self._known.setdefault(index, {})[int(episode.episode)] = (episode, worker_id)
-        if len(self._known[index]) == self.episodes:
+        self._episode_results.setdefault(index, {})[int(episode.episode)] = (episode, worker_id)
+        if len(self._episode_results[index]) == self.episodes:
             completed = self._genome_complete(index)
             if completed is not None:
                 self._generation_complete(completed)
@@ -340,7 +335,7 @@ class Coordinator(Node):
     def _genome_complete(self, index: int) -> CompletedGeneration | None:
         """Every episode of genome ``index`` is known: record it and give the GA its fitness."""
         assert self.evolution.batch is not None
-        known = self._known.pop(index)
+        known = self._episode_results.pop(index)
         episodes = [known[e][0] for e in range(self.episodes)]
         # who simulated them (a reused episode: who simulated its source), in episode order
         workers = list(dict.fromkeys(w for e in range(self.episodes) for w in known[e][1].split(',')))
@@ -350,7 +345,7 @@ class Coordinator(Node):
         )
         simulated = [(e, list(known[e][0].row_usage), known[e]) for e in range(self.episodes) if not known[e][0].reused]
         usage = summed_row_usage(episodes).tolist()
-        return self.evolution.report(index, episode_sum(episodes), usage, evaluated, simulated)
+        return self.evolution.report(index, fitness_sum(episodes), usage, evaluated, simulated)
 
     def _retry(self, result: Fitness, episodes: list[int], worker_id: str) -> None:
         """An error answer is the worker's problem, not the genome's: evaluate it again elsewhere."""
@@ -492,7 +487,9 @@ class Coordinator(Node):
         requests = [
             serialize_message(
                 self.signer.sign(
-                    request_msg(self.run_id, a.worker_id, a.request_id, a.generation, self._work(a.indices), batch)
+                    request_msg(
+                        self.run_id, a.worker_id, a.request_id, a.generation, self._episodes_by_genome(a.indices), batch
+                    )
                 )
             )
             for a in self.scheduler.assign(now)
@@ -511,10 +508,10 @@ class Coordinator(Node):
         units = [i * self.episodes + e for i, episodes in sorted(plan.simulate.items()) for e in episodes]
         self.scheduler.start_generation(generation, units)
         self._first_answers = {}
-        self._known = {}
+        self._episode_results = {}
         done = None
         for index, matches in sorted(plan.reused.items()):
-            self._known[index] = {  # a payload is (the simulated episode, who simulated it)
+            self._episode_results[index] = {  # a payload is (the simulated episode, who simulated it)
                 e: (reused_episode_msg(m.payload[0], m.generation, m.index), m.payload[1]) for e, m in matches.items()
             }
             if plan.complete_without_simulation(index):
@@ -523,7 +520,7 @@ class Coordinator(Node):
 
     def _tick(self) -> None:
         now = time.monotonic()
-        events = self.scheduler.check(now)
+        events = self.scheduler.expire_overdue(now)
         for worker_id in events.lost:
             self._event(
                 worker_id,

@@ -22,6 +22,7 @@ from typing import Any
 
 import yaml
 
+from ..ros import topic_names
 from .cdr import CdrError, compiled
 from .mcap_scan import ScannedFile, scan_mcap
 
@@ -151,15 +152,15 @@ class Bag:
     def kind(self) -> str:
         """'run' (an evolution's record), 'deployment' or 'other'."""
         topics = self.topics
-        if 'ebts_run_id' in self.custom_data or '/ebts/run_info' in topics:
+        if 'ebts_run_id' in self.custom_data or topic_names.RUN_INFO in topics:
             return 'run'
-        if 'ebts_deployment' in self.custom_data or '/world/episode' in topics:
+        if 'ebts_deployment' in self.custom_data or topic_names.WORLD_EPISODE in topics:
             return 'deployment'
         return 'other'
 
     def decode(self, message: BagMessage) -> dict[str, Any]:
         """A message as plain data; CdrError if it does not decode, UndecodableError if it cannot be."""
-        return codec_for(message.schema)(message.data)
+        return message.schema.decoder(message.data)
 
     def topic_messages(self, topic: str) -> Iterator[BagMessage]:
         """The messages of one topic, in file order."""
@@ -198,11 +199,6 @@ def recorded_custom_data(scan: ScannedFile) -> dict[str, str] | None:
         return {str(k): str(v) for k, v in (info.get('custom_data') or {}).items()}
     except (yaml.YAMLError, AttributeError):
         return None
-
-
-def codec_for(schema: TopicSchema) -> Callable[[bytes], dict[str, Any]]:
-    """The decoder of a topic's messages; UndecodableError when this tool cannot decode them."""
-    return schema.decoder
 
 
 def _json_message(data: bytes) -> dict[str, Any]:

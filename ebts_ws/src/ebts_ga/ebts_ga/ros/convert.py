@@ -36,9 +36,9 @@ from ebts_msgs.msg import (
 )
 from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 
-from ..answers import episode_sum
 from ..core import GenerationRecord, TableSpec
 from ..core.tasks import BEHAVIOURS, EpisodeOutcome
+from ..core.tasks.scoring import fitness_sum
 from ..run_config import RunConfig
 
 
@@ -135,7 +135,7 @@ def individual_msg(
     individual.generation = generation
     individual.index = index
     individual.bits = bits_to_msg(bits)
-    individual.fitness = episode_sum(episodes)
+    individual.fitness = fitness_sum(episodes)
     individual.episodes = list(episodes)
     individual.row_usage = counts_to_msg(summed_row_usage(episodes))
     individual.worker_id = worker_ids

@@ -1,8 +1,8 @@
-"""Every topic EBTS uses and the QoS it is used with: one place for both.
+"""The QoS of every topic EBTS uses, and the evolution's topics with their types and QoS.
 
-Only rclpy's QoS types are imported here, so a node that just needs topic
-names (a worker, an agent) loads nothing else; the bag writer derives the QoS
-it records from these profiles.
+Only rclpy's QoS types are imported here; the names themselves are in
+:mod:`.topic_names`, which the bag tools read without ROS. The bag writer
+derives the QoS it records from these profiles.
 
 Jobs and results are reliable with deep queues (nothing may be dropped);
 run info and the best table are transient-local ("latched"), so a worker or a
@@ -15,13 +15,14 @@ from dataclasses import dataclass
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
+from . import topic_names
+
 JOBS = QoSProfile(
     depth=200,
     history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-RESULTS = JOBS
 LATCHED = QoSProfile(
     depth=20,
     history=HistoryPolicy.KEEP_LAST,
@@ -64,12 +65,12 @@ class Topic:
     qos: QoSProfile
 
 
-RUN_INFO = Topic('/ebts/run_info', 'ebts_msgs/msg/RunInfo', LATCHED)
-REQUESTS = Topic('/ebts/requests', 'ebts_msgs/msg/EvaluationRequest', JOBS)
-RESULTS_TOPIC = Topic('/ebts/results', 'ebts_msgs/msg/EvaluationResult', RESULTS)
-WORKERS = Topic('/ebts/workers', 'ebts_msgs/msg/WorkerStatus', STATUS)
-GENERATIONS = Topic('/ebts/generation_stats', 'ebts_msgs/msg/GenerationStats', STATUS)
-BEST_TABLE = Topic('/ebts/best_table', 'ebts_msgs/msg/BehaviorTable', LATCHED)
+RUN_INFO = Topic(topic_names.RUN_INFO, 'ebts_msgs/msg/RunInfo', LATCHED)
+REQUESTS = Topic(topic_names.REQUESTS, 'ebts_msgs/msg/EvaluationRequest', JOBS)
+RESULTS = Topic(topic_names.RESULTS, 'ebts_msgs/msg/EvaluationResult', JOBS)
+WORKERS = Topic(topic_names.WORKERS, 'ebts_msgs/msg/WorkerStatus', STATUS)
+GENERATIONS = Topic(topic_names.GENERATION_STATS, 'ebts_msgs/msg/GenerationStats', STATUS)
+BEST_TABLE = Topic(topic_names.BEST_TABLE, 'ebts_msgs/msg/BehaviorTable', LATCHED)
 # recorded by the coordinator (also published, for live viewers)
-INDIVIDUALS = Topic('/ebts/individuals', 'ebts_msgs/msg/Individual', JOBS)
-WORKER_EVENTS = Topic('/ebts/worker_events', 'ebts_msgs/msg/WorkerEvent', STATUS)
+INDIVIDUALS = Topic(topic_names.INDIVIDUALS, 'ebts_msgs/msg/Individual', JOBS)
+WORKER_EVENTS = Topic(topic_names.WORKER_EVENTS, 'ebts_msgs/msg/WorkerEvent', STATUS)

@@ -18,27 +18,18 @@ import yaml
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
+from ..core.typed_values import json_object, like_default
+
 
 class ParameterError(ValueError):
     """A parameter has a value of the wrong type."""
 
 
 def _checked(name: str, value: Any, default: object) -> Any:
-    if isinstance(default, bool):
-        if isinstance(value, bool):
-            return value
-    elif isinstance(default, int):
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-    elif isinstance(default, float):
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
-    elif isinstance(default, str):
-        if isinstance(value, str):
-            return value
-    else:
-        return value
-    raise ParameterError(f'parameter {name} must be a {type(default).__name__}, got {value!r}')
+    try:
+        return like_default(f'parameter {name}', value, default)
+    except ValueError as exc:
+        raise ParameterError(str(exc)) from None
 
 
 def declare_and_read(node: Node, specs: dict[str, tuple[object, str]]) -> dict[str, Any]:
@@ -82,12 +73,9 @@ ROS_OWN_PREFIXES = ('qos_overrides.',)  # read by rclpy itself when publishers a
 
 def _json_object(name: str, text: str) -> dict[str, Any]:
     try:
-        value = json.loads(text or '{}')
+        return json_object(f'parameter {name}', text)
     except ValueError as exc:
-        raise ParameterError(f'parameter {name} must be a JSON object, got {text!r} ({exc})') from None
-    if not isinstance(value, dict):
-        raise ParameterError(f'parameter {name} must be a JSON object, got {text!r}')
-    return value
+        raise ParameterError(str(exc)) from None
 
 
 def _wildcard_parameters(argv: Sequence[str]) -> set[str]:

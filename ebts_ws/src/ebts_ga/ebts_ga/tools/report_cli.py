@@ -9,12 +9,11 @@ left out; a bag that cannot be read is named on one line and left out.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..campaign import CAMPAIGN_FILE
+from ..campaign import CampaignError, read_plan
 from ..campaign_report import markdown, replay_strips, run_readings, write_figures
 from ..campaign_results import ResultsError, RunResults, group_by_condition, run_results
 from ..cli import HelpFormatter, fail
@@ -79,14 +78,16 @@ def make_report(args: argparse.Namespace) -> Path:
 def _plan_lines(campaign: Path, finished: int, found: int) -> list[str]:
     """What the campaign planned (its campaign.json, when it has one) and how much of it the report covers."""
     try:
-        plan = json.loads((campaign / CAMPAIGN_FILE).read_text())
-        conditions, seeds = ', '.join(plan['conditions']), plan['seeds']
-        generations = plan['generations'] or "each task's paper value"
-        shared = ', '.join(f'{k}={v}' for k, v in plan['parameters'].items()) or 'none'
-        variants = ''.join(f'; variant {k} = {v}' for k, v in plan.get('variants', {}).items())
-    except (OSError, ValueError, KeyError, TypeError):
+        plan = read_plan(campaign)
+    except CampaignError:
+        plan = None
+    if plan is None:
         return [f'{finished} finished runs of {found} run directories.', '']
-    planned = len(plan['conditions']) * len(seeds)
+    conditions, seeds = ', '.join(map(str, plan.conditions)), plan.seeds
+    generations = plan.generations or "each task's paper value"
+    shared = ', '.join(f'{k}={v}' for k, v in plan.parameters.items()) or 'none'
+    variants = ''.join(f'; variant {k} = {v}' for k, v in plan.variants.items())
+    planned = len(plan.conditions) * len(seeds)
     return [
         f'Campaign plan: conditions {conditions}; seeds {", ".join(map(str, seeds))}; generations {generations}; '
         f'shared parameters {shared}{variants}. This report covers the {finished} finished runs of the {planned} '

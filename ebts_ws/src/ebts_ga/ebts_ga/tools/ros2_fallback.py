@@ -29,40 +29,16 @@ import shlex
 import sys
 from collections.abc import Sequence
 
-from ament_index_python.packages import get_packages_with_prefixes
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_packages_with_prefixes
 
+from ..child_processes import executable_paths, matching_executables
 from ..cli import HelpFormatter
 from .ros2_graph import add_verbs
 
 
-class PackageNotFoundError(Exception):
-    """No package of that name is registered in the ament index."""
-
-
-def package_prefix(package: str) -> str:
-    """Return the install prefix of ``package`` or raise PackageNotFoundError."""
-    prefixes = get_packages_with_prefixes()
-    if package not in prefixes:
-        raise PackageNotFoundError(package)
-    return prefixes[package]
-
-
-def executable_paths(package: str) -> list[str]:
-    """Every executable file under ``<prefix>/lib/<package>``, as ros2run lists them."""
-    base = os.path.join(package_prefix(package), 'lib', package)
-    found = []
-    for dirpath, dirnames, filenames in os.walk(base):
-        dirnames[:] = sorted(d for d in dirnames if not d.startswith('.'))
-        for filename in sorted(filenames):
-            path = os.path.join(dirpath, filename)
-            if os.access(path, os.X_OK):
-                found.append(path)
-    return found
-
-
 def _run(args: argparse.Namespace) -> int | str:
     try:
-        matches = [p for p in executable_paths(args.package_name) if os.path.basename(p) == args.executable_name]
+        matches = matching_executables(args.package_name, args.executable_name)
     except PackageNotFoundError:
         return f"Package '{args.package_name}' not found"
     if not matches:
@@ -87,20 +63,20 @@ def _pkg(args: argparse.Namespace) -> int | str:
         return 0
     try:
         if args.pkg_verb == 'prefix':
-            print(package_prefix(args.package_name))
+            print(get_package_prefix(args.package_name))
             return 0
         names = [args.package_name] if args.package_name else sorted(get_packages_with_prefixes())
         for name in names:
             for path in executable_paths(name):
                 print(name, os.path.basename(path))
-    except PackageNotFoundError as exc:
-        return f"Package not found: {exc}"
+    except PackageNotFoundError:
+        return f"Package not found: {args.package_name}"
     return 0
 
 
 def _bag(args: argparse.Namespace) -> int | str:
     try:
-        matches = [p for p in executable_paths('ebts_ga') if os.path.basename(p) == 'bag']
+        matches = matching_executables('ebts_ga', 'bag')
     except PackageNotFoundError:
         return "Package 'ebts_ga' not found"
     if not matches:

@@ -128,7 +128,7 @@ class Worker(Node):
         self.evaluated = 0
         # whose world to build while idle, for how many arenas (the last batch's)
         self._next_batch: tuple[BatchEvaluator, int] | None = None
-        self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS_TOPIC.name, ifc.RESULTS_TOPIC.qos)
+        self.pub_results = self.create_publisher(EvaluationResult, ifc.RESULTS.name, ifc.RESULTS.qos)
         self.pub_status = self.create_publisher(WorkerStatus, ifc.WORKERS.name, ifc.WORKERS.qos)
         self.create_subscription(RunInfo, ifc.RUN_INFO.name, self._on_run_info, ifc.RUN_INFO.qos)
         self.create_subscription(EvaluationRequest, ifc.REQUESTS.name, self._on_request, ifc.REQUESTS.qos)

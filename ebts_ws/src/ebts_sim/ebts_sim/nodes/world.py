@@ -41,6 +41,7 @@ from visualization_msgs.msg import MarkerArray
 from ebts_ga.core import get_task
 from ebts_ga.core.tasks import HandParams
 from ebts_ga.ros import interfaces as ifc
+from ebts_ga.ros import topic_names
 from ebts_ga.ros.convert import time_msg, world_episode_msg
 from ebts_ga.ros.node_main import node_main, spin_until
 from ebts_ga.ros.parameters import declare_and_read, usage_text
@@ -128,14 +129,14 @@ class World(Node):
         self.frame_seconds = float(params.frame_seconds)
         sensor_qos = ifc.SENSORS if self.mode == 'lockstep' else ifc.SENSOR_DATA
         self.frame_pubs: dict[str, Any] = {
-            '/clock': self.create_publisher(Clock, '/clock', ifc.SENSORS),
-            '/world/object': self.create_publisher(Odometry, '/world/object', ifc.SENSORS),
-            '/world/markers': self.create_publisher(MarkerArray, '/world/markers', ifc.SENSORS),
+            topic_names.CLOCK: self.create_publisher(Clock, topic_names.CLOCK, ifc.SENSORS),
+            topic_names.WORLD_OBJECT: self.create_publisher(Odometry, topic_names.WORLD_OBJECT, ifc.SENSORS),
+            topic_names.WORLD_MARKERS: self.create_publisher(MarkerArray, topic_names.WORLD_MARKERS, ifc.SENSORS),
         }
         self.links = [self._link(i, params, sensor_qos) for i in range(agents)]
-        self.pub_episode = self.create_publisher(WorldEpisode, '/world/episode', ifc.LATCHED)
+        self.pub_episode = self.create_publisher(WorldEpisode, topic_names.WORLD_EPISODE, ifc.LATCHED)
         if isinstance(params, HandParams):
-            description = self.create_publisher(String, '/robot_description', ifc.LATCHED)
+            description = self.create_publisher(String, topic_names.ROBOT_DESCRIPTION, ifc.LATCHED)
             description.publish(String(data=self.arena.evaluator.world.urdf_text()))  # type: ignore[attr-defined]
         self.create_service(Trigger, '~/pause', self._pause)
         self.create_service(Trigger, '~/resume', self._resume)
@@ -300,7 +301,7 @@ class World(Node):
                 or self.frame_pubs[f'{link.name}/odom'].get_subscription_count() < extra
             ):
                 return False
-        return self.frame_pubs['/clock'].get_subscription_count() >= extra
+        return self.frame_pubs[topic_names.CLOCK].get_subscription_count() >= extra
 
 
 def run_lockstep(world: World, executor: SingleThreadedExecutor, stop: threading.Event) -> None:

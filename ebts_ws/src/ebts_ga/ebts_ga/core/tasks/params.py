@@ -16,6 +16,8 @@ from collections.abc import Mapping
 from dataclasses import MISSING, asdict, fields
 from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
+from ..typed_values import like_default
+
 if TYPE_CHECKING:
     from .scoring import ScoringParams
 
@@ -43,19 +45,7 @@ def _coerce(name: str, value: Any, default: Any) -> Any:
             return tuple(value)
         # element i is checked against default element i (the last one for longer lists)
         return tuple(_coerce(f'{name}[{i}]', v, default[min(i, len(default) - 1)]) for i, v in enumerate(value))
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ValueError(f'{name} must be true or false, got {value!r}')
-        return value
-    if isinstance(default, int):
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f'{name} must be an integer, got {value!r}')
-        return value
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f'{name} must be a number, got {value!r}')
-        return float(value)
-    return value
+    return like_default(name, value, default)
 
 
 class TaskParams:

@@ -16,8 +16,9 @@ Fitness = sum over episodes of E1 + E2.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from .params import TaskParams
 
@@ -106,7 +107,16 @@ def score_episode(
     return EpisodeOutcome(episode, e1, e2, delivery_frame, final_distance, execution_distance, behaviour)
 
 
+def fitness_sum(episodes: Iterable[Any]) -> float:
+    """A fitness: E1 + E2 of each episode (anything with ``e1`` and ``e2``), summed in the order given.
+
+    The one place where a fitness is added up: the evaluator's, a worker's
+    answer and the coordinator's check of it must agree to the last bit.
+    """
+    return sum(float(e.e1) + float(e.e2) for e in episodes)
+
+
 def total(episodes: Sequence[EpisodeOutcome]) -> Evaluation:
     """Sum episodes (in episode order) into an Evaluation."""
     ordered = tuple(sorted(episodes, key=lambda e: e.episode))
-    return Evaluation(sum(e.fitness for e in ordered), ordered)
+    return Evaluation(fitness_sum(ordered), ordered)
