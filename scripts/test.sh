@@ -2,7 +2,15 @@
 # Set up everything (scripts/setup.sh), then run the static checks
 # (scripts/lint.sh: ruff, mypy) and the whole EBTS test suite.
 # Extra arguments go to pytest (e.g. scripts/test.sh -k table -x).
+# --quick (first argument) is the inner loop: it leaves out the tests that
+# start processes and the slow in-process ones (pytest -m "not processes and
+# not slow"), about 2 minutes.
 set -euo pipefail
+selection=()
+if [ "${1:-}" = "--quick" ]; then
+  shift
+  selection=(-m "not processes and not slow")
+fi
 # shellcheck disable=SC1091
 source "$(dirname "${BASH_SOURCE[0]}")/prepare.sh"
 # Shared-memory segments of Fast DDS processes that were killed would make
@@ -11,7 +19,7 @@ fastdds shm clean >/dev/null 2>&1 || true
 lint=0
 bash scripts/lint.sh || lint=$?
 rc=0
-python -m pytest "$@" || rc=$?
+python -m pytest "${selection[@]}" "$@" || rc=$?
 if [ "$rc" -eq 5 ]; then
   echo "scripts/test.sh: pytest collected no tests: failing" >&2
 fi

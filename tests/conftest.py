@@ -50,6 +50,42 @@ def pytest_terminal_summary(terminalreporter):
         terminalreporter.write_line(f'reference runs asked for without a mark: {unmarked()}')
 
 
+# Tests that start processes other than through procs and ros_env (ros2 run commands, builds, players), and
+# in-process tests of more than about 5 s: node id prefixes. scripts/test.sh --quick leaves both out.
+STARTS_PROCESSES = (
+    'tests/distributed/',
+    'tests/deployment/',
+    'tests/bag_tools/test_bag_verbs.py',
+    'tests/bag_tools/test_convert_and_reindex.py',
+    'tests/bag_tools/test_full_disk.py',
+    'tests/bag_tools/test_play_and_replay.py',
+    'tests/workspace/test_entry_errors.py',
+    'tests/workspace/test_ros2_run.py',
+    'tests/workspace/test_ros_roundtrip.py',
+    'tests/workspace/test_suite_hygiene.py',
+    'tests/workspace/test_system_ros.py',
+)
+SLOW = (
+    'tests/ebts_sim/test_batch_and_history.py',
+    'tests/ebts_sim/test_host_independence.py',
+    'tests/ebts_sim/test_pictures_and_evolve.py',
+    'tests/ebts_sim/test_physics_fingerprint.py',
+    'tests/ebts_sim/test_hand.py::test_identical_alone_batched_and_after_other_work',
+    'tests/ebts_sim/test_evaluation_skipping.py::test_every_fitness_of_every_generation_is_the_simulated_one',
+    'tests/ebts_sim/test_evaluation_skipping.py::test_each_batch_runs_in_a_new_world_of_its_own_arenas',
+    'tests/ebts_sim/test_evaluation_skipping.py::test_an_evaluation_is_bit_identical_in_any_arena_slot',
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        # a test that starts processes in its own ROS domain is a multi-process test
+        if {'procs', 'ros_env'} & set(getattr(item, 'fixturenames', ())) or item.nodeid.startswith(STARTS_PROCESSES):
+            item.add_marker(pytest.mark.processes)
+        if item.nodeid.startswith(SLOW):
+            item.add_marker(pytest.mark.slow)
+
+
 def pytest_collection_finish(session):
     # the reference runs of the selected tests, computed beside the tests in the order they will be asked for
     for item in session.items:
@@ -61,6 +97,7 @@ def pytest_configure(config):
     config.addinivalue_line(
         'markers', 'reference(seed, generations, agents=2, population=10, task=...): an in-process run the test checks'
     )
+    config.addinivalue_line('markers', 'processes: starts ROS nodes or other processes (set for procs and ros_env)')
     if 'ebts_ga' not in os.environ.get('AMENT_PREFIX_PATH', ''):
         raise pytest.UsageError(
             'the EBTS workspace is not sourced: run scripts/test.sh, or source ebts_ws/install/setup.bash first'

@@ -21,7 +21,6 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-llvmlite</exec_depend>
   <exec_depend>python3-pil</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
   <!-- pip only (no rosdep key; pinned in requirements.txt): pybullet -->
 
   <test_depend>python3-pytest</test_depend>
