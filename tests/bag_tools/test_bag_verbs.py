@@ -18,7 +18,7 @@ from mcap.writer import Writer
 from rosbags.highlevel import AnyReader
 
 from conftest import run_cmd
-from support.bags import write_run_bag
+from support.bags import rosbags_messages, write_run_bag
 from support.errors import one_error_line
 
 GENERATIONS, POPULATION = 5, 4
@@ -31,11 +31,6 @@ def bag(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
 def fingerprint(path: Path) -> dict[str, str]:
     files = [path] if path.is_file() else sorted(p for p in path.rglob('*') if p.is_file())
     return {str(p): hashlib.sha256(p.read_bytes()).hexdigest() for p in files}
-
-
-def rosbags_messages(path: Path) -> list[tuple[str, int, bytes]]:
-    with AnyReader([path]) as reader:
-        return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
 
 
 @pytest.fixture(scope='module')

@@ -8,10 +8,9 @@ from pathlib import Path
 import pytest
 import yaml
 from mcap.reader import make_reader
-from rosbags.highlevel import AnyReader
 
 from conftest import run_cmd
-from support.bags import write_run_bag
+from support.bags import rosbags_messages, write_run_bag
 from support.errors import one_error_line
 
 GENERATIONS, POPULATION = 5, 4
@@ -23,11 +22,6 @@ def bag(*args: object):
 
 def metadata(directory: Path) -> dict:
     return yaml.safe_load((directory / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-
-
-def rosbags_messages(path: Path) -> list[tuple[str, int, bytes]]:
-    with AnyReader([path]) as reader:
-        return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
 
 
 @pytest.fixture(scope='module')

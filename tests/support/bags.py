@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from rosbags.highlevel import AnyReader
 
 from ebts_ga.core import GenerationRecord
 from ebts_ga.recording.bag_writer import BagWriter
@@ -110,3 +111,9 @@ def write_run_bag(
     if close:
         bag.close()
     return store.directory, bag
+
+
+def rosbags_messages(path: Path) -> list[tuple[str, int, bytes]]:
+    """(topic, log time, raw bytes) of every message of a bag, as rosbags, the independent reader, reads them."""
+    with AnyReader([path]) as reader:
+        return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
