@@ -58,9 +58,7 @@ def reindex(directory: Path) -> Reindexed:
                     channel.topic, scan.type_of(cid), qos, type_hash=meta.get('topic_type_hash', '')
                 )
         for m in scan.messages:
-            info.starting_ns = m.log_time if info.message_count == 0 else min(info.starting_ns, m.log_time)
-            info.ending_ns = max(info.ending_ns, m.log_time)
-            info.message_count += 1
+            info.count(m.log_time)
             topics[scan.channels[m.channel_id].topic].count += 1
         files.append(info)
         custom = custom if custom is not None else recorded_custom_data(scan)

@@ -115,6 +115,12 @@ class FileInfo:
     ending_ns: int = 0
     message_count: int = 0
 
+    def count(self, log_time_ns: int) -> None:
+        """One more message in the file, logged at ``log_time_ns``."""
+        self.starting_ns = log_time_ns if self.message_count == 0 else min(self.starting_ns, log_time_ns)
+        self.ending_ns = max(self.ending_ns, log_time_ns)
+        self.message_count += 1
+
     def as_metadata(self) -> dict[str, Any]:
         """rosbag2 ``files`` entry."""
         return {
@@ -297,10 +303,7 @@ class BagWriter:
                 sequence=self._sequence if sequence is None else sequence,
             )
         self._sequence += 1
-        f = self.file
-        f.starting_ns = stamp if f.message_count == 0 else min(f.starting_ns, stamp)
-        f.ending_ns = max(f.ending_ns, stamp)
-        f.message_count += 1
+        self.file.count(stamp)
         self.topics[topic].count += 1
 
     def flush(self) -> None:
