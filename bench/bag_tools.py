@@ -2,7 +2,7 @@
 """Benchmark: ``bag info``, ``bag check`` and ``bag export`` on a paper-scale run bag.
 
 The bag is synthesised with EBTS's real writer and message converters
-(tests/support/bags.py): a collective run with 4 agents, 2,000 generations of
+(ebts_ga.tools.synthetic_run): a collective run with 4 agents, 2,000 generations of
 10 individuals (made-up fitness values: running the evolution would take
 about 14 minutes and adds nothing to what is measured). Each round times, in
 one process, the work of each verb from opening the bag to its output:
@@ -26,23 +26,19 @@ from __future__ import annotations
 import argparse
 import io
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'tests'))
+from rosbags.highlevel import AnyReader
 
-from rosbags.highlevel import AnyReader  # noqa: E402
-
-from bench_results import write_result  # noqa: E402
-from ebts_ga.bag_tools.check import check_bag  # noqa: E402
-from ebts_ga.bag_tools.export import rows, write_rows  # noqa: E402
-from ebts_ga.bag_tools.info import summarize  # noqa: E402
-from ebts_ga.bag_tools.selection import Selection  # noqa: E402
-from ebts_ga.child_processes import run_child  # noqa: E402
-from ebts_ga.recording.bag_files import open_bag  # noqa: E402
-from support.bags import write_run_bag  # noqa: E402
+from bench_results import write_result
+from ebts_ga.bag_tools.check import check_bag
+from ebts_ga.bag_tools.info import summarize
+from ebts_ga.bag_tools.selection import Selection
+from ebts_ga.child_processes import run_child
+from ebts_ga.recording.bag_files import open_bag
+from ebts_ga.tools.synthetic_run import write_run_bag
 
 
 def rosbags_decode(run_dir: Path, topic: str) -> int:
@@ -89,8 +85,7 @@ def main() -> None:
 
             def export(topic: str) -> int:
                 bag = open_bag(run_dir)
-                chosen = Selection((topic,)).messages(bag)
-                return write_rows(rows(bag, chosen, bag.start_ns), 'csv', io.StringIO())
+                return export(Selection((topic,)).messages(bag), 'csv', io.StringIO(), bag.start_ns)
 
             export_s, count = timed(lambda: export('/ebts/individuals'))
             reference_s, reference_count = timed(lambda: rosbags_decode(run_dir, '/ebts/individuals'))

@@ -1,4 +1,4 @@
-"""The rclpy-free CDR decoder reads what rclpy writes, as rosbags reads it; canonical() zeroes only padding."""
+"""The codec (rosbags, typestore from the definitions) reads what rclpy writes, slack included; canonical() zeroes."""
 
 from __future__ import annotations
 
@@ -13,13 +13,13 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ebts_ga.recording.cdr import CdrError, MessageCodec
+from ebts_ga.recording.cdr import CdrError, MessageCodec, compiled
 from ebts_ga.recording.msgdefs import message_definition
 from ebts_msgs.msg import AgentStep, EpisodeResult, Individual
 
 
 def codec(type_name: str) -> MessageCodec:
-    return MessageCodec(type_name, message_definition(type_name))
+    return compiled(type_name, message_definition(type_name))
 
 
 def rosbags_store(type_name: str) -> Typestore:

@@ -15,9 +15,10 @@ from conftest import run_cmd
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, save_table
 from ebts_ga.recording.bag_files import open_bag
 from ebts_ga.ros import interfaces as ifc
+from ebts_ga.tools.synthetic_run import STEP, T0
 from ebts_msgs.msg import GenerationStats
 from ebts_msgs.srv import SetRate
-from support.bags import STEP, T0, write_run_bag
+from support.bags import write_run_bag
 from support.errors import one_error_line
 from support.probe_node import ProbeNode
 from support.processes import wait_for

@@ -27,11 +27,12 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
-  <!-- pip only (no rosdep key; pinned in requirements.txt): mcap (the bag writer and reader) -->
+  <!-- pip only (no rosdep key; pinned in requirements.txt): mcap (the bag writer), rosbags (decodes and
+       re-serializes CDR from the definitions a bag holds) -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <!-- pip only: rosbags (the independent bag reader of the tests), pytest-timeout, ruff, mypy -->
+  <!-- pip only: pytest-timeout, ruff, mypy; rosbags is also the tests' independent MCAP reader -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -84,13 +84,20 @@ def test_the_signature_ignores_padding_bytes():
 
 
 def _dirty_gaps(data: bytes, msg) -> bytes:
-    from ebts_ga.ros.signing import _codec
+    """``data`` with every byte that carries no value, as rclpy reads it, set to 0xff."""
+    from rclpy.serialization import deserialize_message
 
-    _, codec = _codec(msg)
-    gaps: list[tuple[int, int]] = []
-    codec._walk(data, gaps)
+    kind = type(msg)
+    value = deserialize_message(data, kind)
     out = bytearray(data)
-    for a, b in gaps:
-        out[a:b] = b'\xff' * (b - a)
+    for i in range(len(data)):
+        changed = bytearray(data)
+        changed[i] = 0xFF if data[i] != 0xFF else 0
+        try:
+            same = deserialize_message(bytes(changed), kind) == value
+        except Exception:  # rclpy refuses bytes that do not read  # noqa: BLE001
+            same = False
+        if same:
+            out[i] = 0xFF
     assert bytes(out) != data  # this message has gaps: the check means something
     return bytes(out)

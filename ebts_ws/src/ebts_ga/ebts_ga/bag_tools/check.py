@@ -108,7 +108,7 @@ def check_bag(bag: Bag, progress: Any = None) -> CheckReport:
         counts[m.topic] += 1
         report.messages += 1
         try:
-            m.schema.decoder(m.data)
+            m.schema.reader(m.data)
         except (CdrError, UndecodableError) as exc:
             report.undecodable += 1
             if isinstance(exc, CdrError):

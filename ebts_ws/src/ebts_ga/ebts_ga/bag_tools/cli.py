@@ -37,7 +37,7 @@ from ..recording.bag_files import Bag, BagError, open_bag
 from ..write_errors import describe_os_error, naming
 from .check import check_bag, recoverable
 from .convert import read_output_options
-from .export import FORMATS, rows, write_rows
+from .export import FORMATS, export
 from .info import render, summarize
 from .reindex import reindex
 from .rewrite import check_output, write_selection
@@ -120,13 +120,12 @@ def _export(args: argparse.Namespace) -> int:
     if args.output and Path(args.output).resolve() in {p.resolve() for p in bag.files}:
         raise BagError(f'{args.output} is a file of the bag; export never writes over its input')
     chosen = Selection((args.topic,), (), args.start, args.end).messages(bag)
-    flat = rows(bag, chosen, bag.start_ns)
     if args.output:
         with naming(args.output), open(args.output, 'w', newline='') as out:
-            count = write_rows(flat, args.format, out)
+            count = export(chosen, args.format, out, bag.start_ns)
         print(f'{count} rows of {args.topic} written to {args.output}', file=sys.stderr)
     else:
-        write_rows(flat, args.format, sys.stdout)
+        export(chosen, args.format, sys.stdout, bag.start_ns)
     return 0
 
 

@@ -5,8 +5,8 @@ there and readable, else every ``*.mcap`` of the directory, in rosbag2's
 ``<name>_<k>`` order) and scans each with :func:`~.mcap_scan.scan_mcap`, so
 a file cut by kill -9 reads up to its last complete chunk. Messages come
 with their topic, type and file; :meth:`Bag.decode` turns one into plain
-data with the definition recorded in the file itself (no ROS packages
-needed). Nothing here writes to the bag.
+data with the definition recorded in the file itself (decoded by rosbags,
+see :mod:`.cdr`; no ROS packages needed). Nothing here writes to the bag.
 """
 
 from __future__ import annotations
@@ -53,13 +53,23 @@ class TopicSchema:
     @cached_property
     def decoder(self) -> Callable[[bytes], dict[str, Any]]:
         """Bytes -> plain data, found once per schema object (every message of a channel shares it)."""
+        return self._decoders[0]
+
+    @cached_property
+    def reader(self) -> Callable[[bytes], Any]:
+        """Bytes -> the message as its decoder reads it (rosbags' object for CDR): what ``bag check`` needs."""
+        return self._decoders[1]
+
+    @cached_property
+    def _decoders(self) -> tuple[Callable[[bytes], dict[str, Any]], Callable[[bytes], Any]]:
         if self.message_encoding == 'cdr' and self.schema_encoding == 'ros2msg':
             try:
-                return compiled(self.type_name, self.schema_data.decode('utf-8')).decode
+                codec = compiled(self.type_name, self.schema_data.decode('utf-8'))
             except (CdrError, UnicodeDecodeError) as exc:
                 raise UndecodableError(f'the schema of {self.type_name} does not parse: {exc}') from None
+            return codec.decode, codec.message
         if self.message_encoding == 'json':
-            return _json_message
+            return _json_message, _json_message
         what = self.schema_encoding or 'no schema'
         raise UndecodableError(
             f"{self.type_name or 'a topic'}: {self.message_encoding!r} messages with {what!r} schemas "
