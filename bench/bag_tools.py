@@ -34,6 +34,7 @@ from rosbags.highlevel import AnyReader
 
 from bench_results import write_result
 from ebts_ga.bag_tools.check import check_bag
+from ebts_ga.bag_tools.export import export
 from ebts_ga.bag_tools.info import summarize
 from ebts_ga.bag_tools.selection import Selection
 from ebts_ga.child_processes import run_child
@@ -83,13 +84,13 @@ def main() -> None:
             check_s, report = timed(lambda: check_bag(open_bag(run_dir)))
             assert report.problems == [], report.problems  # type: ignore[attr-defined]
 
-            def export(topic: str) -> int:
+            def export_topic(topic: str) -> int:
                 bag = open_bag(run_dir)
                 return export(Selection((topic,)).messages(bag), 'csv', io.StringIO(), bag.start_ns)
 
-            export_s, count = timed(lambda: export('/ebts/individuals'))
+            export_s, count = timed(lambda: export_topic('/ebts/individuals'))
             reference_s, reference_count = timed(lambda: rosbags_decode(run_dir, '/ebts/individuals'))
-            stats_s, stats_count = timed(lambda: export('/ebts/generation_stats'))
+            stats_s, stats_count = timed(lambda: export_topic('/ebts/generation_stats'))
             cli_s, _ = timed(
                 lambda: run_child(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir)]).check_returncode()
             )
