@@ -23,6 +23,7 @@ PROVIDERS = {
     'llvmlite': 'python3-llvmlite',
     'pybullet': 'pip:pybullet',
     'mcap': 'pip:mcap',
+    'rosbags': 'pip:rosbags',
     'zstandard': 'python3-zstandard',
     'lz4': 'python3-lz4',
     'rclpy': 'rclpy',
