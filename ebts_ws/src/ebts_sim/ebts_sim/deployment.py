@@ -149,6 +149,7 @@ class Recorder(Node):
         self.bag = bag
         self.frame_seconds = frame_seconds
         self.kept = Recorded()
+        self.messages = 0  # recorded so far
         topics: list[tuple[str, type, Any]] = [
             (topic_names.CLOCK, Clock, ifc.SENSORS),
             (topic_names.WORLD_OBJECT, Odometry, ifc.SENSORS),
@@ -188,6 +189,7 @@ class Recorder(Node):
 
         def keep(data: bytes) -> None:
             self.bag.write_serialized(topic, data)
+            self.messages += 1
             if msg_type is Clock and topic == topic_names.CLOCK:
                 self.kept.frames += 1
             elif msg_type is AgentStep:
@@ -380,11 +382,15 @@ def deploy(
                 raise DeploymentError(f'the deployment did not finish in {timeout:.0f} s')
         if world.returncode != 0:
             raise DeploymentError(f'the world exited with status {world.returncode} (see {output_dir}/world.log)')
-        end = time.monotonic() + 2.0  # the last messages
-        while time.monotonic() < end and len(recorder.kept.episodes) < len(episodes):
+        # the recorder may lag the lockstep world by many frames (a loaded machine): what it has received but
+        # not yet written waits in its subscriptions' queues, so drain them until nothing has come for 0.5 s
+        end, quiet_since, heard = time.monotonic() + 30.0, time.monotonic(), recorder.messages
+        while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-        for _ in range(20):
-            executor.spin_once(timeout_sec=0.01)
+            if recorder.messages != heard:
+                heard, quiet_since = recorder.messages, time.monotonic()
+            elif time.monotonic() - quiet_since > 0.5 and len(recorder.kept.episodes) >= len(episodes):
+                break
     finally:
         stop_children(proc for _, proc in procs)
         executor.remove_node(recorder)

@@ -40,7 +40,9 @@ STATUS = QoSProfile(
 # counts, so they are reliable; a real robot's drivers publish sensor data best
 # effort, which SENSOR_DATA (the agent's sensor_qos:=sensor_data) matches.
 SENSORS = QoSProfile(
-    depth=100,  # a recorder that falls a few frames behind a fast lockstep world still gets every message
+    # a recorder that falls behind a fast lockstep world still gets every message: at depth 100 a deploy's
+    # recorder, on a loaded 2-core machine, fell more than 100 frames behind and lost 22 of 270 (2026-12-24)
+    depth=1000,
     history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
@@ -49,7 +51,7 @@ SENSOR_DATA = qos_profile_sensor_data
 # Commands and traces are also kept for late joiners (transient local): a recorder
 # whose match with an agent completes just after the agent's first step still gets it.
 COMMANDS = QoSProfile(
-    depth=100,
+    depth=1000,  # as SENSORS
     history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
