@@ -7,8 +7,8 @@ Two columns come first: ``log_time_ns`` (when the message was recorded) and
 ``time_s`` (seconds since the bag's first message). Floats keep every digit
 (Python's repr); a NaN or infinite field is written ``nan``, ``inf`` or
 ``-inf`` (in NDJSON as strings); inside an array it is ``NaN``/``Infinity``,
-as Python's and JavaScript's JSON readers take it. CSV is written by the
-csv module would write it (QUOTE_MINIMAL, newline line ends).
+as Python's and JavaScript's JSON readers take it. CSV is quoted as the
+csv module quotes it (QUOTE_MINIMAL, newline line ends; see :func:`quoted`).
 
 The columns of a type and how each cell is written are worked out once per
 schema, from the type's fields (:func:`_cdr_layout`), so that a row costs
