@@ -19,6 +19,7 @@ from builtin_interfaces.msg import Time
 
 from ebts_msgs.msg import EpisodeResult, WorkerEvent
 
+from ..coordination import RECORDED  # the topics a coordinator records
 from ..core import GenerationRecord
 from ..recording.bag_writer import BagWriter
 from ..ros import interfaces as ifc
@@ -27,7 +28,6 @@ from ..ros.recorded_qos import recorded_qos
 from ..run_config import resolve_run_config
 from ..run_store import RunStore
 
-RECORDED = (ifc.RUN_INFO, ifc.INDIVIDUALS, ifc.GENERATIONS, ifc.BEST_TABLE, ifc.WORKER_EVENTS)
 T0 = 1_800_000_000 * 10**9  # log time of the first message
 STEP = 10_000_000  # 10 ms between messages
 
