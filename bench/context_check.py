@@ -26,7 +26,7 @@ import numpy as np
 from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_ga.core import GAConfig, SimpleGA
-from ebts_ga.scheduler import by_genome
+from ebts_ga.run.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
 
 

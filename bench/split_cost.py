@@ -40,7 +40,7 @@ import numpy as np
 from as_workers import run_as_workers
 from bench_results import write_result
 from ebts_ga.core.sga import GAConfig, SimpleGA
-from ebts_ga.scheduler import Scheduler, by_genome
+from ebts_ga.run.scheduler import Scheduler, by_genome
 from ebts_sim.collective import CollectiveEvaluator
 
 T = TypeVar('T')

@@ -27,7 +27,7 @@ import numpy as np
 
 from as_workers import run_as_workers
 from ebts_ga.recording.bag_files import open_bag
-from ebts_ga.scheduler import by_genome
+from ebts_ga.run.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
 
 

@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 
 from ebts_ga.core import BehaviorTable, TableRecord, save_table
 from ebts_ga.core.tasks import BEHAVIOURS
-from ebts_ga.run_config import RunConfig, resolve_run_config
+from ebts_ga.run.config import RunConfig, resolve_run_config
 from ebts_sim.deployment import DeploymentError, Recorded, first_difference, reference_run, resolve_target
 from ebts_sim.local_evolution import evolve_locally
 from support.bags import write_run_bag

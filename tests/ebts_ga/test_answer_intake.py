@@ -6,12 +6,12 @@ from typing import Any
 
 import pytest
 
-from ebts_ga.answer_intake import AnswerIntake
-from ebts_ga.answers import AnswerShape
-from ebts_ga.evolution import CompletedGeneration, Evolution
-from ebts_ga.run_config import resolve_run_config
-from ebts_ga.run_store import RunStore
-from ebts_ga.scheduler import Assignment, Scheduler
+from ebts_ga.run.answer_intake import AnswerIntake
+from ebts_ga.run.answers import AnswerShape
+from ebts_ga.run.config import resolve_run_config
+from ebts_ga.run.evolution import CompletedGeneration, Evolution
+from ebts_ga.run.scheduler import Assignment, Scheduler
+from ebts_ga.run.store import RunStore
 from ebts_msgs.msg import EpisodeResult, EvaluationResult, Fitness, WorkerEvent
 
 POPULATION = 4

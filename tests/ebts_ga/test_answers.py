@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from ebts_ga.answers import AnswerShape, MalformedAnswerError, check_results, episode_difference
-from ebts_ga.run_config import resolve_run_config
+from ebts_ga.run.answers import AnswerShape, MalformedAnswerError, check_results, episode_difference
+from ebts_ga.run.config import resolve_run_config
 from ebts_msgs.msg import EpisodeResult, Fitness
 
 SHAPE = AnswerShape.of(resolve_run_config(task='collective', agents=2, seed=1))

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from ebts_ga.campaign import Campaign, CampaignError, CampaignSpec, plan_from_arguments, read_plan
+from ebts_ga.campaign.plan import Campaign, CampaignError, CampaignSpec, plan_from_arguments, read_plan
 
 
 def plan(**changes):

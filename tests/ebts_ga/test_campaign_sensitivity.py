@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ebts_ga.campaign_report import claims, figure_groups, run_readings, sensitivity
-from ebts_ga.campaign_results import ConditionResults, EpisodeOutcome, RunResults, changed_params, group_by_condition
+from ebts_ga.campaign.report import claims, figure_groups, run_readings, sensitivity
+from ebts_ga.campaign.results import ConditionResults, EpisodeOutcome, RunResults, changed_params, group_by_condition
 
 
 def run(agents: int, seed: int, curve: list[float], episodes=(), **params) -> RunResults:

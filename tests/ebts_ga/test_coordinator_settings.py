@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from ebts_ga.coordinator_settings import PARAMETERS, resolve_coordinator_settings
+from ebts_ga.run.settings import PARAMETERS, resolve_coordinator_settings
 
 
 def values(**changes):

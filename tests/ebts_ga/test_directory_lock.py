@@ -11,12 +11,12 @@ import textwrap
 
 import pytest
 
-from ebts_ga.directory_lock import DirectoryInUseError, DirectoryLock
+from ebts_ga.run.directory_lock import DirectoryInUseError, DirectoryLock
 
 HOLD = textwrap.dedent(
     """
     import sys, time
-    from ebts_ga.directory_lock import DirectoryLock
+    from ebts_ga.run.directory_lock import DirectoryLock
     lock = DirectoryLock.acquire(sys.argv[1], 'test holder')
     child = 0
     if len(sys.argv) > 2:  # a child (spawned keeping every inheritable descriptor) that outlives the release

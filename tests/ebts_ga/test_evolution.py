@@ -7,9 +7,9 @@ import pytest
 
 from ebts_ga.core import evolve
 from ebts_ga.core.evaluation_archive import EvaluationSkipping
-from ebts_ga.evolution import Evolution
-from ebts_ga.run_config import resolve_run_config
-from ebts_ga.run_store import RunStore
+from ebts_ga.run.config import resolve_run_config
+from ebts_ga.run.evolution import Evolution
+from ebts_ga.run.store import RunStore
 
 GENERATIONS = 6
 

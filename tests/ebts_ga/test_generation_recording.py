@@ -6,12 +6,12 @@ import json
 
 import numpy as np
 
-from ebts_ga.answer_intake import Evaluated
-from ebts_ga.evolution import Evolution
-from ebts_ga.generation_recording import RECORD_STEP_INDIVIDUALS, GenerationRecorder
 from ebts_ga.ros import topic_names
-from ebts_ga.run_config import resolve_run_config
-from ebts_ga.run_store import RunStore
+from ebts_ga.run.answer_intake import Evaluated
+from ebts_ga.run.config import resolve_run_config
+from ebts_ga.run.evolution import Evolution
+from ebts_ga.run.generation_recording import RECORD_STEP_INDIVIDUALS, GenerationRecorder
+from ebts_ga.run.store import RunStore
 from ebts_msgs.msg import EpisodeResult
 
 POPULATION = 12

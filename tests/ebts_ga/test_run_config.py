@@ -8,7 +8,7 @@ import yaml
 from ebts_ga.recording.bag_writer import QosInfo
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.recorded_qos import profile_of, recorded_qos
-from ebts_ga.run_config import RunConfig, SettingsError, resolve_run_config
+from ebts_ga.run.config import RunConfig, SettingsError, resolve_run_config
 
 
 @pytest.mark.parametrize('task,generations,rate,k2', [('collective', 2000, 0.01, 2000.0), ('hand', 1000, 0.1, 1600.0)])

@@ -7,7 +7,7 @@ import stat
 import pytest
 
 from conftest import run_cmd
-from ebts_ga.run_key import KEY_BYTES, RunKeyError, key_id, key_path, load_key, write_new_key
+from ebts_ga.run.key import KEY_BYTES, RunKeyError, key_id, key_path, load_key, write_new_key
 
 
 def test_keygen_writes_an_owner_only_key_that_loads_and_refuses_to_overwrite_it(tmp_path, ros_env):

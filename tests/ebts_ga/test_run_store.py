@@ -9,15 +9,15 @@ import sys
 
 import pytest
 
-from ebts_ga.run_config import resolve_run_config
-from ebts_ga.run_store import RunStore, RunStoreError
+from ebts_ga.run.config import resolve_run_config
+from ebts_ga.run.store import RunStore, RunStoreError
 
 # A creator killed with -9 at the worst moment: the run's directory made, run.json half written.
 KILLED_WHILE_WRITING_RUN_JSON = """
 import os, signal, sys
 from pathlib import Path
-import ebts_ga.run_store as run_store
-from ebts_ga.run_config import resolve_run_config
+import ebts_ga.run.store as run_store
+from ebts_ga.run.config import resolve_run_config
 
 def write_half_then_die(path, data):
     Path(str(path) + '.tmp').write_text('{"ta')

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from ebts_ga.scheduler import SPEED_BAND, Attempt, Scheduler
+from ebts_ga.run.scheduler import SPEED_BAND, Attempt, Scheduler
 
 
 def scheduler_with(*workers: str) -> Scheduler:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from builtin_interfaces.msg import Time
 
-from ebts_ga.run_config import resolve_run_config
-from ebts_ga.run_store import RunStore
-from ebts_ga.scheduler import Scheduler
-from ebts_ga.worker_admission import FORGED_RECORDED, WorkerAdmission
+from ebts_ga.run.config import resolve_run_config
+from ebts_ga.run.scheduler import Scheduler
+from ebts_ga.run.store import RunStore
+from ebts_ga.run.worker_admission import FORGED_RECORDED, WorkerAdmission
 from ebts_msgs.msg import WorkerEvent, WorkerStatus
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ebts_ga.scheduler import by_genome
+from ebts_ga.run.scheduler import by_genome
 from ebts_sim.evaluators import make_evaluator
 
 DATA = Path(__file__).parent / 'data'

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ebts_ga.core import evolve
-from ebts_ga.run_config import resolve_run_config
+from ebts_ga.run.config import resolve_run_config
 from ebts_sim.evaluators import make_evaluator
 from ebts_sim.local_evolution import SkippingFitness
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import re
 
-from ebts_ga.run_config import resolve_run_config
-from ebts_ga.run_store import RunStore
+from ebts_ga.run.config import resolve_run_config
+from ebts_ga.run.store import RunStore
 from ebts_sim.evaluators import make_evaluator
 from ebts_sim.physics_fingerprint import physics_fingerprint
 

@@ -8,7 +8,7 @@ from typing import Any
 from rosbags.highlevel import AnyReader
 
 from ebts_ga.recording.bag_writer import BagWriter
-from ebts_ga.run_config import resolve_run_config
+from ebts_ga.run.config import resolve_run_config
 from ebts_ga.tools import synthetic_run
 
 

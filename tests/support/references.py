@@ -56,7 +56,7 @@ def _serve(requests: Connection, answers: Connection) -> None:
         return
     os.nice(10)  # idle cores first: the tests' own processes keep their share of the machine
     from ebts_ga.core import SimpleGA, advance
-    from ebts_ga.run_config import resolve_run_config
+    from ebts_ga.run.config import resolve_run_config
     from ebts_sim.evaluators import make_evaluator
     from ebts_sim.local_evolution import SkippingFitness
 

@@ -14,10 +14,10 @@ PARSERS = [
     ('ebts_ga.tools.table_cli', 'build_parser'),
     ('ebts_ga.tools.report_cli', 'parser'),
     ('ebts_ga.tools.experiment_cli', 'parser'),
-    ('ebts_sim.deploy_cli', 'build_parser'),
-    ('ebts_sim.evolve_cli', 'build_parser'),
-    ('ebts_sim.render_cli', 'build_parser'),
-    ('ebts_sim.replay_cli', 'build_parser'),
+    ('ebts_sim.tools.deploy_cli', 'build_parser'),
+    ('ebts_sim.tools.evolve_cli', 'build_parser'),
+    ('ebts_sim.tools.render_cli', 'build_parser'),
+    ('ebts_sim.tools.replay_cli', 'build_parser'),
     ('ebts_ga.tools.ros2_fallback', 'build_parser'),
 ]
 

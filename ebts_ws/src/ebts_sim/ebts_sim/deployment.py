@@ -17,18 +17,10 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.serialization import deserialize_message
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import String
-from std_srvs.srv import Trigger
-from visualization_msgs.msg import MarkerArray
 
 from ebts_ga.child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
@@ -37,14 +29,13 @@ from ebts_ga.recording.bag_files import BagError, UndecodableError, open_bag
 from ebts_ga.recording.bag_writer import BagWriter
 from ebts_ga.recording.cdr import CdrError
 from ebts_ga.ros import interfaces as ifc
-from ebts_ga.ros import topic_names
 from ebts_ga.ros.convert import bits_from_msg, yaw_quaternion
-from ebts_ga.ros.recorded_qos import recorded_qos
-from ebts_ga.ros.sensor_codec import Codec, agent_namespace, codec_for
-from ebts_ga.run_config import RunConfig
-from ebts_msgs.msg import AgentStep, WorldEpisode
+from ebts_ga.ros.sensor_codec import agent_namespace, codec_for
+from ebts_ga.run.config import RunConfig
+from ebts_msgs.msg import WorldEpisode
 
 from .live_arena import LiveArena, SensedFrame
+from .nodes.deploy_recorder import Recorded, Recorder
 from .replay import ReplayError, recorded_model
 
 
@@ -125,84 +116,6 @@ def executable(package: str, name: str) -> str:
         return installed_executable(package, name)
     except ExecutableNotFoundError as exc:
         raise DeploymentError(str(exc)) from None
-
-
-def _type_name(msg_type: type) -> str:
-    return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
-
-
-@dataclass
-class Recorded:
-    """What the recorder kept for the check, by global frame (1-based)."""
-
-    traces: dict[tuple[str, int], AgentStep] = field(default_factory=dict)
-    poses: dict[tuple[str, int], Odometry] = field(default_factory=dict)
-    episodes: list[WorldEpisode] = field(default_factory=list)
-    frames: int = 0
-
-
-class Recorder(Node):
-    """Records every topic of a deployment to a bag and keeps what the check needs."""
-
-    def __init__(self, bag: BagWriter, names: list[str], codecs: list[Codec], frame_seconds: float):
-        super().__init__('ebts_deploy_recorder')
-        self.bag = bag
-        self.frame_seconds = frame_seconds
-        self.kept = Recorded()
-        self.messages = 0  # recorded so far
-        topics: list[tuple[str, type, Any]] = [
-            (topic_names.CLOCK, Clock, ifc.SENSORS),
-            (topic_names.WORLD_OBJECT, Odometry, ifc.SENSORS),
-            (topic_names.WORLD_MARKERS, MarkerArray, ifc.SENSORS),
-            (topic_names.WORLD_EPISODE, WorldEpisode, ifc.LATCHED),
-            (topic_names.ROBOT_DESCRIPTION, String, ifc.LATCHED),
-        ]
-        for name, codec in zip(names, codecs, strict=True):
-            topics += [(f'{name}/{t}', k, ifc.SENSORS) for t, k in codec.inputs.items()]
-            topics += [
-                (f'{name}/{codec.COMMAND_TOPIC}', codec.COMMAND_TYPE, ifc.COMMANDS),
-                (f'{name}/trace', AgentStep, ifc.COMMANDS),
-                (f'{name}/odom', Odometry, ifc.SENSORS),
-            ]
-        self.subscriptions_expecting_publishers: list[Any] = []
-        for topic, msg_type, qos in topics:
-            bag.add_topic(topic, _type_name(msg_type), recorded_qos(qos))
-            sub = self.create_subscription(msg_type, topic, self._keeper(topic, msg_type), qos, raw=True)
-            if topic != topic_names.ROBOT_DESCRIPTION:
-                self.subscriptions_expecting_publishers.append(sub)
-        self.resume = self.create_client(Trigger, '/ebts_world/resume')
-        self.started = False
-
-    def start_when_heard(self) -> None:
-        """Resume the (paused) world once every topic's publisher is matched: nothing goes unrecorded."""
-        if self.started or not all(s.get_publisher_count() > 0 for s in self.subscriptions_expecting_publishers):
-            return
-        if self.resume.service_is_ready():
-            self.resume.call_async(Trigger.Request())
-            self.started = True
-
-    def _frame(self, msg: Any) -> int:
-        return round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / self.frame_seconds)
-
-    def _keeper(self, topic: str, msg_type: type) -> Callable[[bytes], None]:
-        agent = topic.rsplit('/', 1)[0]
-
-        def keep(data: bytes) -> None:
-            self.bag.write_serialized(topic, data)
-            self.messages += 1
-            if msg_type is Clock and topic == topic_names.CLOCK:
-                self.kept.frames += 1
-            elif msg_type is AgentStep:
-                step = deserialize_message(data, AgentStep)
-                if not step.stopped:
-                    self.kept.traces[(agent, self._frame(step))] = step
-            elif msg_type is Odometry:
-                odom = deserialize_message(data, Odometry)
-                self.kept.poses[(agent if topic.endswith('/odom') else 'object', self._frame(odom))] = odom
-            elif msg_type is WorldEpisode:
-                self.kept.episodes.append(deserialize_message(data, WorldEpisode))
-
-        return keep
 
 
 @dataclass
@@ -382,15 +295,7 @@ def deploy(
                 raise DeploymentError(f'the deployment did not finish in {timeout:.0f} s')
         if world.returncode != 0:
             raise DeploymentError(f'the world exited with status {world.returncode} (see {output_dir}/world.log)')
-        # the recorder may lag the lockstep world by many frames (a loaded machine): what it has received but
-        # not yet written waits in its subscriptions' queues, so drain them until nothing has come for 0.5 s
-        end, quiet_since, heard = time.monotonic() + 30.0, time.monotonic(), recorder.messages
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-            if recorder.messages != heard:
-                heard, quiet_since = recorder.messages, time.monotonic()
-            elif time.monotonic() - quiet_since > 0.5 and len(recorder.kept.episodes) >= len(episodes):
-                break
+        recorder.drain(executor, len(episodes))
     finally:
         stop_children(proc for _, proc in procs)
         executor.remove_node(recorder)

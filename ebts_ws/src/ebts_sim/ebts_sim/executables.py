@@ -50,9 +50,9 @@ def _executable(module: str) -> Callable[[], Any]:
     return run
 
 
-deploy = _executable('ebts_sim.deploy_cli')
-evolve = _executable('ebts_sim.evolve_cli')
-render = _executable('ebts_sim.render_cli')
-replay = _executable('ebts_sim.replay_cli')
+deploy = _executable('ebts_sim.tools.deploy_cli')
+evolve = _executable('ebts_sim.tools.evolve_cli')
+render = _executable('ebts_sim.tools.render_cli')
+replay = _executable('ebts_sim.tools.replay_cli')
 worker = _executable('ebts_sim.nodes.worker')
 world = _executable('ebts_sim.nodes.world')

@@ -1,7 +1,7 @@
 """Evolution in this process, without ROS: the core's GA loop over a task's PyBullet evaluator.
 
 ``evolve`` (the command) and the tests' reference runs use :func:`evolve_locally`;
-for a given :class:`~ebts_ga.run_config.RunConfig` it computes exactly what a
+for a given :class:`~ebts_ga.run.config.RunConfig` it computes exactly what a
 distributed run of that configuration computes.
 """
 
@@ -15,7 +15,7 @@ import numpy.typing as npt
 from ebts_ga.core import GenerationRecord, SimpleGA, evolve
 from ebts_ga.core.evaluation_archive import EvaluationSkipping
 from ebts_ga.core.tasks import EpisodeOutcome, total
-from ebts_ga.run_config import RunConfig
+from ebts_ga.run.config import RunConfig
 
 from .batch_evaluator import BatchEvaluator
 from .evaluators import make_evaluator

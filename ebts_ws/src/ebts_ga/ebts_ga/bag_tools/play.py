@@ -24,41 +24,31 @@ every frame agreed (exit 0).
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import re
 import select
 import sys
 import threading
 import time
-from collections import defaultdict
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
-from builtin_interfaces.msg import Time
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
-from std_srvs.srv import Trigger
-
-from ebts_msgs.srv import SetRate
 
 from ..cli import fail, progress_bar
-from ..recording.bag_files import Bag, BagError, BagMessage, TopicSchema, UndecodableError
+from ..nodes.agent_verifier import AgentVerifier
+from ..nodes.bag_player import Player
+from ..recording.bag_files import Bag, BagError, BagMessage
 from ..recording.bag_writer import QosInfo
-from ..recording.cdr import CdrError
-from ..ros import topic_names
 from ..ros.node_main import node_main, spin_until
-from ..ros.recorded_qos import profile_of
+from .deployment_bag import RecordedAgent, difference, recorded_agents
 
 PROG = 'bag play'
 MISMATCH = 4
-COMMAND_TYPES = ('geometry_msgs/msg/TwistStamped', 'std_msgs/msg/Float64MultiArray')
-NOT_INPUTS = ('ebts_msgs/msg/AgentStep', 'nav_msgs/msg/Odometry', *COMMAND_TYPES)
 KEYS = {b' ': 'toggle', b'\x1b[C': 'next', b'\x1b[A': 'faster', b'\x1b[B': 'slower'}  # rosbag2's keys
 KEY_HINTS = (
     'SPACE for Pause/Resume',
@@ -66,24 +56,6 @@ KEY_HINTS = (
     'CURSOR_UP for Increase Rate 10%',
     'CURSOR_DOWN for Decrease Rate 10%',
 )
-
-
-def message_class(type_name: str) -> type | None:
-    """The installed Python class of 'pkg/msg/Type', or None."""
-    try:
-        package, kind, name = type_name.split('/')
-        return getattr(importlib.import_module(f'{package}.{kind}'), name)
-    except (ValueError, ImportError, AttributeError):
-        return None
-
-
-def recorded_publisher(node: Node, topic: str, schema: TopicSchema, qos: QosInfo | None = None) -> Any | None:
-    """A publisher of ``topic`` on its recorded type and QoS, or ``qos`` (None when the type is not installed)."""
-    msg_type = message_class(schema.type_name)
-    if msg_type is None or schema.message_encoding != 'cdr':
-        return None
-    qos = qos or QosInfo.from_channel(schema.metadata.get('offered_qos_profiles', ''))
-    return node.create_publisher(msg_type, topic, profile_of(qos))
 
 
 def qos_overrides(path: str | None) -> dict[str, QosInfo]:
@@ -126,80 +98,6 @@ def selected_topics(bag: Bag, args: argparse.Namespace) -> list[str]:
         if (not args.topics and include is None) or t in (args.topics or []) or (include and include.search(t))
     ]
     return [t for t in chosen if t not in (args.exclude_topics or []) and not (exclude and exclude.search(t))]
-
-
-class Player(Node):
-    """Publishers for a bag's topics, rosbag2's player services and /clock."""
-
-    def __init__(self, bag: Bag, topics: list[str], remap: dict[str, str], overrides: dict[str, QosInfo]):
-        super().__init__('rosbag2_player')
-        self.playback: Playback | None = None
-        self.publishers_: dict[str, Any] = {}
-        for topic in topics:
-            publisher = recorded_publisher(self, remap.get(topic, topic), bag.topics[topic], overrides.get(topic))
-            if publisher is None:
-                self.get_logger().warning(
-                    f'{topic}: type {bag.topics[topic].type_name!r} is not installed here; not played'
-                )
-                continue
-            self.publishers_[topic] = publisher
-        for name, handler in [
-            ('pause', self._pause),
-            ('resume', self._resume),
-            ('toggle_paused', self._toggle),
-            ('is_paused', self._is_paused),
-            ('play_next', self._play_next),
-        ]:
-            self.create_service(Trigger, f'~/{name}', handler)
-        self.create_service(SetRate, '~/set_rate', self._set_rate)
-        self.clock_pub = self.create_publisher(Clock, topic_names.CLOCK, 10)
-
-    def _answer(self, response: Any, success: bool, message: str) -> Any:
-        response.success, response.message = success, message
-        return response
-
-    def _pause(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        assert self.playback is not None
-        self.playback.set_paused(True, time.monotonic())
-        return self._answer(response, True, 'paused')
-
-    def _resume(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        assert self.playback is not None
-        self.playback.set_paused(False, time.monotonic())
-        return self._answer(response, True, 'resumed')
-
-    def _toggle(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        assert self.playback is not None
-        self.playback.set_paused(not self.playback.paused, time.monotonic())
-        return self._answer(response, True, 'paused' if self.playback.paused else 'resumed')
-
-    def _is_paused(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        assert self.playback is not None
-        paused = self.playback.paused
-        return self._answer(response, paused, 'paused' if paused else 'playing')
-
-    def _play_next(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        assert self.playback is not None
-        played = self.playback.paused and self.playback.play_next(self, time.monotonic())
-        return self._answer(response, played, 'played the next message' if played else 'not paused, or at the end')
-
-    def _set_rate(self, request: SetRate.Request, response: SetRate.Response) -> SetRate.Response:
-        assert self.playback is not None
-        response.success = bool(request.rate > 0)
-        if response.success:
-            self.playback.set_rate(float(request.rate), time.monotonic())
-            self.get_logger().info(f'Set rate to {request.rate:g}')
-        return response
-
-    def publish_clock(self, bag_time_ns: int) -> None:
-        """Publish /clock at ``bag_time_ns``."""
-        msg = Clock()
-        msg.clock = Time(sec=bag_time_ns // 1_000_000_000, nanosec=bag_time_ns % 1_000_000_000)
-        self.clock_pub.publish(msg)
-
-    def publish(self, message: BagMessage) -> None:
-        """Publish one recorded message's bytes on its topic."""
-        self.publishers_[message.topic].publish(message.data)
 
 
 @dataclass
@@ -357,122 +255,6 @@ def play(player: Player, playback: Playback, args: argparse.Namespace, stop: thr
 
 
 # -- verify-agent -------------------------------------------------------------------------
-def _stamp(decoded: dict[str, Any]) -> tuple[int, int] | None:
-    header = decoded.get('header')
-    if not isinstance(header, dict):
-        return None
-    return int(header['stamp']['sec']), int(header['stamp']['nanosec'])
-
-
-@dataclass
-class RecordedAgent:
-    """What a deployment bag holds of one agent."""
-
-    namespace: str
-    inputs: dict[tuple[int, int], list[BagMessage]] = field(default_factory=lambda: defaultdict(list))
-    traces: dict[tuple[int, int], dict[str, Any]] = field(default_factory=dict)
-    command_topic: str = ''
-    commands: list[dict[str, Any]] = field(default_factory=list)  # in order, one per non-stop trace
-
-    def command_at(self) -> dict[tuple[int, int], dict[str, Any]]:
-        """The recorded command of each traced stamp (the k-th command answers the k-th step)."""
-        return dict(zip(sorted(self.traces), self.commands, strict=False))
-
-
-def recorded_agents(bag: Bag) -> list[RecordedAgent]:
-    """Every agent of a deployment bag, with its inputs and traces by stamp; BagError if there is none."""
-    agents = []
-    for topic, schema in bag.topics.items():
-        if schema.type_name != 'ebts_msgs/msg/AgentStep' or not topic.endswith('/trace'):
-            continue
-        agent = RecordedAgent(topic[: -len('/trace')])
-        for t, s in bag.topics.items():
-            if t.startswith(agent.namespace + '/') and s.type_name in COMMAND_TYPES:
-                agent.command_topic = t
-        agents.append(agent)
-    if not agents:
-        raise BagError(f'{bag.path} records no agent traces (<ns>/trace): --verify-agent needs a deployment bag')
-    by_ns = {a.namespace: a for a in agents}
-    for m in bag.messages():
-        ns = next((n for n in by_ns if m.topic.startswith(n + '/')), None)
-        if ns is None:
-            continue
-        agent = by_ns[ns]
-        try:
-            decoded = m.schema.decoder(m.data)
-        except (CdrError, UndecodableError) as exc:
-            raise BagError(f'a message on {m.topic} does not decode: {exc}') from None
-        if m.topic == f'{ns}/trace':
-            stamp = _stamp(decoded)
-            if stamp is not None and not decoded['stopped']:
-                agent.traces[stamp] = decoded
-        elif m.topic == agent.command_topic:
-            agent.commands.append(decoded)
-        elif m.type_name not in NOT_INPUTS:
-            stamp = _stamp(decoded)
-            if stamp is not None:
-                agent.inputs[stamp].append(m)
-    return agents
-
-
-def _difference(recorded: Any, live: Any, path: str = '') -> str | None:
-    if isinstance(recorded, dict) and isinstance(live, dict):
-        for key in recorded:
-            if key == 'header':
-                continue  # frame ids and stamps of commands are the agent's own
-            found = _difference(recorded[key], live.get(key), f'{path}{key}.')
-            if found:
-                return found
-        return None
-    if recorded != live:
-        return f'{path.rstrip(".")}: recorded {recorded!r}, now {live!r}'
-    return None
-
-
-class AgentVerifier(Node):
-    """Feeds recorded frames to live agents and compares what they do with the recording."""
-
-    def __init__(self, bag: Bag, agents: list[RecordedAgent]):
-        super().__init__('ebts_bag_verifier')
-        self.agents = agents
-        self.input_pubs: dict[str, Any] = {}
-        self.traces: dict[str, dict[tuple[int, int], dict[str, Any]]] = {a.namespace: {} for a in agents}
-        self.commands: dict[str, list[dict[str, Any]]] = {a.namespace: [] for a in agents}
-        for agent in agents:
-            for messages in agent.inputs.values():
-                for m in messages:
-                    if m.topic not in self.input_pubs:
-                        publisher = recorded_publisher(self, m.topic, m.schema)
-                        if publisher is None:
-                            raise BagError(f'{m.topic}: type {m.type_name} is not installed here')
-                        self.input_pubs[m.topic] = publisher
-            trace_schema = bag.topics[f'{agent.namespace}/trace']
-            self._listen(agent.namespace, f'{agent.namespace}/trace', trace_schema, self._on_trace)
-            if agent.command_topic:
-                self._listen(agent.namespace, agent.command_topic, bag.topics[agent.command_topic], self._on_command)
-
-    def _listen(self, ns: str, topic: str, schema: Any, callback: Any) -> None:
-        msg_type = message_class(schema.type_name)
-        if msg_type is None:
-            raise BagError(f'{topic}: type {schema.type_name} is not installed here')
-        decode = schema.decoder
-        qos = profile_of(QosInfo(depth=1000))
-        on_data: Any = lambda data: callback(ns, decode(data))  # noqa: E731 - raw=True hands over the CDR bytes
-        self.create_subscription(msg_type, topic, on_data, qos, raw=True)
-
-    def _on_trace(self, ns: str, decoded: dict[str, Any]) -> None:
-        stamp = _stamp(decoded)
-        if stamp is not None and not decoded['stopped']:
-            self.traces[ns][stamp] = decoded
-
-    def _on_command(self, ns: str, decoded: dict[str, Any]) -> None:
-        self.commands[ns].append(decoded)
-
-    def ready(self) -> bool:
-        """Every input has a subscriber and every trace a publisher."""
-        if any(p.get_subscription_count() == 0 for p in self.input_pubs.values()):
-            return False
-        return all(self.count_publishers(f'{a.namespace}/trace') > 0 for a in self.agents)
 
 
 def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
@@ -511,11 +293,11 @@ def verify_agents(bag: Bag, timeout: float, stop: threading.Event) -> int:
                 return fail(PROG, f'frame {number} (stamp {stamp[0]}.{stamp[1]:09d}): no answer from {late}', MISMATCH)
             for agent in waiting:
                 where = f'frame {number} (stamp {stamp[0]}.{stamp[1]:09d}), {agent.namespace}'
-                found = _difference(agent.traces[stamp], verifier.traces[agent.namespace][stamp], 'trace.')
+                found = difference(agent.traces[stamp], verifier.traces[agent.namespace][stamp], 'trace.')
                 if found is None and agent.command_topic:
                     recorded = commands[agent.namespace].get(stamp)
                     live = verifier.commands[agent.namespace][before[agent.namespace]]
-                    found = _difference(recorded, live, 'command.')
+                    found = difference(recorded, live, 'command.')
                 if found:
                     print(f'{PROG}: first difference: {where}: {found}', file=sys.stderr)
                     return MISMATCH

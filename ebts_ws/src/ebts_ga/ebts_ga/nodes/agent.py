@@ -48,8 +48,8 @@ from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..ros.sensor_codec import Codec, Decoded, UnusableReadingError, codec_for
 from ..ros.signing import Signer
-from ..run_config import SettingsError, parse_task_params
-from ..run_key import key_path, load_key
+from ..run.config import SettingsError, parse_task_params
+from ..run.key import key_path, load_key
 
 PARAMETERS: dict[str, tuple[object, str]] = {
     'table': ('', 'table JSON file to run'),

@@ -8,8 +8,8 @@ and at the end writes the best table, its rules and the fitness plot into
 the run directory, whose path it prints on stdout.
 
 This node is the ROS wiring (parameters, publishers, subscriptions, the
-spin loop, exit statuses) of ebts_ga.coordination, which does all of that
-without ROS; its parameters are resolved by ebts_ga.coordinator_settings.
+spin loop, exit statuses) of ebts_ga.run.coordination, which does all of that
+without ROS; its parameters are resolved by ebts_ga.run.settings.
 Parameters (``--ros-args -p name:=value`` or ``--params-file``): see
 ``ros2 run ebts_ga coordinator --help``.
 """
@@ -37,17 +37,17 @@ from ebts_msgs.msg import (
 )
 
 from ..cli import fail
-from ..coordination import Coordination
-from ..coordinator_settings import PARAMETERS, resolve_coordinator_settings
-from ..local_workers import LocalWorkerError
 from ..ros import dds_profile
 from ..ros import interfaces as ifc
 from ..ros.node_main import node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..ros.signing import Signer
-from ..run_config import SettingsError
-from ..run_key import RunKeyError, key_id, load_key
-from ..run_store import RunStoreError
+from ..run.config import SettingsError
+from ..run.coordination import Coordination
+from ..run.key import RunKeyError, key_id, load_key
+from ..run.local_workers import LocalWorkerError
+from ..run.settings import PARAMETERS, resolve_coordinator_settings
+from ..run.store import RunStoreError
 
 FAILED_STATUS = 4  # exit status of a run stopped because a genome could not be evaluated
 CANNOT_WRITE_STATUS = 5  # exit status of a run stopped by its storage (full, failing, read-only, over quota)

@@ -39,7 +39,7 @@ from ebts_msgs.msg import BehaviorTable as BehaviorTableMsg
 from ..core import GenerationRecord, TableSpec
 from ..core.tasks import BEHAVIOURS, EpisodeOutcome
 from ..core.tasks.scoring import fitness_sum
-from ..run_config import RunConfig
+from ..run.config import RunConfig
 
 
 def bits_to_msg(bits: npt.ArrayLike) -> array.array[int]:

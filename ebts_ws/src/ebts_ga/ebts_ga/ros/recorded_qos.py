@@ -1,9 +1,14 @@
-"""QoS as rosbag2 records it, and back: what the recorders write and ``bag play`` publishes with."""
+"""QoS as rosbag2 records it, and back: what the recorders write and ``bag play`` publishes with, on which type."""
 
 from __future__ import annotations
 
+import importlib
+from typing import Any
+
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..recording.bag_files import TopicSchema
 from ..recording.bag_writer import QosInfo
 
 
@@ -27,3 +32,21 @@ def profile_of(qos: QosInfo) -> QoSProfile:
             DurabilityPolicy.TRANSIENT_LOCAL if qos.durability == 'transient_local' else DurabilityPolicy.VOLATILE
         ),
     )
+
+
+def message_class(type_name: str) -> type | None:
+    """The installed Python class of 'pkg/msg/Type', or None."""
+    try:
+        package, kind, name = type_name.split('/')
+        return getattr(importlib.import_module(f'{package}.{kind}'), name)
+    except (ValueError, ImportError, AttributeError):
+        return None
+
+
+def recorded_publisher(node: Node, topic: str, schema: TopicSchema, qos: QosInfo | None = None) -> Any | None:
+    """A publisher of ``topic`` on its recorded type and QoS, or ``qos`` (None when the type is not installed)."""
+    msg_type = message_class(schema.type_name)
+    if msg_type is None or schema.message_encoding != 'cdr':
+        return None
+    qos = qos or QosInfo.from_channel(schema.metadata.get('offered_qos_profiles', ''))
+    return node.create_publisher(msg_type, topic, profile_of(qos))

@@ -23,12 +23,12 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..campaign import Campaign, CampaignError, plan_from_arguments
-from ..campaign_runner import CampaignRunner
+from ..campaign.plan import Campaign, CampaignError, plan_from_arguments
+from ..campaign.runner import CampaignRunner
 from ..child_processes import ExecutableNotFoundError
 from ..cli import HelpFormatter, fail, positive_int
-from ..directory_lock import DirectoryInUseError
-from ..local_workers import LocalWorkerError
+from ..run.directory_lock import DirectoryInUseError
+from ..run.local_workers import LocalWorkerError
 
 PROG = 'experiment'
 

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ..cli import HelpFormatter, fail
-from ..run_key import ENV_VAR, RunKeyError, key_id, write_new_key
+from ..run.key import ENV_VAR, RunKeyError, key_id, write_new_key
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -2,7 +2,7 @@
 
 Reads every run under ``CAMPAIGN_DIR/runs/`` (or every run directory right
 under ``CAMPAIGN_DIR``) from its bag alone and writes ``report.md`` with its
-PNGs (ebts_ga.campaign_report). Runs that are not finished are listed and
+PNGs (ebts_ga.campaign.report). Runs that are not finished are listed and
 left out; a bag that cannot be read is named on one line and left out.
 """
 
@@ -13,9 +13,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..campaign import CampaignError, read_plan
-from ..campaign_report import markdown, replay_strips, run_readings, write_figures
-from ..campaign_results import ResultsError, RunResults, group_by_condition, run_results
+from ..campaign.plan import CampaignError, read_plan
+from ..campaign.report import markdown, replay_strips, run_readings, write_figures
+from ..campaign.results import ResultsError, RunResults, group_by_condition, run_results
 from ..cli import HelpFormatter, fail
 
 PROG = 'report'

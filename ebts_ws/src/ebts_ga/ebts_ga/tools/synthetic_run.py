@@ -19,14 +19,14 @@ from builtin_interfaces.msg import Time
 
 from ebts_msgs.msg import EpisodeResult, WorkerEvent
 
-from ..coordination import RECORDED  # the topics a coordinator records
 from ..core import GenerationRecord
 from ..recording.bag_writer import BagWriter
 from ..ros import interfaces as ifc
 from ..ros.convert import episode_msgs, individual_msg, run_info_msg, stats_msg, table_msg, worker_event_msg
 from ..ros.recorded_qos import recorded_qos
-from ..run_config import resolve_run_config
-from ..run_store import RunStore
+from ..run.config import resolve_run_config
+from ..run.coordination import RECORDED  # the topics a coordinator records
+from ..run.store import RunStore
 
 T0 = 1_800_000_000 * 10**9  # log time of the first message
 STEP = 10_000_000  # 10 ms between messages

@@ -57,7 +57,7 @@ from ebts_ga.ros.convert import (
 from ebts_ga.ros.node_main import node_main
 from ebts_ga.ros.parameters import declare_and_read, usage_text
 from ebts_ga.ros.signing import Signer
-from ebts_ga.run_key import key_path, load_key
+from ebts_ga.run.key import key_path, load_key
 from ebts_msgs.msg import EvaluationRequest, EvaluationResult, Fitness, RunInfo, WorkerStatus
 
 from ..batch_evaluator import BatchEvaluator

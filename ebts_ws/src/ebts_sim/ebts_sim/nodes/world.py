@@ -46,7 +46,7 @@ from ebts_ga.ros.convert import time_msg, world_episode_msg
 from ebts_ga.ros.node_main import node_main, spin_until
 from ebts_ga.ros.parameters import declare_and_read, usage_text
 from ebts_ga.ros.sensor_codec import Codec, UnusableReadingError
-from ebts_ga.run_config import SettingsError, parse_task_params
+from ebts_ga.run.config import SettingsError, parse_task_params
 from ebts_msgs.msg import WorldEpisode
 from ebts_msgs.srv import Step
 

@@ -15,7 +15,7 @@
 * at the end (or on Ctrl-C): ``best_table.json``, ``best_table.md``,
   ``fitness.png``, ``history.csv``; local workers' logs under ``workers/``;
 * ``.ebts.lock``: locked by the coordinator that owns the run while it lives
-  (ebts_ga.directory_lock): a second one, a resume of a live run included,
+  (ebts_ga.run.directory_lock): a second one, a resume of a live run included,
   is refused before it writes anything.
 
 Resuming reads ``run.json`` and ``checkpoint.json``, rewrites the last MCAP
@@ -36,14 +36,14 @@ from typing import Any
 
 import yaml
 
-from .core import GenerationRecord
-from .core.atomic_write import write_atomic
+from ..core import GenerationRecord
+from ..core.atomic_write import write_atomic
+from ..recording.bag_files import BagError, BagMessage, open_bag
+from ..recording.bag_writer import BagWriter, FileInfo, QosInfo, TopicInfo
+from ..recording.cdr import CdrError
+from ..write_errors import naming
+from .config import RunConfig, SettingsError
 from .directory_lock import DirectoryInUseError, DirectoryLock
-from .recording.bag_files import BagError, BagMessage, open_bag
-from .recording.bag_writer import BagWriter, FileInfo, QosInfo, TopicInfo
-from .recording.cdr import CdrError
-from .run_config import RunConfig, SettingsError
-from .write_errors import naming
 
 PHYSICS_FILE = 'physics.json'
 STAGING_SUFFIX = '.creating'  # a run directory being made: .<run id>.<pid>.creating

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from ebts_ga.cli import HelpFormatter, fail
 from ebts_ga.write_errors import describe_os_error
 
-from .replay import ReplayError, replay
+from ..replay import ReplayError, replay
 
 PROG = 'replay'
 DIFFERENT = 4

@@ -20,10 +20,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .core import GenerationRecord, SimpleGA
-from .core.evaluation_archive import BatchPlan, EvaluationSkipping
-from .run_outputs import write_run_outputs
-from .run_store import RunStore
+from ..core import GenerationRecord, SimpleGA
+from ..core.evaluation_archive import BatchPlan, EvaluationSkipping
+from .outputs import write_run_outputs
+from .store import RunStore
 
 
 @dataclass

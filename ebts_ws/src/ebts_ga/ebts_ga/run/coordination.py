@@ -1,10 +1,10 @@
 """Everything the coordinator node does but ROS: one evolution (new or resumed) from its settings to its end.
 
-:class:`Coordination` opens the run directory (ebts_ga.run_store), starts the
-local workers, admits workers (ebts_ga.worker_admission), hands each
-generation's episodes to them (ebts_ga.scheduler), takes their answers
-(ebts_ga.answer_intake), drives the GA (ebts_ga.evolution) and records each
-generation (ebts_ga.generation_recording). The node gives it ROS:
+:class:`Coordination` opens the run directory (ebts_ga.run.store), starts the
+local workers, admits workers (ebts_ga.run.worker_admission), hands each
+generation's episodes to them (ebts_ga.run.scheduler), takes their answers
+(ebts_ga.run.answer_intake), drives the GA (ebts_ga.run.evolution) and records each
+generation (ebts_ga.run.generation_recording). The node gives it ROS:
 ``serialize`` and ``read_individual`` (rclpy's CDR), ``publish(topic,
 bytes)``, its clock and its logger; it calls :meth:`~Coordination.heartbeat`,
 :meth:`~Coordination.answer` and :meth:`~Coordination.tick` from its loop.
@@ -21,21 +21,21 @@ import numpy as np
 
 from ebts_msgs.msg import WorkerEvent
 
+from ..cli import progress_bar
+from ..ros import interfaces as ifc
+from ..ros.convert import bits_from_msg, request_msg, run_info_msg, worker_event_msg
+from ..ros.recorded_qos import recorded_qos
+from ..write_errors import is_storage_error, storage_message
 from .answer_intake import AnswerIntake
 from .answers import AnswerShape
-from .cli import progress_bar
-from .coordinator_settings import CoordinatorOptions
+from .config import RunConfig
 from .evolution import CompletedGeneration, Evolution, Simulated
 from .generation_recording import GenerationRecorder
 from .local_workers import LocalWorkers, worker_executable
-from .ros import interfaces as ifc
-from .ros.convert import bits_from_msg, request_msg, run_info_msg, worker_event_msg
-from .ros.recorded_qos import recorded_qos
-from .run_config import RunConfig
-from .run_store import RunStore
 from .scheduler import Scheduler
+from .settings import CoordinatorOptions
+from .store import RunStore
 from .worker_admission import WorkerAdmission
-from .write_errors import is_storage_error, storage_message
 
 RECORDED = (ifc.RUN_INFO, ifc.INDIVIDUALS, ifc.GENERATIONS, ifc.BEST_TABLE, ifc.WORKER_EVENTS)
 WARNED_EVENTS = (

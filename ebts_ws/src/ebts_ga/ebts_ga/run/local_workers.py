@@ -6,7 +6,7 @@ import secrets
 import subprocess
 from pathlib import Path
 
-from .child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
+from ..child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 
 
 class LocalWorkerError(RuntimeError):

@@ -1,7 +1,7 @@
 """The coordinator's parameters (declared once) and their resolution, without ROS.
 
 :func:`resolve_coordinator_settings` splits the checked parameter values into
-the :class:`~ebts_ga.run_config.RunConfig` of a new run (None when resuming:
+the :class:`~ebts_ga.run.config.RunConfig` of a new run (None when resuming:
 the run's own ``run.json`` fixes it) and the :class:`CoordinatorOptions`,
 how this coordinator session works (workers, timeouts, output). Every bad
 value is a SettingsError before anything is started or written.
@@ -14,8 +14,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .run_config import RunConfig, SettingsError, resolve_run_config
-from .run_key import key_path
+from .config import RunConfig, SettingsError, resolve_run_config
+from .key import key_path
 
 PARAMETERS: dict[str, tuple[object, str]] = {
     'task': ('collective', 'task to evolve: collective or hand'),

@@ -28,9 +28,9 @@ import numpy as np
 
 from ebts_msgs.msg import Fitness
 
-from .core.tasks import BEHAVIOURS
-from .core.tasks.scoring import fitness_sum
-from .run_config import RunConfig
+from ..core.tasks import BEHAVIOURS
+from ..core.tasks.scoring import fitness_sum
+from .config import RunConfig
 
 # every STATUS_* constant of the message, by value: OK, BAD_GENOME, UNKNOWN_RUN, UNKNOWN_TASK, FAILED
 STATUS_NAMES: dict[int, str] = {

@@ -16,8 +16,8 @@ from typing import Any
 
 from ebts_msgs.msg import WorkerEvent
 
-from .run_store import RunStore
 from .scheduler import Scheduler
+from .store import RunStore
 
 FORGED_RECORDED = 1000  # forged messages recorded as events per session; a flood is counted, not recorded
 

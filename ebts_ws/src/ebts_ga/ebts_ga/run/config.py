@@ -20,9 +20,9 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from . import __version__
-from .core import GAConfig, SimpleGA, TableSpec, Task, TaskParams, get_task
-from .core.typed_values import json_object
+from .. import __version__
+from ..core import GAConfig, SimpleGA, TableSpec, Task, TaskParams, get_task
+from ..core.typed_values import json_object
 
 _RUN_ID = re.compile(r'[A-Za-z0-9][A-Za-z0-9._-]*')
 

@@ -18,8 +18,8 @@ from pathlib import Path
 from ebts_ga.cli import HelpFormatter, fail, positive_int
 from ebts_ga.core import TableFileError, genome_from_string, get_task, load_table
 
-from .evaluators import make_evaluator
-from .render import render_gif, render_strip
+from ..evaluators import make_evaluator
+from ..render import render_gif, render_strip
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -28,7 +28,7 @@ from ebts_ga.ros.dds_profile import DdsSettingsError
 from ebts_ga.ros.node_main import init_without_signal_handlers
 from ebts_ga.write_errors import describe_os_error
 
-from .deployment import DeploymentError, best_episode, deploy, episode_gifs, fitness_line, resolve_target
+from ..deployment import DeploymentError, best_episode, deploy, episode_gifs, fitness_line, resolve_target
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -7,7 +7,7 @@
 * ``campaign_log.jsonl``: one line per event (a session starts or stops, a
   run starts, ends, fails), appended, with wall-clock time;
 * ``runs/<task>-<agents>a-s<seed>/``: one ordinary run directory per
-  condition and seed (ebts_ga.run_store), so every tool that reads a run
+  condition and seed (ebts_ga.run.store), so every tool that reads a run
   reads these;
 * ``logs/``: each coordinator session's and each worker's output.
 
@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .core import get_task
-from .core.atomic_write import write_atomic
-from .core.typed_values import json_object
+from ..core import get_task
+from ..core.atomic_write import write_atomic
+from ..core.typed_values import json_object
 
 CAMPAIGN_FILE = 'campaign.json'
 LOG_FILE = 'campaign_log.jsonl'

@@ -22,11 +22,11 @@ from dataclasses import dataclass
 
 from tqdm import tqdm
 
-from .campaign import Campaign, PlannedRun
-from .child_processes import installed_executable, start_child, stop_children
-from .cli import progress_bar
-from .directory_lock import DirectoryLock
-from .local_workers import LocalWorkers
+from ..child_processes import installed_executable, start_child, stop_children
+from ..cli import progress_bar
+from ..run.directory_lock import DirectoryLock
+from ..run.local_workers import LocalWorkers
+from .plan import Campaign, PlannedRun
 
 INTERRUPTED_STATUS = 130  # stopped by a signal; the same command continues the campaign
 FAILED_STATUS = 4  # some run ended unfinished; the same command tries it again

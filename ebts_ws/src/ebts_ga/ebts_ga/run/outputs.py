@@ -14,12 +14,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from . import __version__
-from .core import BehaviorTable, SimpleGA, TableRecord, readable_rules, save_table
-from .core.table_io import to_markdown
-from .plots import plot_fitness
-from .run_config import RunConfig
-from .write_errors import naming
+from .. import __version__
+from ..core import BehaviorTable, SimpleGA, TableRecord, readable_rules, save_table
+from ..core.table_io import to_markdown
+from ..plots import plot_fitness
+from ..write_errors import naming
+from .config import RunConfig
 
 
 def provenance(config: RunConfig, ga: SimpleGA, **extra: Any) -> dict[str, Any]:

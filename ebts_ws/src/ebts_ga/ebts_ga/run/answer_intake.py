@@ -4,7 +4,7 @@
 In order: another run's traffic is dropped; a signature that does not
 verify makes a FORGED event; an answer to no open request (late, repeated,
 or for another worker) a LATE_RESULT or MALFORMED one; every field is then
-checked against the request (:func:`~ebts_ga.answers.check_results`), and
+checked against the request (:func:`~ebts_ga.run.answers.check_results`), and
 an answer that does not fit is ignored whole (MALFORMED, the request stays
 open). An error status is the worker's problem: its episodes are evaluated
 again elsewhere, and a genome that fails ``max_attempts`` times stops the
@@ -29,11 +29,11 @@ import numpy.typing as npt
 
 from ebts_msgs.msg import EpisodeResult, Fitness, WorkerEvent
 
+from ..core.evaluation_archive import BatchPlan
+from ..core.tasks.scoring import fitness_sum
+from ..ros.convert import reused_episode_msg, summed_row_usage
 from .answers import AnswerShape, MalformedAnswerError, check_results, episode_difference, status_name
-from .core.evaluation_archive import BatchPlan
-from .core.tasks.scoring import fitness_sum
 from .evolution import CompletedGeneration, Evolution
-from .ros.convert import reused_episode_msg, summed_row_usage
 from .scheduler import Scheduler, by_genome
 
 

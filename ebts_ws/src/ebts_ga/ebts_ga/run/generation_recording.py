@@ -15,11 +15,11 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from typing import Any
 
+from ..ros import topic_names
+from ..ros.convert import individual_msg, stats_msg, table_msg
 from .answer_intake import Evaluated
+from .config import RunConfig
 from .evolution import CompletedGeneration, Evolution
-from .ros import topic_names
-from .ros.convert import individual_msg, stats_msg, table_msg
-from .run_config import RunConfig
 
 RECORD_STEP_INDIVIDUALS = 5  # Individual messages per recording step (about 1 ms)
 _DONE = object()  # what a finished recording's next step gives

@@ -20,11 +20,11 @@ from pathlib import Path
 from ebts_ga.cli import HelpFormatter, fail, positive_int, probability, progress_bar
 from ebts_ga.core import TASKS, GenerationRecord, SimpleGA
 from ebts_ga.core.operators import CROSSOVERS
-from ebts_ga.run_config import RunConfig, SettingsError, resolve_run_config
-from ebts_ga.run_outputs import write_run_outputs
+from ebts_ga.run.config import RunConfig, SettingsError, resolve_run_config
+from ebts_ga.run.outputs import write_run_outputs
 from ebts_ga.write_errors import describe_os_error
 
-from .local_evolution import evolve_locally
+from ..local_evolution import evolve_locally
 
 
 def build_parser() -> argparse.ArgumentParser:

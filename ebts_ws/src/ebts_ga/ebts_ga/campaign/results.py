@@ -16,10 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .core import get_task
-from .core.tasks import BEHAVIOURS
-from .recording.bag_files import BagError, open_bag
-from .ros import topic_names
+from ..core import get_task
+from ..core.tasks import BEHAVIOURS
+from ..recording.bag_files import BagError, open_bag
+from ..ros import topic_names
 
 
 class ResultsError(ValueError):

@@ -29,15 +29,15 @@ import matplotlib
 matplotlib.use('Agg')  # files only
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .campaign_results import (  # noqa: E402
+from ..child_processes import ExecutableNotFoundError, installed_executable, run_child  # noqa: E402
+from ..core.tasks import BEHAVIOURS  # noqa: E402
+from ..core.tasks.readings import READINGS as STRUCTURAL_READINGS  # noqa: E402
+from .results import (  # noqa: E402
     ConditionResults,
     RunResults,
     decrease_percent,
     early_share,
 )
-from .child_processes import ExecutableNotFoundError, installed_executable, run_child  # noqa: E402
-from .core.tasks import BEHAVIOURS  # noqa: E402
-from .core.tasks.readings import READINGS as STRUCTURAL_READINGS  # noqa: E402
 
 STRIP_EPISODES = (0, 2, 4, 6)
 # The paper's figures (docs/design.md, section 2: its text lost every 0 digit; these are our readings).

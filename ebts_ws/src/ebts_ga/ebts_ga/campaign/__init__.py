@@ -1,0 +1,1 @@
+"""Campaigns: plans of many runs, their runner, results and report."""

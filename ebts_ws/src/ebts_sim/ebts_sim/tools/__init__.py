@@ -1,0 +1,1 @@
+"""The ebts_sim command-line tools: deploy, evolve, render and replay."""
