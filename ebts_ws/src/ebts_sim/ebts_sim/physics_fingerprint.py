@@ -67,10 +67,12 @@ def batch_digest(batch: BatchResult) -> str:
                 h.update(struct.pack('<d', value) if isinstance(value, float) else repr(value).encode() + b'\0')
         h.update(np.ascontiguousarray(usage, dtype='<i8').tobytes())
     for trace in sorted(batch.traces, key=lambda t: (t.genome_index, t.episode)):
+        chunks: list[bytes] = []  # one update per trace: the same bytes in the same order, without a call per value
         for frame in trace.frames:
             for name in sorted(frame):
                 if frame[name] is not None:
-                    h.update(name.encode() + np.ascontiguousarray(frame[name], dtype='<f8').tobytes())
+                    chunks += (name.encode(), np.asarray(frame[name], dtype='<f8').tobytes())
+        h.update(b''.join(chunks))
     return h.hexdigest()
 
 

@@ -256,16 +256,20 @@ class CollectiveEvaluator(BatchEvaluator):
         return distance
 
     def _snapshot(self) -> list[dict[str, Any]]:
+        # each quantity copied once for every arena, each arena's entry a row of the copy: a frame costs a few
+        # array operations, not a few per arena (last_ir_range is computed anew at each access)
         def xy(z: np.ndarray) -> np.ndarray:
             return np.stack([np.real(z), np.imag(z)], axis=-1)
 
+        robots, objects, goals, heading = xy(self._pos), xy(self._obj), xy(self._goal), self._heading.copy()
+        ir_range = self.last_ir_range
         return [
             {
-                'robots': xy(self._pos[i]),
-                'heading': self._heading[i].copy(),
-                'object': xy(self._obj[i]),
-                'goal': xy(self._goal[i]),
-                'ir_range': self.last_ir_range[i].copy() if len(self.last_ir_range) else None,
+                'robots': robots[i],
+                'heading': heading[i],
+                'object': objects[i],
+                'goal': goals[i],
+                'ir_range': ir_range[i] if len(ir_range) else None,
             }
             for i in range(len(self._obj))
         ]
