@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rosbags.highlevel import AnyReader
 
-from ebts_ga.bag_tools.export import export, flatten, write_rows
+from ebts_ga.bag_tools.export import csv_line, export, flatten, json_line
 from ebts_ga.recording.bag_files import open_bag
 from ebts_ga.recording.bag_writer import BagWriter
 from ebts_msgs.msg import EpisodeResult, Individual
@@ -54,11 +54,8 @@ def csv_module_text(rows) -> str:
 @given(st.lists(st.dictionaries(st.sampled_from('abcdef'), values, min_size=6, max_size=6), min_size=1, max_size=4))
 def test_csv_is_byte_identical_to_the_csv_module(rows):
     rows = [{k: r[k] for k in 'abcdef'} for r in rows]  # the same columns in every row
-    ours = io.StringIO()
-    write_rows(rows, 'csv', ours)
-    assert ours.getvalue() == csv_module_text(
-        [list('abcdef'), *([reference_field(v) for v in r.values()] for r in rows)]
-    )
+    ours = ''.join(csv_line(line) + '\n' for line in [list('abcdef'), *(r.values() for r in rows)])
+    assert ours == csv_module_text([list('abcdef'), *([reference_field(v) for v in r.values()] for r in rows)])
 
 
 def test_flat_columns_nested_fields_arrays_and_non_finite_floats():
@@ -66,9 +63,7 @@ def test_flat_columns_nested_fields_arrays_and_non_finite_floats():
     flat = flatten(message)
     assert list(flat) == ['header.stamp.sec', 'header.stamp.nanosec', 'bits', 'v', 'e']
     assert flat['v'] == 'nan'
-    out = io.StringIO()
-    write_rows([flat], 'ndjson', out)
-    assert json.loads(out.getvalue()) == {
+    assert json.loads(json_line(flat)) == {
         'header.stamp.sec': 1,
         'header.stamp.nanosec': 2,
         'bits': [0, 1],

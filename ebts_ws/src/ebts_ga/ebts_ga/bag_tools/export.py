@@ -82,22 +82,14 @@ def _field(value: Any) -> str:
     return quoted(_json(list(value) if kind is bytes else value))
 
 
-def write_rows(rows: Iterable[dict[str, Any]], fmt: str, out: IO[str]) -> int:
-    """Write plain rows as CSV (header from the first row) or NDJSON; returns how many."""
-    count = 0
-    columns: list[str] | None = None
-    for row in rows:
-        if fmt == 'ndjson':
-            out.write(_json(row) + '\n')
-        else:
-            if columns is None:
-                columns = list(row)
-                out.write(','.join(map(quoted, columns)) + '\n')
-            elif list(row) != columns:
-                raise BagError('the messages of this topic do not all have the same fields; use --format ndjson')
-            out.write(','.join(map(_field, row.values())) + '\n')
-        count += 1
-    return count
+def csv_line(values: Iterable[Any]) -> str:
+    """Plain values as one CSV line, without its line end (a header, or a flattened JSON message)."""
+    return ','.join(map(_field, values))
+
+
+def json_line(row: dict[str, Any]) -> str:
+    """A row as one NDJSON line, without its line end (uint8 arrays, as bytes, become JSON arrays)."""
+    return _json(row)
 
 
 def _json_float(value: float) -> str:
@@ -110,11 +102,13 @@ def _int_list(values: Any) -> str:
     return str(values.tolist()).replace(' ', '')  # numpy integers: their JSON array
 
 
-_SMALL = [str(i) for i in range(1 << 16)]  # the text of every uint16: a lookup is twice as fast as str()
+_SMALL: list[str] = []  # the text of every uint16: a lookup is twice as fast as str() (made at first use: 15 ms)
 
 
 def _unsigned_list(values: Any) -> str:
     """An array of unsigned integers as its JSON array (genomes, bits, row usage: the bulk of a run's rows)."""
+    if not _SMALL:
+        _SMALL.extend(str(i) for i in range(1 << 16))
     try:
         return '[' + ','.join([_SMALL[i] for i in values.tolist()]) + ']'
     except IndexError:  # a value above 65535
@@ -291,20 +285,20 @@ def export(messages: Iterable[BagMessage], fmt: str, out: IO[str], start_ns: int
             else:
                 flat = flatten(m.schema.decoder(m.data))
                 names, fresh = list(flat), True
-                cells = [_field(v) for v in flat.values()] if csv else list(flat.values())
+                cells = [csv_line(flat.values())] if csv else list(flat.values())
         except (CdrError, UndecodableError) as exc:
             raise BagError(f'a message on {m.topic} at {m.log_time} ns does not decode: {exc}') from None
         if fresh:  # a new schema, or a JSON message: its columns must be the first row's
             if not columns:
                 columns = [*TIME_COLUMNS, *names]
                 if csv:
-                    out.write(','.join(map(quoted, columns)) + '\n')
+                    out.write(csv_line(columns) + '\n')
             elif [*TIME_COLUMNS, *names] != columns:
                 raise BagError('the messages of this topic do not all have the same fields; use --format ndjson')
         seconds = (m.log_time - start_ns) / 1e9
         if csv:
             out.write(f'{m.log_time},{seconds!r},' + ','.join(cells) + '\n')
         else:
-            out.write(_json(dict(zip(columns, [m.log_time, seconds, *cells], strict=True))) + '\n')
+            out.write(json_line(dict(zip(columns, [m.log_time, seconds, *cells], strict=True))) + '\n')
         count += 1
     return count
