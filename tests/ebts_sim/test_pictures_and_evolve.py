@@ -2,6 +2,7 @@
 
 import json
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ from PIL import Image
 
 from ebts_ga.child_processes import die_with_parent
 from ebts_ga.core import COLLECTIVE, BehaviorTable, TableRecord, load_table, save_table
+from support.runs import history, reference_history
 
 
 def test_render_writes_a_strip_and_a_gif_from_a_table(tmp_path):
@@ -61,40 +63,38 @@ def test_render_from_a_genome_and_bad_input(tmp_path):
 SEEDS = (0, 1, 2)
 
 
-def evolve_seeds(task: str, tmp_path, *args: str, timeout: float) -> dict[int, tuple[subprocess.Popen, str, str]]:
-    """``ros2 run ebts_sim evolve`` of 30 generations for each seed, all at once (each is one process on one core)."""
-    procs = {}
+def evolve_cli(task: str, tmp_path, *args: str, timeout: float) -> tuple[Path, subprocess.CompletedProcess]:
+    """``ros2 run ebts_sim evolve`` of 30 generations, seed 0: its output directory and the finished process."""
+    out = tmp_path / f'{task}0'
+    argv = ['ros2', 'run', 'ebts_sim', 'evolve', '--task', task, '--agents', '2', '--generations', '30']
+    argv += ['--seed', '0', '--output-dir', str(out), *args]
+    return out, subprocess.run(argv, capture_output=True, text=True, timeout=timeout, preexec_fn=die_with_parent)
+
+
+def beat_the_initial_population(task: str) -> None:
+    """Every seed's 30-generation run (the in-process reference) ends above its random initial population."""
     for seed in SEEDS:
-        argv = ['ros2', 'run', 'ebts_sim', 'evolve', '--task', task, '--agents', '2', '--generations', '30']
-        argv += ['--seed', str(seed), '--output-dir', str(tmp_path / f'{task}{seed}'), *args]
-        procs[seed] = subprocess.Popen(
-            argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=die_with_parent
-        )
-    try:
-        return {seed: (proc, *proc.communicate(timeout=timeout)) for seed, proc in procs.items()}
-    finally:  # a hung one fails the test and takes no process along
-        for proc in procs.values():
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
+        rows = reference_history(seed, 30, task=task)
+        assert len(rows) == 30 and rows[-1][1] > rows[0][1], (seed, rows[0], rows[-1])
 
 
+@pytest.mark.reference(0, 30)
+@pytest.mark.reference(1, 30)
+@pytest.mark.reference(2, 30)
 def test_thirty_generations_beat_the_initial_population(tmp_path):
-    for seed, (proc, stdout, stderr) in evolve_seeds('collective', tmp_path, timeout=400).items():
-        out = tmp_path / f'collective{seed}'
-        assert proc.returncode == 0, stderr[-2000:]
-        assert stdout.strip().splitlines()[-1] == str(out.resolve())
-        history = [line.split(',') for line in (out / 'history.csv').read_text().splitlines()[1:]]
-        assert len(history) == 30
-        initial_best, final_best = float(history[0][1]), float(history[-1][1])
-        assert final_best > initial_best, seed
-        record = load_table(out / 'best_table.json', expect=COLLECTIVE)
-        assert record.fitness == pytest.approx(final_best)
-        assert record.provenance['seed'] == seed and record.row_usage is not None
-        assert (out / 'fitness.png').stat().st_size > 5000 and (out / 'best_table.md').is_file()
-        assert '%|' in stderr  # the progress bar was shown
-        doc = json.loads((out / 'best_table.json').read_text())
-        assert doc['provenance']['generation'] == 29
+    out, proc = evolve_cli('collective', tmp_path, timeout=400)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip().splitlines()[-1] == str(out.resolve())
+    assert history(out) == reference_history(0, 30)  # the CLI is the core's GA over the evaluator, bit for bit
+    beat_the_initial_population('collective')
+    final_best = history(out)[-1][1]
+    record = load_table(out / 'best_table.json', expect=COLLECTIVE)
+    assert record.fitness == pytest.approx(final_best)
+    assert record.provenance['seed'] == 0 and record.row_usage is not None
+    assert (out / 'fitness.png').stat().st_size > 5000 and (out / 'best_table.md').is_file()
+    assert '%|' in proc.stderr  # the progress bar was shown
+    doc = json.loads((out / 'best_table.json').read_text())
+    assert doc['provenance']['generation'] == 29
 
 
 def test_render_draws_the_hand_task(tmp_path):
@@ -113,12 +113,14 @@ def test_render_draws_the_hand_task(tmp_path):
     assert strip.width > 6 * strip.height and len(strip.convert('RGB').getcolors(maxcolors=1 << 20)) > 20
 
 
+@pytest.mark.reference(0, 30, task='hand')
+@pytest.mark.reference(1, 30, task='hand')
+@pytest.mark.reference(2, 30, task='hand')
 def test_thirty_hand_generations_beat_the_initial_population(tmp_path):
     from ebts_ga.core import HAND
 
-    for seed, (proc, _, stderr) in evolve_seeds('hand', tmp_path, '--no-progress', timeout=500).items():
-        out = tmp_path / f'hand{seed}'
-        assert proc.returncode == 0, stderr[-2000:]
-        history = [line.split(',') for line in (out / 'history.csv').read_text().splitlines()[1:]]
-        assert len(history) == 30 and float(history[-1][1]) > float(history[0][1]), seed
-        assert load_table(out / 'best_table.json', expect=HAND).provenance['ga']['mutation_rate'] == 0.1
+    out, proc = evolve_cli('hand', tmp_path, '--no-progress', timeout=500)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert history(out) == reference_history(0, 30, task='hand')
+    beat_the_initial_population('hand')
+    assert load_table(out / 'best_table.json', expect=HAND).provenance['ga']['mutation_rate'] == 0.1

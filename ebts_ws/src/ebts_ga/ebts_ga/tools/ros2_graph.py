@@ -392,6 +392,17 @@ def _find_node(node: Any, name: str, timeout: float) -> bool:
     return _wait(node, lambda: name in _node_names(node, True), timeout)
 
 
+@contextmanager
+def found_node(args: argparse.Namespace) -> Iterator[tuple[Any, str] | str]:
+    """A graph node and NODE's absolute name once NODE is in the graph, or 'Node not found' after ``--timeout``.
+
+    No fixed discovery spin first: waiting for the one node asked for is the discovery this needs.
+    """
+    name = _absolute(args.node_name)
+    with graph_node(0.0) as node:
+        yield (node, name) if _find_node(node, name, args.timeout) else 'Node not found'
+
+
 def param_list(args: argparse.Namespace) -> int | str:
     """``ros2 param list [NODE]``: the names of a node's parameters (of every node's, under its name)."""
     from rcl_interfaces.srv import ListParameters
@@ -418,17 +429,12 @@ def param_get(args: argparse.Namespace) -> int | str:
     """``ros2 param get NODE NAME``: a parameter's type and value."""
     from rcl_interfaces.srv import GetParameters
 
-    name = _absolute(args.node_name)
-    with graph_node(args.spin_time) as node:
-        if not _find_node(node, name, args.timeout):
-            return 'Node not found'
-        response = _call(
-            node,
-            GetParameters,
-            f'{name}/get_parameters',
-            GetParameters.Request(names=[args.parameter_name]),
-            args.timeout,
-        )
+    request = GetParameters.Request(names=[args.parameter_name])
+    with found_node(args) as found:
+        if isinstance(found, str):
+            return found
+        node, name = found
+        response = _call(node, GetParameters, f'{name}/get_parameters', request, args.timeout)
     if isinstance(response, str):
         return response
     if not response.values:
@@ -446,11 +452,11 @@ def param_set(args: argparse.Namespace) -> int | str:
     from rcl_interfaces.msg import Parameter
     from rcl_interfaces.srv import SetParameters
 
-    name = _absolute(args.node_name)
     request = SetParameters.Request(parameters=[Parameter(name=args.parameter_name, value=parameter_value(args.value))])
-    with graph_node(args.spin_time) as node:
-        if not _find_node(node, name, args.timeout):
-            return 'Node not found'
+    with found_node(args) as found:
+        if isinstance(found, str):
+            return found
+        node, name = found
         response = _call(node, SetParameters, f'{name}/set_parameters', request, args.timeout)
     if isinstance(response, str):
         return response
@@ -495,10 +501,10 @@ def lifecycle_set(args: argparse.Namespace) -> int | str:
     """``ros2 lifecycle set NODE TRANSITION``: trigger a transition, by its label or id."""
     from lifecycle_msgs.srv import ChangeState, GetAvailableTransitions
 
-    name = _absolute(args.node_name)
-    with graph_node(args.spin_time) as node:
-        if not _find_node(node, name, args.timeout):
-            return 'Node not found'
+    with found_node(args) as found:
+        if isinstance(found, str):
+            return found
+        node, name = found
         available = _call(
             node,
             GetAvailableTransitions,
@@ -532,7 +538,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
         '--spin-time',
         type=float,
         default=SPIN_TIME,
-        help='seconds to wait for discovery before answering (there is no daemon)',
+        help='seconds to wait for discovery before answering (there is no daemon; a verb on one node waits for it)',
     )
     parser.add_argument(
         '--no-daemon', action='store_true', help='accepted for ros2cli compatibility: there is no daemon'
