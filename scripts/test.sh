@@ -2,6 +2,8 @@
 # Set up everything (scripts/setup.sh), then run the static checks
 # (scripts/lint.sh: ruff, mypy) and the whole EBTS test suite.
 # Extra arguments go to pytest (e.g. scripts/test.sh -k table -x).
+# Two pytest processes share the work, a whole test file each at a time
+# (pytest-xdist; EBTS_TEST_PROCESSES=1 runs it in one, as plain pytest).
 # --quick (first argument) is the inner loop: it leaves out the tests that
 # start processes and the slow in-process ones (pytest -m "not processes and
 # not slow"), about 2 minutes.
@@ -18,8 +20,13 @@ source "$(dirname "${BASH_SOURCE[0]}")/prepare.sh"
 fastdds shm clean >/dev/null 2>&1 || true
 lint=0
 bash scripts/lint.sh || lint=$?
+processes="${EBTS_TEST_PROCESSES:-2}"
+parallel=()
+if [ "$processes" != 1 ]; then
+  parallel=(-n "$processes" --dist loadfile)
+fi
 rc=0
-python -m pytest "${selection[@]}" "$@" || rc=$?
+python -m pytest "${parallel[@]}" "${selection[@]}" "$@" || rc=$?
 if [ "$rc" -eq 5 ]; then
   echo "scripts/test.sh: pytest collected no tests: failing" >&2
 fi

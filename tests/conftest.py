@@ -7,10 +7,15 @@ and the loopback-only DDS profile, and stops only the processes it started.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from collections import deque
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -29,11 +34,19 @@ from ebts_ga.child_processes import die_with_parent  # noqa: E402
 from ebts_ga.ros.domains import FIRST_ID, LAST_ID, reserved_domain_id  # noqa: E402
 from ebts_sim.portable_libm import restart_with_portable_libm, started_portable  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
-from support.references import prefetch, stop_helper, unmarked  # noqa: E402
+from support.references import DIRECTORY_ENV, prefetch, stop_helper, unmarked  # noqa: E402
 from support.shared_memory import clean_shared_memory  # noqa: E402
 
 # domain ids of the last tests: a test must not inherit the domain (and any stray participant) of a recent one
 RECENT_DOMAINS: deque[int] = deque(maxlen=LAST_ID - FIRST_ID)
+
+
+SESSION_ENV = 'EBTS_TEST_SESSION_DIR'  # what the test processes of one session share (pytest-xdist runs several)
+
+
+def _controls_session(config) -> bool:
+    """Whether this is the process that started the session (not one of pytest-xdist's workers)."""
+    return not hasattr(config, 'workerinput')
 
 
 def pytest_sessionstart(session):
@@ -43,6 +56,34 @@ def pytest_sessionstart(session):
 def pytest_sessionfinish(session, exitstatus):
     stop_helper()
     clean_shared_memory()
+    if _controls_session(session.config):
+        shutil.rmtree(os.environ[SESSION_ENV], ignore_errors=True)
+
+
+@contextlib.contextmanager
+def machine_share(alone: bool) -> Iterator[None]:
+    """Hold the machine shared with the other test processes of the session, or, ``alone``, to itself.
+
+    A reader-writer lock over two files: everyone passes the turnstile, so a
+    test that waits to run alone stops new tests from starting meanwhile.
+    """
+    directory = Path(os.environ[SESSION_ENV])
+    with open(directory / 'turnstile', 'a') as turnstile, open(directory / 'machine', 'a') as machine:
+        fcntl.flock(turnstile, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(machine, fcntl.LOCK_EX if alone else fcntl.LOCK_SH)
+        finally:
+            fcntl.flock(turnstile, fcntl.LOCK_UN)
+        try:
+            yield
+        finally:
+            fcntl.flock(machine, fcntl.LOCK_UN)
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)  # outermost: the wait is not part of the test's timeout
+def pytest_runtest_protocol(item, nextitem):
+    with machine_share(alone=item.get_closest_marker('alone') is not None):
+        yield
 
 
 def pytest_terminal_summary(terminalreporter):
@@ -77,8 +118,44 @@ SLOW = (
 )
 
 
+# Tests that measure shares of the CPU or heartbeat gaps, or look at every process, shared-memory file or
+# domain reservation on the machine: no other test runs beside them. They run first, with the longest
+# files after them, so that the two test processes of scripts/test.sh end about together (pytest-xdist
+# hands out whole files in order).
+ALONE = (
+    'tests/workspace/test_suite_hygiene.py',
+    'tests/distributed/test_shares_by_speed.py',
+    'tests/distributed/test_worker_liveness.py',
+    'tests/ebts_ga/ros/test_domains.py',
+)
+LONGEST_FIRST = (
+    'tests/workspace/test_readme_commands.py',
+    'tests/distributed/test_runs.py',
+    'tests/deployment/test_deploy.py',
+    'tests/distributed/test_campaign.py',
+    'tests/workspace/test_system_ros.py',
+    'tests/distributed/test_bad_answers.py',
+    'tests/bag_tools/test_play_and_replay.py',
+    'tests/workspace/test_ros2_graph.py',
+    'tests/distributed/test_campaign_report.py',
+    'tests/ebts_sim/test_evaluation_skipping.py',
+    'tests/distributed/test_signed_traffic.py',
+)
+
+
+def _rank(item) -> int:
+    path = item.nodeid.split('::')[0]
+    for rank, file in enumerate(ALONE + LONGEST_FIRST):
+        if path == file:
+            return rank
+    return len(ALONE + LONGEST_FIRST)
+
+
 def pytest_collection_modifyitems(config, items):
+    items.sort(key=_rank)  # stable: each file keeps its own order
     for item in items:
+        if item.nodeid.startswith(ALONE):
+            item.add_marker(pytest.mark.alone)
         # a test that starts processes in its own ROS domain is a multi-process test
         if {'procs', 'ros_env'} & set(getattr(item, 'fixturenames', ())) or item.nodeid.startswith(STARTS_PROCESSES):
             item.add_marker(pytest.mark.processes)
@@ -98,6 +175,7 @@ def pytest_configure(config):
         'markers', 'reference(seed, generations, agents=2, population=10, task=...): an in-process run the test checks'
     )
     config.addinivalue_line('markers', 'processes: starts ROS nodes or other processes (set for procs and ros_env)')
+    config.addinivalue_line('markers', 'alone: no other test runs meanwhile (set for the files in ALONE)')
     if 'ebts_ga' not in os.environ.get('AMENT_PREFIX_PATH', ''):
         raise pytest.UsageError(
             'the EBTS workspace is not sourced: run scripts/test.sh, or source ebts_ws/install/setup.bash first'
@@ -107,6 +185,11 @@ def pytest_configure(config):
         # as they do (portable_libm), its output back on the terminal first.
         config.pluginmanager.getplugin('capturemanager').stop_global_capturing()
         restart_with_portable_libm()
+    if _controls_session(config):  # the workers pytest-xdist starts after this inherit it
+        session = Path(tempfile.mkdtemp(prefix='ebts-tests-'))
+        (session / 'references').mkdir()
+        os.environ[SESSION_ENV] = str(session)
+        os.environ[DIRECTORY_ENV] = str(session / 'references')
 
 
 @pytest.fixture

@@ -32,7 +32,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <!-- pip only: pytest-timeout, ruff, mypy; rosbags is also the tests' independent MCAP reader -->
+  <!-- pip only: pytest-timeout, pytest-xdist, ruff, mypy; rosbags is also the tests' independent MCAP reader -->
 
   <export>
     <build_type>ament_python</build_type>

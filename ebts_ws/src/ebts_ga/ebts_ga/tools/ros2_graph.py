@@ -16,6 +16,7 @@ import argparse
 import math
 import os
 import sys
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -96,20 +97,26 @@ def _call(node: Any, service_type: Any, name: str, request: Any, timeout: float)
 
 
 @contextmanager
-def _until_stopped() -> Iterator[None]:
-    """Turn Ctrl-C and SIGTERM into a quiet end (the commands that run until stopped)."""
+def _until_stopped() -> Iterator[threading.Event]:
+    """Ctrl-C and SIGTERM set the event it yields: the commands that run until stopped end quietly.
+
+    A flag their loops look at, not an exception raised wherever the signal
+    lands: one raised inside rclpy's executor or a callback may never reach
+    the loop.
+    """
     import signal
 
-    def stop(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+    stopped = threading.Event()
 
-    previous = signal.signal(signal.SIGTERM, stop)
+    def stop(signum: int, frame: Any) -> None:
+        stopped.set()
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        yield
-    except KeyboardInterrupt:
-        pass
+        yield stopped
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 # -- topic ------------------------------------------------------------------------------------------
@@ -198,15 +205,14 @@ def topic_echo(args: argparse.Namespace) -> int | str:
         if args.once:
             done.append(True)
 
-    with graph_node(args.spin_time) as node:
+    with _until_stopped() as stopped, graph_node(args.spin_time) as node:
         try:
             message_class = _message_class(node, args)
         except InterfaceError as exc:
             return str(exc)
         node.create_subscription(message_class, args.topic_name, show, _subscription_qos(node, args.topic_name))
-        with _until_stopped():
-            while not done and rclpy.ok():
-                rclpy.spin_once(node, timeout_sec=0.1)
+        while not done and rclpy.ok() and not stopped.is_set():
+            rclpy.spin_once(node, timeout_sec=0.1)
     return 0 if not done or done[0] else 1
 
 
@@ -219,39 +225,40 @@ def topic_hz(args: argparse.Namespace) -> int | str:
 
     arrivals: deque[int] = deque(maxlen=args.window_size + 1)  # receipt times [ns]; window intervals
 
-    with graph_node(args.spin_time) as node:
-        with _until_stopped():
-            message_class = None
-            while message_class is None and rclpy.ok():
-                types = _topic_types(node, args.topic_name)
-                if types:
-                    message_class = interface_type(types[0], 'msg')
-                else:
-                    rclpy.spin_once(node, timeout_sec=0.1)
-            clock = node.get_clock()
-            node.create_subscription(
-                message_class,
-                args.topic_name,
-                lambda _m: arrivals.append(clock.now().nanoseconds),
-                qos_profile_sensor_data,
-            )
-            printed = 0
-            while rclpy.ok():
+    with _until_stopped() as stopped, graph_node(args.spin_time) as node:
+        message_class = None
+        while message_class is None and rclpy.ok() and not stopped.is_set():
+            types = _topic_types(node, args.topic_name)
+            if types:
+                message_class = interface_type(types[0], 'msg')
+            else:
                 rclpy.spin_once(node, timeout_sec=0.1)
-                if len(arrivals) < 2 or arrivals[-1] < printed + 1_000_000_000:
-                    continue
-                if printed == 0:  # as ros2cli: the first second only starts the window
-                    printed = arrivals[-1]
-                    continue
+        if message_class is None:
+            return 0  # stopped before the topic showed
+        clock = node.get_clock()
+        node.create_subscription(
+            message_class,
+            args.topic_name,
+            lambda _m: arrivals.append(clock.now().nanoseconds),
+            qos_profile_sensor_data,
+        )
+        printed = 0
+        while rclpy.ok() and not stopped.is_set():
+            rclpy.spin_once(node, timeout_sec=0.1)
+            if len(arrivals) < 2 or arrivals[-1] < printed + 1_000_000_000:
+                continue
+            if printed == 0:  # as ros2cli: the first second only starts the window
                 printed = arrivals[-1]
-                deltas = [(b - a) * 1e-9 for a, b in zip(list(arrivals), list(arrivals)[1:], strict=False)]
-                mean = sum(deltas) / len(deltas)
-                std = math.sqrt(sum((d - mean) ** 2 for d in deltas) / len(deltas))
-                print(
-                    f'average rate: {1.0 / mean if mean > 0 else 0.0:.3f}\n'
-                    f'\tmin: {min(deltas):.3f}s max: {max(deltas):.3f}s std dev: {std:.5f}s window: {len(deltas)}',
-                    flush=True,
-                )
+                continue
+            printed = arrivals[-1]
+            deltas = [(b - a) * 1e-9 for a, b in zip(list(arrivals), list(arrivals)[1:], strict=False)]
+            mean = sum(deltas) / len(deltas)
+            std = math.sqrt(sum((d - mean) ** 2 for d in deltas) / len(deltas))
+            print(
+                f'average rate: {1.0 / mean if mean > 0 else 0.0:.3f}\n'
+                f'\tmin: {min(deltas):.3f}s max: {max(deltas):.3f}s std dev: {std:.5f}s window: {len(deltas)}',
+                flush=True,
+            )
     return 0
 
 
@@ -300,19 +307,22 @@ def service_call(args: argparse.Namespace) -> int | str:
         return f'Failed to populate field: the values are not YAML ({str(exc).splitlines()[0]})'
     except InterfaceError as exc:
         return f'Failed to populate field: {exc}'
-    with graph_node(args.spin_time) as node:
+    with _until_stopped() as stopped, graph_node(args.spin_time) as node:
         client = node.create_client(service_type, args.service_name)
-        with _until_stopped():
-            if not client.service_is_ready():
-                print('waiting for service to become available...', flush=True)
-                while not client.wait_for_service(timeout_sec=0.5):
-                    pass
-            print(f'requester: making request: {request!r}\n', flush=True)
-            future = client.call_async(request)
-            rclpy.spin_until_future_complete(node, future)
-            if future.result() is None:
-                return f'Exception while calling service: {future.exception()!r}'
-            print(f'response:\n{future.result()!r}\n', flush=True)
+        if not client.service_is_ready():
+            print('waiting for service to become available...', flush=True)
+            while not client.wait_for_service(timeout_sec=0.5):
+                if stopped.is_set():
+                    return 0
+        print(f'requester: making request: {request!r}\n', flush=True)
+        future = client.call_async(request)
+        while not future.done():
+            if stopped.is_set():
+                return 0
+            rclpy.spin_once(node, timeout_sec=0.1)
+        if future.result() is None:
+            return f'Exception while calling service: {future.exception()!r}'
+        print(f'response:\n{future.result()!r}\n', flush=True)
     return 0
 
 
