@@ -8,6 +8,7 @@ import statistics
 
 import numpy as np
 from matplotlib import image
+from scipy.stats import PermutationMethod, mannwhitneyu
 
 from conftest import run_cmd
 from support.errors import one_error_line
@@ -67,7 +68,14 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     two = statistics.fmean(finals[f'collective-2a-s{s}'] for s in SEEDS)
     four = statistics.fmean(finals[f'collective-4a-s{s}'] for s in SEEDS)
     pair = f'| {two:,.1f} | {four:,.1f} | {100 * (four - two) / two:+,.1f} % |'
-    assert f'| collective, 2 robots | collective, 4 robots {pair}' in text
+    tested = mannwhitneyu(
+        [finals[f'collective-2a-s{s}'] for s in SEEDS],
+        [finals[f'collective-4a-s{s}'] for s in SEEDS],
+        method=PermutationMethod(n_resamples=np.inf),
+    )
+    assert f'| collective, 2 robots | collective, 4 robots {pair} {tested.statistic:g}, {tested.pvalue:,.4f} |' in text
+    verdicts = re.findall(r'^\| .+ \| .+ \| (matches|differs|not measured) \|$', text, flags=re.MULTILINE)
+    assert len(verdicts) >= 10 and f'{verdicts.count("matches")} matches, {verdicts.count("differs")} differs' in text
     diagonal = statistics.fmean(finals[f'collective-2a-diagonal-s{s}'] for s in SEEDS)
     pair = f'| {diagonal:,.1f} | {four:,.1f} | {100 * (four - diagonal) / diagonal:+,.1f} % |'
     assert f'| {DIAGONAL} | collective, 4 robots {pair}' in text  # start spots fit one agent count: paired

@@ -1,9 +1,9 @@
-"""The report's sensitivity section (which reading of a lost number gives the paper's claims) and its claims rows."""
+"""The report's sensitivity section (which reading of a lost number gives the paper's claims) and its figures."""
 
 from __future__ import annotations
 
-from ebts_ga.campaign.report import claims, figure_groups, run_readings, sensitivity
-from ebts_ga.campaign.results import ConditionResults, EpisodeOutcome, RunResults, changed_params, group_by_condition
+from ebts_ga.campaign.report import figure_groups, run_readings, sensitivity
+from ebts_ga.campaign.results import ConditionResults, RunResults, changed_params, group_by_condition
 
 
 def run(agents: int, seed: int, curve: list[float], episodes=(), **params) -> RunResults:
@@ -57,17 +57,6 @@ def test_each_reading_is_a_row_and_the_closest_to_the_paper_is_named():
 def test_one_reading_per_task_makes_no_section():
     defaults_only = [c for c in conditions() if not c.changed]
     assert sensitivity(defaults_only) == []
-
-
-def test_the_threshold_claim_says_what_an_episode_inside_the_goal_scored():
-    # inside the goal but off its centre: E1 = K1 / d < 100; the episode outside the goal does not count
-    inside = [EpisodeOutcome(0, 25.0, 10.0, True, True), EpisodeOutcome(1, 100.0, 12.5, True, True)]
-    outside = [EpisodeOutcome(2, 90.0, 0.0, False, False)]
-    results = group_by_condition([run(4, 1, [0, 100], inside), run(4, 2, [0, 300], outside)])
-    row = next(line for line in claims(results) if 'over 250 completes the task' in line)
-    assert '1 of 2 seeds end above it' in row
-    assert 'in 2, 0 of 8 episodes (by seed)' in row
-    assert 'scores E1 25.0 to 100.0 (mean 62.5) and E1 + E2 35.0 to 112.5' in row
 
 
 def test_the_readings_listed_are_those_of_the_runs_that_keep_the_defaults():

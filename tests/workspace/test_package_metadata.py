@@ -15,6 +15,7 @@ from support.imports import imported_modules
 PROVIDERS = {
     'numpy': 'python3-numpy',
     'sympy': 'python3-sympy',
+    'scipy': 'python3-scipy',
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',
     'tqdm': 'python3-tqdm',

@@ -32,6 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from ..child_processes import ExecutableNotFoundError, installed_executable, run_child  # noqa: E402
 from ..core.tasks import BEHAVIOURS  # noqa: E402
 from ..core.tasks.readings import READINGS as STRUCTURAL_READINGS  # noqa: E402
+from .claims import DIFFERS, MATCHES, NOT_MEASURED, PAPER_DECREASE, paper_claims, rank_test  # noqa: E402
 from .results import (  # noqa: E402
     ConditionResults,
     RunResults,
@@ -40,11 +41,6 @@ from .results import (  # noqa: E402
 )
 
 STRIP_EPISODES = (0, 2, 4, 6)
-# The paper's figures (docs/design.md, section 2: its text lost every 0 digit; these are our readings).
-PAPER_DECREASE = {'collective': 10.0, 'hand': 30.0}  # % lower with 4 agents than with 2
-PAPER_TRIALS = {'collective': (20_000, 128), 'hand': (10_000, 256)}  # trials, log2 of the search space
-COLLECTIVE_ENOUGH = 250.0  # "over 25[0]" completes the task
-TWO_HANDS_AT_1000 = 560.0  # "around 56[0]"
 READINGS = {
     'collective': (
         'robot_radius',
@@ -228,13 +224,20 @@ def markdown(
     pairs = _pairs(conditions)
     if pairs:
         lines += ['## 4 agents against 2', '']
-        lines += ['| 2 agents | 4 agents | mean final, 2 | mean final, 4 | 4 against 2 | paper |']
-        lines += ['|---|---|---|---|---|---|']
+        lines += [
+            'Mean final maximum fitness; the test: exact two-sided Mann-Whitney U over the seeds (U of the 2 agents;',
+            'every split of the pooled finals, so ties are exact; scipy).',
+            '',
+            '| 2 agents | 4 agents | mean final, 2 | mean final, 4 | 4 against 2 | U, p | paper |',
+            '|---|---|---|---|---|---|---|',
+        ]
         for two, four in pairs:
             d = decrease_percent(two, four)
+            test = rank_test(two.final(), four.final())
             lines.append(
                 f'| {two.label} | {four.label} | {_fmt(two.summary()["mean"])} | {_fmt(four.summary()["mean"])} '
-                f'| {_signed(-d)} % | about -{PAPER_DECREASE.get(two.task, math.nan):.0f} % |'
+                f'| {_signed(-d)} % | {test.u:g}, {_fmt(test.p, 4)} '
+                f'| about -{PAPER_DECREASE.get(two.task, math.nan):.0f} % |'
             )
         lines.append('')
     lines += ['## Deliveries', '']
@@ -370,75 +373,22 @@ def run_readings(conditions: Sequence[ConditionResults]) -> dict[str, dict[str, 
 
 
 def claims(conditions: Sequence[ConditionResults]) -> list[str]:
-    """The paper's claims, each beside what these runs show (the 2-against-4 pairs of any parameters)."""
-    by = {(c.task, c.agents): c for c in conditions if not c.changed}  # the defaults, where given
-    rows = []
-    for c in conditions:
-        share = early_share(c)
-        rows.append(
-            (
-                f'{c.label}: fitness rises with generations, faster at first',
-                f'mean curve {_fmt(c.curve_band()[0][0])} to {_fmt(c.curve_band()[0][-1])}; '
-                f'{_fmt(100 * share, 0)} % of the rise in the first quarter of the generations',
-            )
-        )
-    for agents in (2, 4):
-        robots = by.get(('collective', agents))
-        if robots is not None:
-            above = sum(r.final_best > COLLECTIVE_ENOUGH for r in robots.runs)
-            # what a delivery is worth in these runs: E1 < 100 where the object stops inside the goal off its centre
-            inside = [e for r in robots.runs for e in r.best_episodes if e.ends_inside]
-            worth = (
-                f'; an episode that ends inside the goal scores E1 {_fmt(min(e.e1 for e in inside))} to '
-                f'{_fmt(max(e.e1 for e in inside))} (mean {_fmt(statistics.fmean(e.e1 for e in inside))}) '
-                f'and E1 + E2 {_fmt(min(e.e1 + e.e2 for e in inside))} to {_fmt(max(e.e1 + e.e2 for e in inside))}'
-                if inside
-                else ''
-            )
-            rows.append(
-                (
-                    f'collective, {agents} robots: a fitness over {COLLECTIVE_ENOUGH:.0f} completes the task',
-                    f'{above} of {len(robots.runs)} seeds end above it; their best tables bring the object into '
-                    f'the goal in {", ".join(str(r.deliveries) for r in robots.runs)} of 8 episodes (by seed)' + worth,
-                )
-            )
-    hands = by.get(('hand', 4))
-    if hands is not None:
-        last = min(999, min(len(r.best_curve) for r in hands.runs) - 1)
-        at = [r.best_curve[last] for r in hands.runs]
-        rows.append(
-            (
-                f'two hands: fitness around {TWO_HANDS_AT_1000:.0f} at 1,000 generations',
-                f'mean {_fmt(sum(at) / len(at))} at generation {last}',
-            )
-        )
-    for two, four in _pairs(conditions):
-        rows.append(
-            (
-                f'{two.label} against {four.label}: 4 agents about {PAPER_DECREASE.get(two.task, math.nan):.0f} % '
-                'below 2',
-                f'{_signed(-decrease_percent(two, four))} %'
-                + (' (4 above 2: inverted)' if four.summary()['mean'] > two.summary()['mean'] else ''),
-            )
-        )
-    for task, (trials, space) in PAPER_TRIALS.items():
-        runs = [r for c in conditions if c.task == task for r in c.runs]
-        if runs:
-            rows.append(
-                (
-                    f'{task}: {trials:,} trials against 2^{space}',
-                    f'{", ".join(sorted({f"{r.evaluations:,}" for r in runs}))} trials against '
-                    f'2^{runs[0].log2_search_space:.0f}',
-                )
-            )
-    for c in conditions:
-        every = sum(r.deliveries == len(r.best_episodes) for r in c.runs)
-        rows.append(
-            (f'{c.label}: the evolved behaviour delivers from every start', f'{every} of {len(c.runs)} seeds: 8 of 8')
-        )
-    out = ['## The paper\'s claims beside these runs', '', '| the paper | these runs |', '|---|---|']
-    out += [f'| {a} | {b} |' for a, b in rows]
-    out.append('')
+    """The "claims" section: each of the paper's claims, what these runs measured, and the verdict."""
+    found = paper_claims(conditions)
+    if not found:
+        return []
+    out = ['## The paper\'s claims and these runs', '']
+    out += [
+        'Each claim of the paper\'s results and conclusion, in its words (lost 0 digits in brackets), with what these',
+        'runs measured and a verdict by a rule fixed before the runs (`ebts_ga/campaign/claims.py` gives each',
+        "rule and threshold). The runs that keep the task defaults stand for the paper's.",
+        '',
+        '| the paper | these runs | verdict |',
+        '|---|---|---|',
+    ]
+    out += [f'| {c.paper} | {c.measured} | {c.verdict} |' for c in found]
+    counts = {v: sum(c.verdict == v for c in found) for v in (MATCHES, DIFFERS, NOT_MEASURED)}
+    out += ['', ', '.join(f'{n} {v}' for v, n in counts.items()) + f' of {len(found)} claims.', '']
     return out
 
 
