@@ -2,9 +2,9 @@
 
 Each claim is the paper's sentence (its lost 0 digits read as docs/design.md,
 section 2, reads them) and a rule that decides it from the runs. The rules
-were fixed from the paper's words before the campaign's outcomes were looked
-at; where the words are vague ("almost saturated", "sometimes", "about 10 %")
-the rule says the threshold it uses:
+come from the paper's words, not from any outcome (none is tuned to a
+result); where the words are vague ("almost saturated", "sometimes", "about
+10 %") the rule says the threshold it uses:
 
 * a curve **slows** when more than a quarter of its rise (the mean over
   seeds of the best fitness, generation 0 to the last) comes in the first

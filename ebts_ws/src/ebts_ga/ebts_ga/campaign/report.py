@@ -380,7 +380,7 @@ def claims(conditions: Sequence[ConditionResults]) -> list[str]:
     out = ['## The paper\'s claims and these runs', '']
     out += [
         'Each claim of the paper\'s results and conclusion, in its words (lost 0 digits in brackets), with what these',
-        'runs measured and a verdict by a rule fixed before the runs (`ebts_ga/campaign/claims.py` gives each',
+        'runs measured and a verdict by a rule taken from its words (`ebts_ga/campaign/claims.py` gives each',
         "rule and threshold). The runs that keep the task defaults stand for the paper's.",
         '',
         '| the paper | these runs | verdict |',
