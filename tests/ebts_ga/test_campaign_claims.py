@@ -124,7 +124,7 @@ def test_over_250_completes_the_task_only_if_every_run_above_it_delivers_everywh
     results = group_by_condition(
         [run('collective', 4, 1, [0, 100], inside), run('collective', 4, 2, [0, 300], outside)]
     )
-    (claim,) = [c for c in paper_claims(results) if 'over 25[0]' in c.paper]
+    (claim,) = [c for c in paper_claims(results) if 'over 25[0]' in c.paper and 'per episode' not in c.paper]
     assert claim.verdict == 'differs'  # seed 2 ends above 250 and delivers nowhere
     assert '1 of 2 seeds end above 250; of those, 0 deliver in all 8 episodes (deliveries by seed: 2, 0)' in (
         claim.measured
@@ -137,10 +137,15 @@ def test_over_250_completes_the_task_only_if_every_run_above_it_delivers_everywh
         ]
         == 'matches'
     )
-    below = verdicts(group_by_condition([run('collective', 2, 1, [0, 200], episodes(8))]))
+    below = verdicts(group_by_condition([run('collective', 2, 1, [0, 220], episodes(8))]))
     assert below['collective, 2 robots: "a fitness value over 25[0] is high enough to complete this task"'] == (
         'not measured'
     )
+    per_episode = (
+        'collective, 2 robots: "a fitness value over 25[0] is high enough to complete this task", '
+        'read as 25 per episode (200 over the 8)'
+    )
+    assert below[per_episode] == 'matches'  # 220 is over 200, and it delivers everywhere
 
 
 def test_behaviour_claims_come_from_the_counts_and_are_not_measured_without_them():

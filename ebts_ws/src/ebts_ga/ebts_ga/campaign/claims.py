@@ -15,6 +15,8 @@ result); where the words are vague ("almost saturated", "sometimes", "about
   two-sided Mann-Whitney U test over the seeds (every split of the pooled
   finals, so ties are handled exactly; scipy) gives p < ``SIGNIFICANCE``;
 * **about x %** is met within half of x either side;
+* **over 25[0]** is read two ways, each its own row: 250 for the fitness
+  (a sum over the 8 episodes), or 25 per episode (200 for the sum);
 * **around 560** is met within ``AROUND`` (10 %);
 * **sometimes** and **grasped and transferred**: in more than half of the
   seeds' best tables (or of their delivered episodes).
@@ -36,7 +38,9 @@ MATCHES, DIFFERS, NOT_MEASURED = 'matches', 'differs', 'not measured'
 # The paper's figures (docs/design.md, section 2: its text lost every 0 digit; these are our readings).
 PAPER_DECREASE = {'collective': 10.0, 'hand': 30.0}  # % lower with 4 agents than with 2
 PAPER_TRIALS = {'collective': (20_000, 128), 'hand': (10_000, 256)}  # trials, log2 of the search space
-COLLECTIVE_ENOUGH = 250.0  # "over 25[0]" completes the task
+COLLECTIVE_ENOUGH = 250.0  # "over 25[0]" completes the task: the fitness, a sum over the episodes
+COLLECTIVE_ENOUGH_PER_EPISODE = 25.0  # the other reading of the scale: "over 25" as a mean per episode
+EPISODES = 8
 TWO_HANDS_AT_1000 = 560.0  # "around 56[0]"
 # Where the paper's words are vague: the thresholds of the rules above.
 SATURATED_SHARE = 0.05
@@ -128,8 +132,9 @@ def _saturation(c: ConditionResults, generations: int) -> Claim:
     )
 
 
-def _enough(c: ConditionResults) -> list[Claim]:
-    above = [r for r in c.runs if r.final_best > COLLECTIVE_ENOUGH]
+def _completes(c: ConditionResults, threshold: float, reading: str = '') -> Claim:
+    """The claim that a fitness over 25[0] completes the task, read as ``threshold`` (``reading`` says how)."""
+    above = [r for r in c.runs if r.final_best > threshold]
     complete = [r for r in above if r.deliveries == len(r.best_episodes)]
     inside = [e for r in c.runs for e in r.best_episodes if e.ends_inside]
     worth = (
@@ -138,14 +143,20 @@ def _enough(c: ConditionResults) -> list[Claim]:
         if inside
         else ''
     )
+    return Claim(
+        f'{c.base_label}: "a fitness value over 25[0] is high enough to complete this task"{reading}',
+        f'{len(above)} of {len(c.runs)} seeds end above {threshold:.0f}; of those, {len(complete)} '
+        f'deliver in all 8 episodes (deliveries by seed: {", ".join(str(r.deliveries) for r in c.runs)})' + worth,
+        NOT_MEASURED if not above else (MATCHES if len(complete) == len(above) else DIFFERS),
+    )
+
+
+def _enough(c: ConditionResults) -> list[Claim]:
     mean = c.summary()['mean']
+    per_episode = COLLECTIVE_ENOUGH_PER_EPISODE * EPISODES
     return [
-        Claim(
-            f'{c.base_label}: "a fitness value over 25[0] is high enough to complete this task"',
-            f'{len(above)} of {len(c.runs)} seeds end above {COLLECTIVE_ENOUGH:.0f}; of those, {len(complete)} '
-            f'deliver in all 8 episodes (deliveries by seed: {", ".join(str(r.deliveries) for r in c.runs)})' + worth,
-            NOT_MEASURED if not above else (MATCHES if len(complete) == len(above) else DIFFERS),
-        ),
+        _completes(c, COLLECTIVE_ENOUGH),
+        _completes(c, per_episode, f', read as 25 per episode ({per_episode:.0f} over the {EPISODES})'),
         Claim(
             f'{c.base_label}: "sufficient behavior performance at the 2,[000]th generation"',
             f'mean final best {_fmt(mean)} (sufficient: over {COLLECTIVE_ENOUGH:.0f})',
