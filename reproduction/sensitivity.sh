@@ -7,7 +7,7 @@
 #   ros2 run ebts_ga report DIR --markdown SENSITIVITY.md --output-dir sensitivity --no-strips
 #
 # Needs the workspace sourced (scripts/setup.sh). It takes both cores for about
-# 6 hours on a 2-core AMD EPYC (the defaults' runs come from the paper campaign,
+# 5 hours on a 2-core AMD EPYC, two runs at a time (the defaults' runs come from the paper campaign,
 # below); run nothing else meanwhile. Killed, it continues where it stopped when
 # run again.
 #
@@ -30,7 +30,7 @@
 set -euo pipefail
 dir=${1:?usage: sensitivity.sh CAMPAIGN_DIR}
 if [ -e "$dir/campaign.json" ]; then
-  exec ros2 run ebts_ga experiment "$dir" --workers 2
+  exec ros2 run ebts_ga experiment "$dir" --workers 2 --parallel 2
 fi
 if [ -n "${PAPER:-}" ]; then
   mkdir -p "$dir/runs"
@@ -42,7 +42,7 @@ if [ -n "${PAPER:-}" ]; then
     done
   done
 fi
-exec ros2 run ebts_ga experiment "$dir" --seeds 1-3 --workers 2 \
+exec ros2 run ebts_ga experiment "$dir" --seeds 1-3 --workers 2 --parallel 2 \
   --conditions collective:2 collective:4 hand:2 hand:4 \
   collective:2@diagonal \
   collective:2@occlusion collective:4@occlusion \
