@@ -6,10 +6,10 @@
 #   bash reproduction/sensitivity.sh DIR      # start, or continue, the campaign in DIR (outside git)
 #   ros2 run ebts_ga report DIR --markdown SENSITIVITY.md --output-dir sensitivity --no-strips
 #
-# Needs the workspace sourced (scripts/setup.sh). It takes both cores for about
-# 5 hours on a 2-core AMD EPYC, two runs at a time (the defaults' runs come from the paper campaign,
-# below); run nothing else meanwhile. Killed, it continues where it stopped when
-# run again.
+# Needs the workspace sourced (scripts/setup.sh). It takes both cores, two runs
+# at a time, for an estimated 5 hours on a 2-core AMD EPYC (from the paper
+# campaign's run times; the defaults' runs come from that campaign, below); run
+# nothing else meanwhile. Killed, it continues where it stopped when run again.
 #
 # The readings (one variant each; a variant applies to both agent counts, so the
 # report pairs 2 against 4 under the same reading):
