@@ -119,9 +119,9 @@ SLOW = (
 
 
 # Tests that measure shares of the CPU or heartbeat gaps, or look at every process, shared-memory file or
-# domain reservation on the machine: no other test runs beside them. They run first, with the longest
-# files after them, so that the two test processes of scripts/test.sh end about together (pytest-xdist
-# hands out whole files in order).
+# domain reservation on the machine: no other test runs beside them. The collection puts them first and
+# the longest files after them; pytest-xdist keeps that order only with --no-loadscope-reorder (by
+# default it hands out the files with the most tests first), which scripts/test.sh does not pass yet.
 ALONE = (
     'tests/workspace/test_suite_hygiene.py',
     'tests/distributed/test_shares_by_speed.py',
