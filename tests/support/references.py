@@ -157,7 +157,7 @@ def _serve(directory: Path, requests: Connection) -> None:
                 queue.append(requests.recv())
         except EOFError:
             return
-        waited = [(a, False) for a in _wanted(directory) if not _answer_path(directory, a).exists()]
+        waited = [(a, False) for a in _wanted(directory)]
         forced = [item for item in queue if item[1]]
         for asked, force in forced + waited + list(queue):
             if _answer_path(directory, asked).exists() or not (force or _owns(directory, asked[0])):

@@ -93,16 +93,22 @@ def late_share(condition: ConditionResults) -> float:
     rise = mean[-1] - mean[0]
     if rise <= 0 or len(mean) < 4:
         return math.nan
-    return (mean[-1] - mean[len(mean) - 1 - len(mean) // 4]) / rise
+    return (mean[-1] - mean[_last_quarter(len(mean))]) / rise
 
 
-def _fmt(x: float, digits: int = 1) -> str:
+def fmt(x: float, digits: int = 1) -> str:
+    """A report's number: thousands separated, ``digits`` decimals, 'n/a' when not finite."""
     return 'n/a' if not math.isfinite(x) else f'{x:,.{digits}f}'
+
+
+def _last_quarter(length: int) -> int:
+    """The generation a curve of ``length`` generations starts its last quarter from."""
+    return length - 1 - length // 4
 
 
 def _seeds_still_rising(condition: ConditionResults) -> int:
     """Seeds whose best fitness rose in the last quarter of their generations."""
-    return sum(r.best_curve[-1] > r.best_curve[len(r.best_curve) - 1 - len(r.best_curve) // 4] for r in condition.runs)
+    return sum(r.best_curve[-1] > r.best_curve[_last_quarter(len(r.best_curve))] for r in condition.runs)
 
 
 def _rise(c: ConditionResults) -> Claim:
@@ -111,8 +117,8 @@ def _rise(c: ConditionResults) -> Claim:
     slows = mean[-1] > mean[0] and math.isfinite(share) and share > 0.25
     return Claim(
         f'{c.base_label}: "fitness increases with increase of generation, and the rate of fitness increase decreases"',
-        f'mean best {_fmt(mean[0])} at generation 0, {_fmt(mean[-1])} at {len(mean) - 1}; '
-        f'{_fmt(100 * share, 0)} % of the rise in the first quarter of the generations',
+        f'mean best {fmt(mean[0])} at generation 0, {fmt(mean[-1])} at {len(mean) - 1}; '
+        f'{fmt(100 * share, 0)} % of the rise in the first quarter of the generations',
         MATCHES if slows else DIFFERS,
     )
 
@@ -124,7 +130,7 @@ def _saturation(c: ConditionResults, generations: int) -> Claim:
     ours = math.isfinite(share) and share < SATURATED_SHARE
     return Claim(
         f'{c.base_label}: fitness {words} at {generations:,} generations',
-        f'{_fmt(100 * share)} % of the mean curve\'s rise in the last quarter (saturated: under '
+        f'{fmt(100 * share)} % of the mean curve\'s rise in the last quarter (saturated: under '
         f'{100 * SATURATED_SHARE:.0f} %); {_seeds_still_rising(c)} of {len(c.runs)} seeds still rose there',
         NOT_MEASURED
         if not math.isfinite(share) or len(c.curve_band()[0]) < generations
@@ -138,8 +144,8 @@ def _completes(c: ConditionResults, threshold: float, reading: str = '') -> Clai
     complete = [r for r in above if r.deliveries == len(r.best_episodes)]
     inside = [e for r in c.runs for e in r.best_episodes if e.ends_inside]
     worth = (
-        f'; an episode that ends inside the goal scores E1 + E2 {_fmt(min(e.e1 + e.e2 for e in inside))} to '
-        f'{_fmt(max(e.e1 + e.e2 for e in inside))}'
+        f'; an episode that ends inside the goal scores E1 + E2 {fmt(min(e.e1 + e.e2 for e in inside))} to '
+        f'{fmt(max(e.e1 + e.e2 for e in inside))}'
         if inside
         else ''
     )
@@ -159,7 +165,7 @@ def _enough(c: ConditionResults) -> list[Claim]:
         _completes(c, per_episode, f', read as 25 per episode ({per_episode:.0f} over the {EPISODES})'),
         Claim(
             f'{c.base_label}: "sufficient behavior performance at the 2,[000]th generation"',
-            f'mean final best {_fmt(mean)} (sufficient: over {COLLECTIVE_ENOUGH:.0f})',
+            f'mean final best {fmt(mean)} (sufficient: over {COLLECTIVE_ENOUGH:.0f})',
             MATCHES if mean > COLLECTIVE_ENOUGH else DIFFERS,
         ),
     ]
@@ -174,7 +180,7 @@ def _fewer_beat_more(two: ConditionResults, four: ConditionResults) -> list[Clai
     return [
         Claim(
             f'{two.task}: the fitness of 2 agents is larger than that of 4',
-            f'mean final best {_fmt(means[0])} ({two.agents} agents) against {_fmt(means[1])} ({four.agents}); '
+            f'mean final best {fmt(means[0])} ({two.agents} agents) against {fmt(means[1])} ({four.agents}); '
             f'{test.text()}',
             NOT_MEASURED if math.isnan(test.p) else (MATCHES if beat else DIFFERS),
         ),
@@ -186,29 +192,29 @@ def _fewer_beat_more(two: ConditionResults, four: ConditionResults) -> list[Clai
     ]
 
 
-def _counted(c: ConditionResults) -> list[dict[str, int]] | None:
-    """The behaviour counts of every best episode of every seed; None when a run's records have none."""
+def _counted(c: ConditionResults) -> bool:
+    """Whether every best episode of every seed recorded its behaviour counts (there are some episodes)."""
     episodes = [e.behaviour for r in c.runs for e in r.best_episodes]
-    return None if not episodes or any(b is None for b in episodes) else [b for b in episodes if b is not None]
+    return bool(episodes) and all(b is not None for b in episodes)
 
 
 def _obstruction(four: ConditionResults) -> Claim:
     paper = 'collective, 4 robots: "the agents sometimes obstruct each other"'
-    if _counted(four) is None:
+    if not _counted(four):
         return Claim(paper, 'the episode records hold no behaviour counts', NOT_MEASURED)
     seeds = [sum(e.behaviour['obstruction_frames'] for e in r.best_episodes if e.behaviour) for r in four.runs]
     showing = sum(s > 0 for s in seeds)
     return Claim(
         paper,
         f'the best tables of {showing} of {len(seeds)} seeds are obstructed (robot-frames with another robot in '
-        f'the way of a move: {_fmt(statistics.fmean(seeds))} per seed over 8 episodes)',
+        f'the way of a move: {fmt(statistics.fmean(seeds))} per seed over 8 episodes)',
         MATCHES if showing > len(seeds) / 2 else DIFFERS,
     )
 
 
 def _grasp(c: ConditionResults) -> Claim:
     paper = f'{c.base_label}: "the multi-fingered hands grasped the object and transferred it to the goal"'
-    if _counted(c) is None:
+    if not _counted(c):
         return Claim(paper, 'the episode records hold no behaviour counts', NOT_MEASURED)
     delivered = [e for r in c.runs for e in r.best_episodes if e.ends_inside]
     grasped = [e for e in delivered if e.behaviour and e.behaviour['grasp_frames'] > 0]
@@ -239,7 +245,7 @@ def _two_hands_value(four: ConditionResults) -> Claim:
     low, high = (1 - AROUND) * TWO_HANDS_AT_1000, (1 + AROUND) * TWO_HANDS_AT_1000
     return Claim(
         f'{four.base_label}: fitness "around 56[0]" at 1,000 generations',
-        f'mean best {_fmt(mean[last])} at generation {last} (around: {low:.0f} to {high:.0f})',
+        f'mean best {fmt(mean[last])} at generation {last} (around: {low:.0f} to {high:.0f})',
         NOT_MEASURED if last < 999 else (MATCHES if low <= mean[last] <= high else DIFFERS),
     )
 

@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from ..child_processes import ExecutableNotFoundError, installed_executable, run_child  # noqa: E402
 from ..core.tasks import BEHAVIOURS  # noqa: E402
 from ..core.tasks.readings import READINGS as STRUCTURAL_READINGS  # noqa: E402
-from .claims import DIFFERS, MATCHES, NOT_MEASURED, PAPER_DECREASE, paper_claims, rank_test  # noqa: E402
+from .claims import DIFFERS, MATCHES, NOT_MEASURED, PAPER_DECREASE, fmt, paper_claims, rank_test  # noqa: E402
 from .results import (  # noqa: E402
     ConditionResults,
     RunResults,
@@ -153,10 +153,6 @@ def replay_strips(
     return strips
 
 
-def _fmt(x: float, digits: int = 1) -> str:
-    return 'n/a' if not math.isfinite(x) else f'{x:,.{digits}f}'
-
-
 def _signed(x: float) -> str:
     return 'n/a' if not math.isfinite(x) else f'{x:+,.1f}'
 
@@ -211,11 +207,11 @@ def markdown(
     ]
     for c in conditions:
         final = c.summary()
-        per_seed = ', '.join(f's{r.seed} {_fmt(r.final_best)}' for r in c.runs)
+        per_seed = ', '.join(f's{r.seed} {fmt(r.final_best)}' for r in c.runs)
         gens = sorted({len(r.best_curve) for r in c.runs})
         lines.append(
-            f'| {c.label} | {len(c.runs)} | {", ".join(map(str, gens))} | {_fmt(final["mean"])} '
-            f'| {_fmt(final["std"])} | {_fmt(final["min"])} | {_fmt(final["max"])} | {per_seed} |'
+            f'| {c.label} | {len(c.runs)} | {", ".join(map(str, gens))} | {fmt(final["mean"])} '
+            f'| {fmt(final["std"])} | {fmt(final["min"])} | {fmt(final["max"])} | {per_seed} |'
         )
     lines.append('')
     for task, paths in figures.items():
@@ -235,8 +231,8 @@ def markdown(
             d = decrease_percent(two, four)
             test = rank_test(two.final(), four.final())
             lines.append(
-                f'| {two.label} | {four.label} | {_fmt(two.summary()["mean"])} | {_fmt(four.summary()["mean"])} '
-                f'| {_signed(-d)} % | {test.u:g}, {_fmt(test.p, 4)} '
+                f'| {two.label} | {four.label} | {fmt(two.summary()["mean"])} | {fmt(four.summary()["mean"])} '
+                f'| {_signed(-d)} % | {test.u:g}, {fmt(test.p, 4)} '
                 f'| about -{PAPER_DECREASE.get(two.task, math.nan):.0f} % |'
             )
         lines.append('')
@@ -275,7 +271,7 @@ def markdown(
         for s in strips:
             lines.append(
                 f'{s.condition.label}: seed {s.run.seed}, generation {s.run.best_generation}, individual '
-                f'{s.run.best_index}, fitness {_fmt(s.run.best_fitness)} ({s.note}).'
+                f'{s.run.best_index}, fitness {fmt(s.run.best_fitness)} ({s.note}).'
             )
             lines.append('')
             lines += [f'![{s.condition.label}, {p.stem}]({rel(p)})' for p in s.pictures]
@@ -321,7 +317,7 @@ def behaviour(conditions: Sequence[ConditionResults]) -> list[str]:
     for c in counted:
         episodes = [e.behaviour for r in c.runs for e in r.best_episodes if e.behaviour is not None]
 
-        mean = {n: _fmt(statistics.fmean(b[n] for b in episodes)) for n in BEHAVIOURS}
+        mean = {n: fmt(statistics.fmean(b[n] for b in episodes)) for n in BEHAVIOURS}
         showing = {n: sum(b[n] > 0 for b in episodes) for n in BEHAVIOURS}
         per_seed = ', '.join(
             f's{r.seed} {sum(e.behaviour["robot_contact_frames"] > 0 for e in r.best_episodes if e.behaviour)}'
@@ -430,9 +426,9 @@ def sensitivity(conditions: Sequence[ConditionResults]) -> list[str]:
             reading, mean_two, mean_four = _reading(two, four), two.summary()['mean'], four.summary()['mean']
             changes.append((abs(change - paper), reading, change))
             out.append(
-                f'| {reading} | {len(two.runs)}, {len(four.runs)} | {_fmt(mean_two)} '
-                f'| {_fmt(mean_four)} | {_signed(change)} % | {"yes" if mean_two > mean_four else "no"} '
-                f'| {_fmt(100 * early_share(two), 0)} %, {_fmt(100 * early_share(four), 0)} % |'
+                f'| {reading} | {len(two.runs)}, {len(four.runs)} | {fmt(mean_two)} '
+                f'| {fmt(mean_four)} | {_signed(change)} % | {"yes" if mean_two > mean_four else "no"} '
+                f'| {fmt(100 * early_share(two), 0)} %, {fmt(100 * early_share(four), 0)} % |'
             )
         agree = [r for (_, r, change) in changes if change < 0]
         _, closest, change = min(changes, key=lambda x: (math.isnan(x[0]), x[0]))
