@@ -3,7 +3,8 @@
 # (scripts/lint.sh: ruff, mypy) and the whole EBTS test suite.
 # Extra arguments go to pytest (e.g. scripts/test.sh -k table -x).
 # Two pytest processes share the work, a whole test file each at a time
-# (pytest-xdist; EBTS_TEST_PROCESSES=1 runs it in one, as plain pytest).
+# (pytest-xdist; EBTS_TEST_PROCESSES=1 runs it in one, as plain pytest), in the
+# collection's order (tests/conftest.py puts the longest files first).
 # --quick (first argument) is the inner loop: it leaves out the tests that
 # start processes and the slow in-process ones (pytest -m "not processes and
 # not slow"), about 2 minutes.
@@ -23,7 +24,7 @@ bash scripts/lint.sh || lint=$?
 processes="${EBTS_TEST_PROCESSES:-2}"
 parallel=()
 if [ "$processes" != 1 ]; then
-  parallel=(-n "$processes" --dist loadfile)
+  parallel=(-n "$processes" --dist loadfile --no-loadscope-reorder)
 fi
 rc=0
 python -m pytest "${parallel[@]}" "${selection[@]}" "$@" || rc=$?

@@ -33,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ebts_ga.child_processes import die_with_parent  # noqa: E402
 from ebts_ga.ros.domains import FIRST_ID, LAST_ID, reserved_domain_id  # noqa: E402
 from ebts_sim.portable_libm import restart_with_portable_libm, started_portable  # noqa: E402
+from support import cpu_use  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
 from support.references import DIRECTORY_ENV, prefetch, stop_helper, unmarked  # noqa: E402
 from support.shared_memory import clean_shared_memory  # noqa: E402
@@ -53,10 +54,14 @@ def pytest_sessionstart(session):
     clean_shared_memory()  # what an earlier, killed session left
 
 
+CPU_SUMMARY: list[str] = []  # read before the session's directory goes, written in the terminal summary
+
+
 def pytest_sessionfinish(session, exitstatus):
     stop_helper()
     clean_shared_memory()
     if _controls_session(session.config):
+        CPU_SUMMARY[:] = cpu_use.summary(Path(os.environ[SESSION_ENV]) / 'cpu')
         shutil.rmtree(os.environ[SESSION_ENV], ignore_errors=True)
 
 
@@ -83,10 +88,13 @@ def machine_share(alone: bool) -> Iterator[None]:
 @pytest.hookimpl(hookwrapper=True, tryfirst=True)  # outermost: the wait is not part of the test's timeout
 def pytest_runtest_protocol(item, nextitem):
     with machine_share(alone=item.get_closest_marker('alone') is not None):
-        yield
+        with cpu_use.measured(Path(os.environ[SESSION_ENV]) / 'cpu', item.nodeid):
+            yield
 
 
 def pytest_terminal_summary(terminalreporter):
+    for line in CPU_SUMMARY:
+        terminalreporter.write_line(line)
     if unmarked():  # correct, only slower: name them in the test's reference marks
         terminalreporter.write_line(f'reference runs asked for without a mark: {unmarked()}')
 
@@ -120,8 +128,8 @@ SLOW = (
 
 # Tests that measure shares of the CPU or heartbeat gaps, or look at every process, shared-memory file or
 # domain reservation on the machine: no other test runs beside them. The collection puts them first and
-# the longest files after them; pytest-xdist keeps that order only with --no-loadscope-reorder (by
-# default it hands out the files with the most tests first), which scripts/test.sh does not pass yet.
+# the longest files after them, so that the two processes end about together; scripts/test.sh passes
+# --no-loadscope-reorder, without which pytest-xdist would hand out the files with the most tests first.
 ALONE = (
     'tests/workspace/test_suite_hygiene.py',
     'tests/distributed/test_shares_by_speed.py',
