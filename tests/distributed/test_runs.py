@@ -89,8 +89,8 @@ def test_short_run_with_two_local_workers_is_recorded_faithfully(procs, tmp_path
 
 
 @pytest.mark.reference(4, 6)
-@pytest.mark.parametrize('workers', [1, 3])
-def test_same_history_with_one_or_three_workers(procs, tmp_path, workers):
+def test_same_history_with_three_workers(procs, tmp_path):  # with one: the next test
+    workers = 3
     for i in range(workers):
         start_worker(procs, f'w{i}')
     coordinator, run_dir = start_coordinator(
@@ -109,14 +109,17 @@ def test_same_history_with_one_or_three_workers(procs, tmp_path, workers):
     assert used == {f'w{i}' for i in range(workers)}
 
 
-def test_same_seed_runs_record_byte_identical_messages_with_type_hashes(procs, tmp_path):
+@pytest.mark.reference(4, 6)
+def test_one_worker_gives_the_same_history_and_same_seed_runs_record_byte_identical_messages(procs, tmp_path):
     start_worker(procs, 'w0')
     payloads = []
     for k in range(2):
         coordinator, run_dir = start_coordinator(
-            procs, f'c{k}', generations=4, workers=0, seed=5, output_dir=tmp_path / f'out{k}', run_id='same'
+            procs, f'c{k}', generations=6, workers=0, seed=4, output_dir=tmp_path / f'out{k}', run_id='same'
         )
-        wait_done(procs, coordinator, timeout=run_budget(4))
+        wait_done(procs, coordinator, timeout=run_budget(6))
+        assert history(run_dir) == reference_history(4, 6)
+        assert {w for i in read_bag(run_dir)['/ebts/individuals'] for w in i.worker_id.split(',')} == {'w0'}
         with AnyReader([run_dir]) as reader:  # rosbags, not our reader
             payloads.append(
                 [(c.topic, bytes(raw)) for c, _, raw in reader.messages() if c.topic in DETERMINISTIC_TOPICS]
@@ -130,7 +133,7 @@ def test_same_seed_runs_record_byte_identical_messages_with_type_hashes(procs, t
             channels = make_reader(f).get_summary().channels.values()
         assert {c.topic: c.metadata['topic_type_hash'] for c in channels} == hashes
         assert all(h.startswith('RIHS01_') and len(h) == 71 for h in hashes.values())
-    assert len(payloads[0]) == 4 * 10 + 4
+    assert len(payloads[0]) == 6 * 10 + 6
     assert payloads[0] == payloads[1]  # CDR padding zeroed: no stale bytes of earlier messages
 
 
@@ -243,15 +246,18 @@ def test_two_runs_on_one_domain_do_not_mix(procs, tmp_path):
 
 
 @pytest.mark.reference(5, 6)
-def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs, tmp_path):
-    start_worker(procs, 'r0')  # one worker at first: 4 generations left at the kill take long enough to be cut
+def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run_and_its_local_workers_die_with_it(
+    procs, tmp_path
+):
     first, run_dir = start_coordinator(
-        procs, 'first', generations=6, workers=0, seed=5, output_dir=tmp_path, run_id='resumed'
+        procs, 'first', generations=6, workers=2, seed=5, output_dir=tmp_path, run_id='resumed'
     )
     wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
+    workers = children_of(first.pid)
+    assert len(workers) == 2
     os.kill(first.pid, signal.SIGKILL)
     assert first.wait(10) == -signal.SIGKILL, 'the run ended before the kill'
-    start_worker(procs, 'r1')  # the resumed session has two
+    wait_for(lambda: gone(workers), 5, what='the local workers to die with their coordinator')
     cut = checkpoint_generation(run_dir)
     # the cut-off bag is readable up to its last complete generation
     from ebts_ga.recording.bag_files import open_bag
@@ -263,10 +269,12 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     assert check.returncode == 3 and 'cut' in check.stdout, check.stdout
     info = json.loads(run_cmd(['ros2', 'run', 'ebts_ga', 'bag', 'info', str(run_dir), '--json'], env=procs.env).stdout)
     assert info['state']['complete'] is False and info['run']['last_generation'] >= cut
-    second, _ = start_coordinator(procs, 'second', workers=0, resume=run_dir)
+    second, _ = start_coordinator(procs, 'second', workers=2, resume=run_dir)
     wait_done(procs, second, timeout=run_budget(6))
     assert history(run_dir) == reference_history(5, 6)
     bag = read_bag(run_dir)
+    spawned = [e.worker_id for e in bag['/ebts/worker_events'] if e.event == WorkerEvent.SPAWNED]
+    assert len(spawned) == 4 and len(set(spawned)) == 4  # two per session; a resumed run's workers have new ids
     assert [s.generation for s in bag['/ebts/generation_stats']] == list(range(6))  # each exactly once
     # the resumed session refilled the skipping archive from the record: it skips exactly what one session would
     assert [s.simulations for s in bag['/ebts/generation_stats']] == reference_simulations(5, 6)
@@ -279,17 +287,17 @@ def test_resume_after_kill9_of_the_coordinator_equals_an_uninterrupted_run(procs
     assert info['run']['generations_recorded'] == 6 and info['state'] == {'complete': True}
 
 
-def test_sigint_leaves_a_complete_mcap_and_sigterm_a_clean_exit(procs, tmp_path):
-    start_worker(procs, 's0')
-    start_worker(procs, 's1')  # with two simulating, a generation is recorded once the first has answered the next
+def test_sigint_leaves_a_complete_mcap_and_every_node_exits_cleanly(procs, tmp_path):
+    worker = start_worker(procs, 's0')
+    # a local worker too: with two simulating, a generation is recorded once the first has answered the next
     coordinator, run_dir = start_coordinator(
-        procs, 'coordinator', generations=2000, workers=0, seed=1, output_dir=tmp_path, run_id='interrupted'
+        procs, 'coordinator', generations=2000, workers=1, seed=1, output_dir=tmp_path, run_id='interrupted'
     )
     wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')  # recorded while it runs
-    os.kill(coordinator.pid, signal.SIGINT)
-    assert coordinator.wait(30) == 0
+    _exit_cleanly_on(procs, (coordinator, worker), signal.SIGINT)
     out = procs.output(coordinator)
-    assert 'Traceback' not in out and 'resume with -p resume:=' in out
+    assert 'resume with -p resume:=' in out
+    assert 'Traceback' not in (run_dir / 'workers' / 'worker0.log').read_text()
     with open(next(run_dir.glob('*.mcap')), 'rb') as f:
         assert make_reader(f).get_summary() is not None
     bag = read_bag(run_dir)
@@ -297,37 +305,22 @@ def test_sigint_leaves_a_complete_mcap_and_sigterm_a_clean_exit(procs, tmp_path)
     assert load_table(run_dir / 'best_table.json').fitness is not None
 
 
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_every_node_exits_cleanly_on_signals(procs, tmp_path, signum):
+def _exit_cleanly_on(procs, nodes, signum) -> None:
+    """Each node listens on loopback only, and exits 0 without a traceback on ``signum``, one after the other."""
+    for proc in nodes:
+        assert not [s for s in bound_sockets(proc.pid) if not s.is_loopback]
+    for proc in nodes:
+        os.kill(proc.pid, signum)
+        assert proc.wait(30) == 0, procs.output(proc)[-2000:]
+        assert 'Traceback' not in procs.output(proc)
+
+
+def test_every_node_exits_cleanly_on_sigterm(procs, tmp_path):  # on SIGINT: the test above
     worker = start_worker(procs, 'sig')
     coordinator, run_dir = start_coordinator(
         procs, 'coordinator', generations=2000, workers=1, seed=2, output_dir=tmp_path, run_id='signals'
     )
     wait_for(lambda: checkpoint_generation(run_dir) >= 0, run_budget(1), what='generation 0')
-    for proc in (coordinator, worker):
-        assert not [s for s in bound_sockets(proc.pid) if not s.is_loopback]
-    for proc in (coordinator, worker):
-        os.kill(proc.pid, signum)
-        assert proc.wait(30) == 0, procs.output(proc)[-2000:]
-        assert 'Traceback' not in procs.output(proc)
+    _exit_cleanly_on(procs, (coordinator, worker), signal.SIGTERM)
     local_log = (run_dir / 'workers' / 'worker0.log').read_text()
     assert 'Traceback' not in local_log
-
-
-@pytest.mark.reference(4, 6)
-def test_kill9_of_a_coordinator_takes_its_local_workers_along_and_resume_starts_new_ones(procs, tmp_path):
-    first, run_dir = start_coordinator(
-        procs, 'first', generations=6, workers=2, seed=4, output_dir=tmp_path, run_id='orphans'
-    )
-    wait_for(lambda: checkpoint_generation(run_dir) >= 1, run_budget(2), what='generation 1')
-    workers = children_of(first.pid)
-    assert len(workers) == 2
-    os.kill(first.pid, signal.SIGKILL)
-    assert first.wait(10) == -signal.SIGKILL, 'the run ended before the kill'
-    wait_for(lambda: gone(workers), 5, what='the local workers to die with their coordinator')
-    second, _ = start_coordinator(procs, 'second', workers=2, resume=run_dir)
-    wait_done(procs, second, timeout=run_budget(6))
-    assert history(run_dir) == reference_history(4, 6)
-    events = read_bag(run_dir)['/ebts/worker_events']
-    spawned = [e.worker_id for e in events if e.event == 5]  # SPAWNED, two per coordinator session
-    assert len(spawned) == 4 and len(set(spawned)) == 4  # a resumed run's workers have new ids

@@ -36,7 +36,7 @@ def measured(directory: Path, nodeid: str) -> Iterator[None]:
             log.write(f'{_cpu_s() - cpu:.2f}\t{time.monotonic() - wall:.2f}\t{nodeid}\n')
 
 
-def summary(directory: Path, top: int = 15) -> list[str]:
+def summary(directory: Path, top: int = 25) -> list[str]:
     """Lines that name the files and the tests that used the most CPU, and the total."""
     tests: list[tuple[float, float, str]] = []
     for path in sorted(directory.glob('*.tsv')):
