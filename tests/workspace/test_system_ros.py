@@ -8,11 +8,15 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import pytest
+
 from conftest import REPO
 from support.processes import bare_environment
 from support.system_ros import base_python, link_ebts_only_packages, make_system_ros
 
 
+# a colcon build from the sources: 133-241 s in the suites of 2026-12-24, over 300 s beside the README test
+@pytest.mark.timeout(900)
 def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_run(tmp_path):
     ros = tmp_path / 'opt_ros_jazzy'
     ros_setup = make_system_ros(ros, Path(os.environ['VIRTUAL_ENV']))
