@@ -47,8 +47,9 @@ def summary(directory: Path, top: int = 25) -> list[str]:
         return []
     files: dict[str, list[float]] = defaultdict(lambda: [0.0, 0.0])
     for cpu, wall, nodeid in tests:
-        files[nodeid.split('::')[0]][0] += cpu
-        files[nodeid.split('::')[0]][1] += wall
+        file = files[nodeid.split('::')[0]]
+        file[0] += cpu
+        file[1] += wall
     lines = [f'CPU of the {len(tests)} tests: {sum(t[0] for t in tests):.1f} s (own and finished children); by file:']
     for name, (cpu, wall) in sorted(files.items(), key=lambda f: -f[1][0])[:top]:
         lines.append(f'{cpu:8.1f} s CPU {wall:8.1f} s wall  {name}')
