@@ -20,8 +20,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from rclpy.executors import SingleThreadedExecutor
-
 from ebts_ga.child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
 from ebts_ga.core import BehaviorTable, TableRecord, get_task, load_table, save_table
 from ebts_ga.core.tasks import BEHAVIOURS, Behaviour, CollectiveParams, TaskParams
@@ -30,6 +28,7 @@ from ebts_ga.recording.bag_writer import BagWriter
 from ebts_ga.recording.cdr import CdrError
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros.convert import bits_from_msg, yaw_quaternion
+from ebts_ga.ros.node_main import frame_executor
 from ebts_ga.ros.sensor_codec import agent_namespace, codec_for
 from ebts_ga.run.config import RunConfig
 from ebts_msgs.msg import WorldEpisode
@@ -233,7 +232,7 @@ def deploy(
     table_path = save_table(output_dir / 'table.json', target.record)
     bag = BagWriter(output_dir, 'deployment', custom_data={'ebts_deployment': task})
     recorder = Recorder(bag, names, codecs, float(params.frame_seconds))
-    executor = SingleThreadedExecutor()
+    executor = frame_executor()
     executor.add_node(recorder)
     task_params = json.dumps(params.to_dict())
     common = ['-p', f'task_params:={json.dumps(task_params)}', '-p', 'use_sim_time:=true']

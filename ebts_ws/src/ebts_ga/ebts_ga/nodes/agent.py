@@ -34,7 +34,6 @@ from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 
 from ebts_msgs.msg import AgentStep
@@ -44,7 +43,7 @@ from ..core import BehaviorTable, TableFileError, TableSpec, get_task, load_tabl
 from ..core.tasks import Task, TaskParams
 from ..ros import interfaces as ifc
 from ..ros.convert import agent_step_msg, bits_from_msg
-from ..ros.node_main import node_main
+from ..ros.node_main import frame_executor, node_main
 from ..ros.parameters import declare_and_read, usage_text
 from ..ros.sensor_codec import Codec, Decoded, UnusableReadingError, codec_for
 from ..ros.signing import Signer
@@ -304,7 +303,7 @@ class Agent(LifecycleNode):
 
 def _run(stop: threading.Event) -> int:
     node = Agent()
-    executor = SingleThreadedExecutor()
+    executor = frame_executor()
     executor.add_node(node)
     try:
         if bool(node.values['autostart']):

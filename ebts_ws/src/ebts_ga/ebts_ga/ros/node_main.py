@@ -77,6 +77,19 @@ def node_main(
         rclpy.try_shutdown()
 
 
+def frame_executor() -> Executor:
+    """The executor of the nodes that take a message per agent and frame: the world, the agents, deploy's recorder.
+
+    rclpy's EventsExecutor waits for its callbacks in C++, where the
+    SingleThreadedExecutor rebuilds a wait set of every entity in Python on
+    each spin; a 4-agent lockstep deployment took 22-33 % less CPU with it
+    (docs/performance-log.md, "2026-12-24 (eighth session)").
+    """
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
 def spin_until(executor: Executor, done: Callable[[], bool], timeout: float, stop: threading.Event) -> bool:
     """Spin ``executor`` until ``done()`` (True), the timeout or the stop event (False)."""
     deadline = time.monotonic() + timeout

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import Executor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -43,7 +43,7 @@ from ebts_ga.core.tasks import HandParams
 from ebts_ga.ros import interfaces as ifc
 from ebts_ga.ros import topic_names
 from ebts_ga.ros.convert import time_msg, world_episode_msg
-from ebts_ga.ros.node_main import node_main, spin_until
+from ebts_ga.ros.node_main import frame_executor, node_main, spin_until
 from ebts_ga.ros.parameters import declare_and_read, usage_text
 from ebts_ga.ros.sensor_codec import Codec, UnusableReadingError
 from ebts_ga.run.config import SettingsError, parse_task_params
@@ -304,7 +304,7 @@ class World(Node):
         return self.frame_pubs[topic_names.CLOCK].get_subscription_count() >= extra
 
 
-def run_lockstep(world: World, executor: SingleThreadedExecutor, stop: threading.Event) -> None:
+def run_lockstep(world: World, executor: Executor, stop: threading.Event) -> None:
     """Frame by frame, each waiting for every agent's answer."""
     if not spin_until(executor, world.agents_connected, float(world.values['agent_wait']), stop):
         if stop.is_set():
@@ -320,7 +320,7 @@ def run_lockstep(world: World, executor: SingleThreadedExecutor, stop: threading
         world.apply_commands([world.answer(link, stamp) for link in world.links])
 
 
-def run_realtime(world: World, executor: SingleThreadedExecutor, stop: threading.Event) -> None:
+def run_realtime(world: World, executor: Executor, stop: threading.Event) -> None:
     """At ``rate`` frames per second, with whatever commands have come."""
     period = 1.0 / float(world.values['rate'])
     world.publish_frame()
@@ -339,7 +339,7 @@ def run_realtime(world: World, executor: SingleThreadedExecutor, stop: threading
 
 def _run(stop: threading.Event) -> int:
     node = World()
-    executor = SingleThreadedExecutor()
+    executor = frame_executor()
     executor.add_node(node)
     try:
         (run_lockstep if node.mode == 'lockstep' else run_realtime)(node, executor, stop)
