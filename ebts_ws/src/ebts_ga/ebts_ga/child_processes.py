@@ -103,15 +103,20 @@ def run_child(
     )
 
 
-def stop_children(procs: Iterable[subprocess.Popen[bytes]], timeout: float = 10.0) -> None:
-    """SIGINT every child still running, wait up to ``timeout`` for all, then SIGKILL the ones left."""
-    procs = list(procs)
+def interrupt_children(procs: Iterable[subprocess.Popen[bytes]]) -> None:
+    """SIGINT every child still running (a Ctrl-C: each ends cleanly, in its own time)."""
     for proc in procs:
         if proc.poll() is None:
             try:
                 os.kill(proc.pid, signal.SIGINT)
             except ProcessLookupError:
                 pass
+
+
+def stop_children(procs: Iterable[subprocess.Popen[bytes]], timeout: float = 10.0) -> None:
+    """SIGINT every child still running, wait up to ``timeout`` for all, then SIGKILL the ones left."""
+    procs = list(procs)
+    interrupt_children(procs)
     deadline = time.monotonic() + timeout
     for proc in procs:
         try:

@@ -249,13 +249,15 @@ class Coordination:
             self.logger.info(f'{self.intake.checked} evaluations repeated on a second worker: all identical')
         if self.admission.forged_count:
             self.logger.warning(f'{self.admission.forged_count} forged messages ignored')
-        self.local.stop()
+        self.local.interrupt()  # the workers end while the outputs are written (about 1 s each, measured)
         try:
             if not self.cannot_write:
                 self.evolution.write_outputs()
                 self.bag.close()
         except OSError as exc:
             self.storage_failed(exc)
+        finally:
+            self.local.stop()
 
     def storage_failed(self, exc: OSError) -> None:
         """A write failed: for want of storage the run stops writing (anything else is raised again)."""

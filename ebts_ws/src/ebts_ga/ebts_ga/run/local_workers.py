@@ -6,7 +6,13 @@ import secrets
 import subprocess
 from pathlib import Path
 
-from ..child_processes import ExecutableNotFoundError, installed_executable, start_child, stop_children
+from ..child_processes import (
+    ExecutableNotFoundError,
+    installed_executable,
+    interrupt_children,
+    start_child,
+    stop_children,
+)
 
 
 class LocalWorkerError(RuntimeError):
@@ -48,6 +54,10 @@ class LocalWorkers:
         gone = [(w, p) for w, p in self.procs if p.poll() is not None]
         self.procs = [(w, p) for w, p in self.procs if p.poll() is None]
         return [(w, p.returncode) for w, p in gone]
+
+    def interrupt(self) -> None:
+        """SIGINT every worker without waiting: they end while the coordinator writes its outputs."""
+        interrupt_children(proc for _, proc in self.procs)
 
     def stop(self, timeout: float = 10.0) -> None:
         """SIGINT every worker, wait, then SIGKILL the ones still running."""
