@@ -31,6 +31,16 @@
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
+        <!-- A participant that starts after another's first announcements
+             learns of it from the next periodic one: every 3 s by default, so
+             a coordinator's local workers waited 3 s for the run in most runs
+             (docs/performance-log.md, "2026-12-24 (eighth session)"). -->
+        <discovery_config>
+          <leaseAnnouncement>
+            <sec>0</sec>
+            <nanosec>500000000</nanosec>
+          </leaseAnnouncement>
+        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator>
             <udpv4>

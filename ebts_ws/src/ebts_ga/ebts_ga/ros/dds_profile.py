@@ -109,6 +109,10 @@ def profile_xml(own: list[str], peers: list[str], max_participants: int) -> str:
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
+        <!-- announced every 0.5 s, not 3 s: see fastdds_loopback.xml -->
+        <discovery_config>
+          <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+        </discovery_config>
         <metatrafficUnicastLocatorList>{locators}</metatrafficUnicastLocatorList>
         <initialPeersList>{initial}</initialPeersList>
       </builtin>
