@@ -29,8 +29,10 @@ def test_a_worker_slowed_by_busy_loops_on_its_core_gets_a_smaller_share_and_the_
     # three busy loops leave the slowed worker about a quarter of its core: a margin that holds when the fast
     # worker's core is loaded by the coordinator and the reference runs (with one loop, the slowed worker had
     # 0.42 and 0.55 of the episodes in loaded CI runs of stops 39 and 40; with three, 0.17 on a quiet machine)
-    for loop in range(BUSY_LOOPS):
+    busy = [
         procs.start([sys.executable, '-c', 'while True: pass'], f'busy{loop}', preexec_fn=on_core(cores[1]))
+        for loop in range(BUSY_LOOPS)
+    ]
     probe = Probe(int(ros_env['ROS_DOMAIN_ID']))
     try:  # once the probe hears both workers, it hears the coordinator's requests too
         wait_for(lambda: {w.worker_id for w in probe.messages('workers')} >= {'fast', 'slowed'}, 30, what='workers')
@@ -48,6 +50,9 @@ def test_a_worker_slowed_by_busy_loops_on_its_core_gets_a_smaller_share_and_the_
         wait_done(procs, coordinator, timeout=run_budget(GENERATIONS))
     finally:
         probe.close()
+        for loop in busy:  # the slowed worker has its core back at teardown (in the suite it used all 10 s of stop_all)
+            loop.kill()
+            loop.wait()
     episodes: Counter[str] = Counter()
     for request in probe.messages('requests'):  # from generation 2 on: the first answers have set the rates
         if request.genomes and request.genomes[0].generation >= 2:
