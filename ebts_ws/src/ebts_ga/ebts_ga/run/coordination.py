@@ -249,7 +249,7 @@ class Coordination:
             self.logger.info(f'{self.intake.checked} evaluations repeated on a second worker: all identical')
         if self.admission.forged_count:
             self.logger.warning(f'{self.admission.forged_count} forged messages ignored')
-        self.local.interrupt()  # the workers end while the outputs are written (about 1 s each, measured)
+        self.local.interrupt()  # they end while the outputs are written: their 0.8 s or so of exit overlaps it
         try:
             if not self.cannot_write:
                 self.evolution.write_outputs()
