@@ -78,7 +78,7 @@ def test_a_worker_with_another_key_is_never_given_work_and_the_coordinator_says_
     other = make_key(ros_env, tmp_path / 'other.key')
     stranger = start_worker(procs, 'stranger', auth_key_file=other)
     start_worker(procs, 'member', auth_key_file=key)
-    # min_workers 2: the run waits (worker_wait) for a second worker, so the stranger surely hears it meanwhile
+    # min_workers 2: the run waits for a second member, which starts once the stranger has heard the run
     coordinator, run_dir = start_coordinator(
         procs,
         'coordinator',
@@ -89,14 +89,16 @@ def test_a_worker_with_another_key_is_never_given_work_and_the_coordinator_says_
         run_id='k',
         auth_key_file=key,
         min_workers=2,
-        worker_wait=8.0,
+        worker_wait=60.0,
     )
     said = "run k: run parameters not signed with the run key (this worker's key); ignored"
     wait_for(lambda: said in procs.output(stranger), 30, what='the stranger to refuse the run')
-    out = wait_done(procs, coordinator, timeout=run_budget(4) + 8)
+    start_worker(procs, 'member2', auth_key_file=key)
+    out = wait_done(procs, coordinator, timeout=run_budget(4))
     assert history(run_dir) == reference_history(12, 4)
     bag = read_bag(run_dir)
-    assert {i.worker_id for i in bag['/ebts/individuals']} == {'member'}
+    # an individual whose episodes two workers shared names both: 'member,member2'
+    assert {w for i in bag['/ebts/individuals'] for w in i.worker_id.split(',')} == {'member', 'member2'}
     about_stranger = [(e.event, e.detail) for e in bag['/ebts/worker_events'] if e.worker_id == 'stranger']
     assert about_stranger == [(WorkerEvent.FORGED, 'its heartbeats are not signed with the run key; it gets no work')]
     assert len(re.findall(r'worker stranger: its heartbeats are not signed with the run key', out)) == 1
@@ -112,8 +114,8 @@ def test_an_unsigned_worker_is_refused_by_a_signed_run_and_a_keyed_worker_ignore
     signed, signed_dir = start_coordinator(
         procs, 'signed', generations=3, workers=0, seed=13, output_dir=tmp_path, run_id='signed', auth_key_file=key
     )
-    unsigned, unsigned_dir = start_coordinator(  # waits worker_wait for a second worker: the keyed one hears it
-        procs,
+    unsigned, unsigned_dir = start_coordinator(  # waits for a second keyless worker, started once the keyed one
+        procs,  # has heard (and ignored) the run
         'unsigned',
         generations=3,
         workers=0,
@@ -121,14 +123,16 @@ def test_an_unsigned_worker_is_refused_by_a_signed_run_and_a_keyed_worker_ignore
         output_dir=tmp_path,
         run_id='unsigned',
         min_workers=2,
-        worker_wait=8.0,
+        worker_wait=60.0,
     )
     wait_for(lambda: 'run unsigned: run parameters unsigned' in procs.output(keyed), 30, what='the keyed worker')
+    start_worker(procs, 'keyless2')
     wait_done(procs, signed, timeout=run_budget(3))
-    wait_done(procs, unsigned, timeout=run_budget(3) + 8)
+    wait_done(procs, unsigned, timeout=run_budget(3))
     assert history(signed_dir) == history(unsigned_dir) == reference_history(13, 3)
     assert {i.worker_id for i in read_bag(signed_dir)['/ebts/individuals']} == {'keyed'}
-    assert {i.worker_id for i in read_bag(unsigned_dir)['/ebts/individuals']} == {'keyless'}
+    unsigned_workers = {w for i in read_bag(unsigned_dir)['/ebts/individuals'] for w in i.worker_id.split(',')}
+    assert unsigned_workers == {'keyless', 'keyless2'}
 
 
 def test_without_the_loopback_profile_a_coordinator_warns_unless_it_has_a_key(ros_env, tmp_path):
