@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from support.processes import ProcessGroup, wait_for
-from support.runs import history, read_bag, reference_history, ros_args, run_budget, wait_done
+from support.runs import history, read_bag, reference_history, ros_args, run_budget, simulated_by, wait_done
 from support.sockets import bound_sockets
 
 ALL_HOSTS_GROUP = '010000E0'  # 224.0.0.1 as /proc/net/igmp writes it: every IPv4 interface is in it
@@ -120,7 +120,7 @@ def test_a_coordinator_and_two_workers_on_three_hosts_by_unicast_peers(ros_env, 
         wait_done(procs, coordinator, timeout=run_budget(4))
         assert history(run_dir) == reference_history(3, 4)
         bag = read_bag(run_dir)
-        assert {w for i in bag['/ebts/individuals'] for w in i.worker_id.split(',')} == {'h1', 'h2'}
+        assert simulated_by(bag['/ebts/individuals']) == {'h1', 'h2'}
         assert bag['/ebts/run_info'][0].signature.size == 32
         assert 'traffic signed with key' in procs.output(coordinator)
         assert 'no auth_key_file is set' not in procs.output(coordinator)

@@ -11,7 +11,16 @@ from conftest import run_cmd
 from ebts_msgs.msg import WorkerEvent
 from support.processes import wait_for
 from support.rogue_nodes import LyingWorker
-from support.runs import history, read_bag, reference_history, run_budget, start_coordinator, start_worker, wait_done
+from support.runs import (
+    history,
+    read_bag,
+    reference_history,
+    run_budget,
+    simulated_by,
+    start_coordinator,
+    start_worker,
+    wait_done,
+)
 
 FAILED_STATUS = 4
 
@@ -89,4 +98,4 @@ def test_a_worker_that_makes_up_results_stops_a_verified_run_with_both_results_s
     assert shown is not None and {shown[1], shown[3]} == {'honest', 'liar'}, line
     made_up = shown[2] if shown[1] == 'liar' else shown[4]
     assert float(made_up) == 1.0  # plausible_result's episode
-    assert 'liar' not in {w for i in read_bag(run_dir).get('/ebts/individuals', []) for w in i.worker_id.split(',')}
+    assert 'liar' not in simulated_by(read_bag(run_dir).get('/ebts/individuals', []))

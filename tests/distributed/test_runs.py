@@ -29,6 +29,7 @@ from support.runs import (
     reference_history,
     reference_simulations,
     run_budget,
+    simulated_by,
     start_coordinator,
     start_worker,
     wait_done,
@@ -105,7 +106,7 @@ def test_same_history_with_three_workers(procs, tmp_path):  # with one: the next
     )
     wait_done(procs, coordinator, timeout=run_budget(6))
     assert history(run_dir) == reference_history(4, 6)
-    used = {w for i in read_bag(run_dir)['/ebts/individuals'] for w in i.worker_id.split(',')}
+    used = simulated_by(read_bag(run_dir)['/ebts/individuals'])
     assert used == {f'w{i}' for i in range(workers)}
 
 
@@ -119,7 +120,7 @@ def test_one_worker_gives_the_same_history_and_same_seed_runs_record_byte_identi
         )
         wait_done(procs, coordinator, timeout=run_budget(6))
         assert history(run_dir) == reference_history(4, 6)
-        assert {w for i in read_bag(run_dir)['/ebts/individuals'] for w in i.worker_id.split(',')} == {'w0'}
+        assert simulated_by(read_bag(run_dir)['/ebts/individuals']) == {'w0'}
         with AnyReader([run_dir]) as reader:  # rosbags, not our reader
             payloads.append(
                 [(c.topic, bytes(raw)) for c, _, raw in reader.messages() if c.topic in DETERMINISTIC_TOPICS]
@@ -222,7 +223,7 @@ def test_worker_that_joins_late_gets_the_run_and_work(procs, tmp_path):
     bag = read_bag(run_dir)
     assert any(e.worker_id == 'late' and e.event == 0 for e in bag['/ebts/worker_events'])
     # an individual names every worker that simulated some of its episodes (a share mixes genomes)
-    assert any('late' in i.worker_id.split(',') for i in bag['/ebts/individuals'])
+    assert 'late' in simulated_by(bag['/ebts/individuals'])
 
 
 @pytest.mark.reference(4, 6)

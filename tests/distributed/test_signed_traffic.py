@@ -11,7 +11,16 @@ from conftest import run_cmd
 from ebts_msgs.msg import WorkerEvent
 from support.processes import wait_for
 from support.rogue_nodes import FORGED_FITNESS, KeylessForger
-from support.runs import history, read_bag, reference_history, run_budget, start_coordinator, start_worker, wait_done
+from support.runs import (
+    history,
+    read_bag,
+    reference_history,
+    run_budget,
+    simulated_by,
+    start_coordinator,
+    start_worker,
+    wait_done,
+)
 
 
 def make_key(ros_env, path: Path) -> Path:
@@ -97,8 +106,7 @@ def test_a_worker_with_another_key_is_never_given_work_and_the_coordinator_says_
     out = wait_done(procs, coordinator, timeout=run_budget(4))
     assert history(run_dir) == reference_history(12, 4)
     bag = read_bag(run_dir)
-    # an individual whose episodes two workers shared names both: 'member,member2'
-    assert {w for i in bag['/ebts/individuals'] for w in i.worker_id.split(',')} == {'member', 'member2'}
+    assert simulated_by(bag['/ebts/individuals']) == {'member', 'member2'}
     about_stranger = [(e.event, e.detail) for e in bag['/ebts/worker_events'] if e.worker_id == 'stranger']
     assert about_stranger == [(WorkerEvent.FORGED, 'its heartbeats are not signed with the run key; it gets no work')]
     assert len(re.findall(r'worker stranger: its heartbeats are not signed with the run key', out)) == 1
@@ -131,8 +139,7 @@ def test_an_unsigned_worker_is_refused_by_a_signed_run_and_a_keyed_worker_ignore
     wait_done(procs, unsigned, timeout=run_budget(3))
     assert history(signed_dir) == history(unsigned_dir) == reference_history(13, 3)
     assert {i.worker_id for i in read_bag(signed_dir)['/ebts/individuals']} == {'keyed'}
-    unsigned_workers = {w for i in read_bag(unsigned_dir)['/ebts/individuals'] for w in i.worker_id.split(',')}
-    assert unsigned_workers == {'keyless', 'keyless2'}
+    assert simulated_by(read_bag(unsigned_dir)['/ebts/individuals']) == {'keyless', 'keyless2'}
 
 
 def test_without_the_loopback_profile_a_coordinator_warns_unless_it_has_a_key(ros_env, tmp_path):

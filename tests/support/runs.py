@@ -83,6 +83,14 @@ def checkpoint_generation(run_dir: Path) -> int:
         return -1
 
 
+def simulated_by(individuals: list) -> set[str]:
+    """Every worker that simulated an episode of these recorded individuals.
+
+    An individual whose episodes several workers shared names them all, comma-separated (``w1,w2``).
+    """
+    return {w for i in individuals for w in i.worker_id.split(',')}
+
+
 def read_bag(run_dir: Path) -> dict[str, list]:
     """Every message of a run's bag, by topic, decoded by rosbags (not by EBTS)."""
     out: dict[str, list] = {}
