@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ebts_ga.child_processes import die_with_parent  # noqa: E402
 from ebts_ga.ros.domains import FIRST_ID, LAST_ID, reserved_domain_id  # noqa: E402
 from ebts_sim.portable_libm import restart_with_portable_libm, started_portable  # noqa: E402
-from support import cpu_use  # noqa: E402
+from support import cpu_use, system_ros_build  # noqa: E402
 from support.processes import ProcessGroup  # noqa: E402
 from support.references import DIRECTORY_ENV, prefetch, stop_helper, unmarked  # noqa: E402
 from support.shared_memory import clean_shared_memory  # noqa: E402
@@ -59,6 +59,7 @@ CPU_SUMMARY: list[str] = []  # read before the session's directory goes, written
 
 def pytest_sessionfinish(session, exitstatus):
     stop_helper()
+    system_ros_build.stop()
     clean_shared_memory()
     if _controls_session(session.config):
         CPU_SUMMARY[:] = cpu_use.summary(Path(os.environ[SESSION_ENV]) / 'cpu')
@@ -141,7 +142,6 @@ LONGEST_FIRST = (
     'tests/distributed/test_runs.py',
     'tests/deployment/test_deploy.py',
     'tests/distributed/test_campaign.py',
-    'tests/workspace/test_system_ros.py',
     'tests/distributed/test_bad_answers.py',
     'tests/bag_tools/test_play_and_replay.py',
     'tests/workspace/test_ros2_graph.py',
@@ -151,12 +151,17 @@ LONGEST_FIRST = (
 )
 
 
+# Last: the system-ROS build runs in the background from the session's start, and its test waits for it
+# (support/system_ros_build.py), so it comes when the build has had the idle cores of the whole session.
+LAST = (system_ros_build.TEST,)
+
+
 def _rank(item) -> int:
     path = item.nodeid.split('::')[0]
     for rank, file in enumerate(ALONE + LONGEST_FIRST):
         if path == file:
             return rank
-    return len(ALONE + LONGEST_FIRST)
+    return len(ALONE + LONGEST_FIRST) + (path in LAST)
 
 
 def pytest_collection_modifyitems(config, items):
@@ -176,6 +181,9 @@ def pytest_collection_finish(session):
     for item in session.items:
         for mark in item.iter_markers('reference'):
             prefetch(*mark.args, **mark.kwargs)
+    # the system-ROS build, made on the cores the tests leave idle until its test (collected last) checks it
+    if any(item.nodeid.startswith(system_ros_build.TEST) for item in session.items):
+        system_ros_build.start(Path(os.environ[SESSION_ENV]), REPO)
 
 
 def pytest_configure(config):

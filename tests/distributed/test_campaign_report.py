@@ -29,7 +29,8 @@ def test_a_report_from_the_bags_alone_shows_what_the_bags_hold(procs, tmp_path):
     plan = ['--conditions', 'collective:2', 'collective:4', 'collective:2@diagonal', '--seeds', '1-2']
     plan += ['--generations', GENERATIONS, '--variant', 'diagonal={"start_spots": [1, 4]}']
     argv = ['ros2', 'run', 'ebts_ga', 'experiment', str(campaign), *map(str, plan), '--set', 'population=4']
-    proc = procs.start([*argv, '--workers', '2', '--no-progress'], 'experiment')
+    # one worker: the campaign only makes the bags the report reads (test_campaign runs campaigns over two)
+    proc = procs.start([*argv, '--workers', '1', '--no-progress'], 'experiment')
     wait_for(lambda: proc.poll() is not None, 6 * run_budget(GENERATIONS, agents=4, population=4), what='the campaign')
     assert proc.returncode == 0, procs.output(proc)[-2000:]
     runs = campaign / 'runs'

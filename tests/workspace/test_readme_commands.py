@@ -3,8 +3,8 @@
 Each line of a ```bash block that starts with ``ros2 run``, ``ros2 bag`` or
 ``bash scripts/`` is run exactly as written, in a fresh directory, in the
 test's own ROS domain, in README order (later commands read what earlier
-ones wrote, as a reader's would). A long line may only get a limit appended
-(LIMITS), e.g. ``-p generations:=2``. Nodes that run until stopped (workers,
+ones wrote, as a reader's would). A line may only get limits appended
+(LIMITS, ONE_LOCAL_WORKER), e.g. ``-p generations:=2``. Nodes that run until stopped (workers,
 agents, the live world) are started in the background, must show that they
 came up, and must exit 0 on Ctrl-C at the end of their block; a coordinator
 that waits for such workers must end 0 once they are there.
@@ -27,11 +27,18 @@ README = REPO / 'README.md'
 # what may be appended to a line, by the first pattern it matches: limits only, so that the suite stays short
 LIMITS = (
     (r'^bash scripts/evolve\.sh', ' -p generations:=2 -p output_dir:={tmp}/runs'),  # its runs stay out of the checkout
-    (r'^bash scripts/test\.sh$', ' --quick --collect-only -q'),  # this very suite: only collected
+    (r'^bash scripts/test\.sh$', ' --quick --collect-only -q -n 0'),  # this very suite: only collected, in one process
     (r'^ros2 run ebts_ga coordinator .*(run_id:=demo|resume:=)', ''),  # the demo's 20 generations are read later
     (r'^ros2 run ebts_ga coordinator ', ' -p generations:=2'),
     (r'^ros2 run ebts_sim evolve ', ' --generations 2'),
     (r'^ros2 run ebts_ga experiment \S+ --conditions', ' --seeds 1 --generations 2'),
+)
+# A run that starts its own workers starts one, not one per core: 2-generation runs need no more, and each
+# worker process costs about 2.5 CPU s (imports, numba's kernels, the physics fingerprint) on a 2-core
+# machine the rest of the suite shares. Lines that choose their workers (workers:=0 waits for the block's) keep them.
+ONE_LOCAL_WORKER = (
+    (r'^(bash scripts/evolve\.sh|ros2 run ebts_ga coordinator )(?!.*\bworkers:=)', ' -p workers:=1'),
+    (r'^ros2 run ebts_ga experiment \S+ --conditions(?!.*--workers)', ' --workers 1'),
 )
 # nodes that run until stopped, and the log line that says they are up
 SERVICES = (
@@ -60,9 +67,10 @@ def readme_blocks() -> list[list[str]]:
 
 
 def limited(line: str, tmp: Path) -> str:
-    for pattern, limit in LIMITS:
-        if re.search(pattern, line):
-            return line + limit.format(tmp=tmp)
+    """The line with the first matching limit of LIMITS, then that of ONE_LOCAL_WORKER, appended."""
+    for rules in (LIMITS, ONE_LOCAL_WORKER):
+        limit = next((limit for pattern, limit in rules if re.search(pattern, line)), '')
+        line += limit.format(tmp=tmp)
     return line
 
 

@@ -2,46 +2,26 @@
 
 from __future__ import annotations
 
-import hashlib
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
 
-from conftest import REPO
+from conftest import REPO, SESSION_ENV
+from support import system_ros_build
 from support.processes import bare_environment
-from support.system_ros import base_python, link_ebts_only_packages, make_system_ros
 
 
-# a colcon build from the sources: 133-241 s in the suites of 2026-12-24, over 300 s beside the README test
-@pytest.mark.timeout(900)
+# The build runs in the background from the session's start (support/system_ros_build.py); this test, collected
+# last, waits for it. In the foreground it took 133-241 s in the suites of 2026-12-24, over 300 s beside the
+# README test.
+@pytest.mark.timeout(1800)
 def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_run(tmp_path):
-    ros = tmp_path / 'opt_ros_jazzy'
-    ros_setup = make_system_ros(ros, Path(os.environ['VIRTUAL_ENV']))
-    # EBTS's own venv as setup.sh makes it on a system ROS (--system-site-packages), holding the EBTS-only
-    # packages; its requirements stamp says they are installed, so nothing is downloaded here
-    venv = tmp_path / 'venv'
-    subprocess.run([base_python(), '-m', 'venv', '--system-site-packages', '--without-pip', str(venv)], check=True)
-    link_ebts_only_packages(Path(os.environ['VIRTUAL_ENV']), venv)
-    requirements = (REPO / 'requirements.txt').read_bytes()
-    stamp = hashlib.sha256(requirements + f'ros={ros}\n'.encode()).hexdigest()
-    (venv / '.ebts-requirements.sha256').write_text(stamp + '\n')
-    checkout = tmp_path / 'ebts'
-    shutil.copytree(REPO / 'scripts', checkout / 'scripts')
-    shutil.copy(REPO / 'requirements.txt', checkout)
-    shutil.copytree(
-        REPO / 'ebts_ws' / 'src', checkout / 'ebts_ws' / 'src', ignore=shutil.ignore_patterns('__pycache__')
-    )
-
-    env = {**bare_environment(), 'EBTS_ROS': str(ros), 'EBTS_VENV': str(venv)}
-    built = subprocess.run(
-        ['bash', str(checkout / 'scripts' / 'setup.sh')], env=env, capture_output=True, text=True, timeout=600
-    )
+    built = system_ros_build.wait(Path(os.environ[SESSION_ENV]), REPO, fallback=tmp_path / 'build')
+    ros, venv, install = built.ros, built.venv, built.install
     assert built.returncode == 0, built.stderr[-4000:]
     assert 'requirements up to date' in built.stderr
-    install = checkout / 'ebts_ws' / 'install'
     # a build from the sources alone (this suite's other tests use the workspace as it was built)
     for package in ('ebts_msgs', 'ebts_ga', 'ebts_sim'):
         assert (install / package / 'share' / package / 'package.xml').is_file()
@@ -51,7 +31,7 @@ def test_a_build_on_a_system_ros_names_the_venv_in_its_shebangs_and_its_nodes_ru
         assert shebang == f'#!{venv}/bin/python', shebang
 
     script = (
-        f'source {ros_setup} && source {install}/setup.bash && command -v ros2 && '
+        f'source {ros / "setup.bash"} && source {install}/setup.bash && command -v ros2 && '
         'python3 -c "import pybullet, mcap, rclpy; print(pybullet.__file__); print(rclpy.__file__)" && '
         f'ros2 run ebts_sim evolve --generations 2 --population 4 --seed 1 --no-progress --output-dir {tmp_path}/runs'
     )

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
-from tqdm import tqdm
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -34,6 +36,9 @@ def progress_bar(
     prints plain progress lines instead (a campaign) asks for it on a
     terminal only, where it disappears when done.
     """
+    # imported here: every node and tool imports this module, and tqdm's import is 35 ms of each start
+    from tqdm import tqdm
+
     return tqdm(
         total=total,
         initial=initial,
