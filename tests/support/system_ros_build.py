@@ -16,6 +16,7 @@ the test makes it again itself, in the foreground: slower, never wrong.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -80,8 +81,14 @@ def _prepare(root: Path, repo: Path) -> tuple[list[str], dict[str, str]]:
 
 
 def _in_background() -> None:
+    """Between fork and exec: die with the parent, and yield the CPU to every test process."""
     die_with_parent()
     os.nice(BUILD_NICE)
+    # In a session of its own the build is a scheduler autogroup of its own, which would share the CPU
+    # equally with the session of the tests whatever its nice value (it did, on 2026-12-24): the group's
+    # nice value is the one that counts.
+    with contextlib.suppress(OSError):  # a kernel without autogroups
+        Path('/proc/self/autogroup').write_text(str(BUILD_NICE))
 
 
 _started: subprocess.Popen | None = None
