@@ -177,6 +177,8 @@ def pytest_collection_modifyitems(config, items):
 
 
 def pytest_collection_finish(session):
+    if session.config.option.collectonly:  # nothing will run: nothing to compute or build beside it
+        return
     # the reference runs of the selected tests, computed beside the tests in the order they will be asked for
     for item in session.items:
         for mark in item.iter_markers('reference'):

@@ -141,7 +141,7 @@ def test_the_player_is_rosbag2_player_with_its_services_and_plays_what_the_flags
         wait_for(lambda: len(client.messages('stats')) == 1, 20, what='the next message')
         time.sleep(1.0)  # paused again after it: nothing more
         assert [m.generation for m in client.messages('stats')] == [0]
-        rate = 0.02  # the 4 x 6 steps from generation 1's stats to the last ones take 12 s
+        rate = 0.05  # the 4 x 6 steps from generation 1's stats to the last ones take 4.8 s (1.2 s at --rate 0.2)
         assert client.call(client.clients['set_rate'], SetRate.Request(rate=rate), what='set_rate').success
         assert client.trigger('toggle_paused').message == 'resumed'
         assert not client.trigger('is_paused', resend=True).success

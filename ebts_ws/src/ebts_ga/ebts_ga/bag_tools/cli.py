@@ -39,9 +39,10 @@ from .check import check_bag, recoverable
 from .convert import read_output_options
 from .export import FORMATS, export
 from .info import render, summarize
-from .reindex import reindex
-from .rewrite import check_output, write_selection
 from .selection import Selection
+
+# The verbs that write a bag (filter, convert, reindex, check --recover) import the writer when they run: it
+# brings the core and numpy, about 0.19 s of every start of the verbs that only read (info, check, export).
 
 PROG = 'bag'
 
@@ -100,6 +101,8 @@ def _check(args: argparse.Namespace) -> int:
         f'{report.undecodable} of them do not decode'
     )
     if args.recover:
+        from .rewrite import write_selection
+
         written = write_selection(bag, args.recover, recoverable(bag, report))
         print(f'recovered {written} messages into {args.recover}')
     return report.status
@@ -130,6 +133,8 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _filter(args: argparse.Namespace) -> int:
+    from .rewrite import write_selection
+
     bag = _open(args.path)
     count = write_selection(bag, args.output, _selection(args).messages(bag))
     print(f'{count} messages written to {args.output}')
@@ -137,6 +142,8 @@ def _filter(args: argparse.Namespace) -> int:
 
 
 def _convert(args: argparse.Namespace) -> int:
+    from .rewrite import check_output, write_selection
+
     path, *storage = args.input
     if storage not in ([], ['mcap']):
         raise BagError(f"storage {' '.join(storage)!r} is not supported: EBTS reads MCAP bags only (-i {path} mcap)")
@@ -152,6 +159,8 @@ def _convert(args: argparse.Namespace) -> int:
 
 
 def _reindex(args: argparse.Namespace) -> int:
+    from .reindex import reindex
+
     done = reindex(Path(args.path))
     for name in done.skipped:
         print(f'skipped {name}: not an MCAP file')
