@@ -10,8 +10,9 @@ wait for DDS discovery, timeouts and each other about a sixth of the time on
 for the build's exit status and then checks what it left.
 
 If the process that started the build ends before the build does (pytest-xdist
-stops a test process with nothing left to run), the build dies with it and
-the test makes it again itself, in the foreground: slower, never wrong.
+stops a test process with nothing left to run; kill -9), the build, make and
+the compilers die with it, and the test makes the build again itself, in the
+foreground: slower, never wrong.
 """
 
 from __future__ import annotations
@@ -38,12 +39,10 @@ POLL_S = 0.5
 
 
 @dataclass(frozen=True)
-class Build:
-    """Where a build was made, and what setup.sh left: its exit status and its stderr."""
+class Layout:
+    """Where a build is made: the stand-in ROS, EBTS's venv and the copy of the checkout."""
 
     root: Path
-    returncode: int
-    stderr: str
 
     @property
     def ros(self) -> Path:
@@ -54,35 +53,57 @@ class Build:
         return self.root / 'venv'
 
     @property
+    def checkout(self) -> Path:
+        return self.root / 'ebts'
+
+    @property
     def install(self) -> Path:
-        return self.root / 'ebts' / 'ebts_ws' / 'install'
+        return self.checkout / 'ebts_ws' / 'install'
 
 
-def _prepare(root: Path, repo: Path) -> tuple[list[str], dict[str, str]]:
+@dataclass(frozen=True)
+class Build(Layout):
+    """A build that has ended: setup.sh's exit status and its stderr."""
+
+    returncode: int
+    stderr: str
+
+
+def _prepare(at: Layout, repo: Path) -> tuple[list[str], dict[str, str]]:
     """The stand-in ROS, EBTS's venv as setup.sh makes it on one, a copy of the sources: setup.sh's argv and env."""
-    ros = root / 'opt_ros_jazzy'
-    make_system_ros(ros, Path(os.environ['VIRTUAL_ENV']))
+    make_system_ros(at.ros, Path(os.environ['VIRTUAL_ENV']))
     # EBTS's own venv as setup.sh makes it on a system ROS (--system-site-packages), holding the EBTS-only
     # packages; its requirements stamp says they are installed, so nothing is downloaded here
-    venv = root / 'venv'
-    subprocess.run([base_python(), '-m', 'venv', '--system-site-packages', '--without-pip', str(venv)], check=True)
-    link_ebts_only_packages(Path(os.environ['VIRTUAL_ENV']), venv)
+    subprocess.run([base_python(), '-m', 'venv', '--system-site-packages', '--without-pip', str(at.venv)], check=True)
+    link_ebts_only_packages(Path(os.environ['VIRTUAL_ENV']), at.venv)
     requirements = (repo / 'requirements.txt').read_bytes()
-    stamp = hashlib.sha256(requirements + f'ros={ros}\n'.encode()).hexdigest()
-    (venv / '.ebts-requirements.sha256').write_text(stamp + '\n')
-    checkout = root / 'ebts'
-    shutil.copytree(repo / 'scripts', checkout / 'scripts')
-    shutil.copy(repo / 'requirements.txt', checkout)
+    stamp = hashlib.sha256(requirements + f'ros={at.ros}\n'.encode()).hexdigest()
+    (at.venv / '.ebts-requirements.sha256').write_text(stamp + '\n')
+    shutil.copytree(repo / 'scripts', at.checkout / 'scripts')
+    shutil.copy(repo / 'requirements.txt', at.checkout)
     shutil.copytree(
-        repo / 'ebts_ws' / 'src', checkout / 'ebts_ws' / 'src', ignore=shutil.ignore_patterns('__pycache__')
+        repo / 'ebts_ws' / 'src', at.checkout / 'ebts_ws' / 'src', ignore=shutil.ignore_patterns('__pycache__')
     )
-    env = {**bare_environment(), 'EBTS_ROS': str(ros), 'EBTS_VENV': str(venv)}
-    return ['bash', str(checkout / 'scripts' / 'setup.sh')], env
+    env = {**bare_environment(), 'EBTS_ROS': str(at.ros), 'EBTS_VENV': str(at.venv)}
+    return ['bash', str(at.checkout / 'scripts' / 'setup.sh')], env
+
+
+# The build's session leader: on SIGTERM (sent by the kernel when the test process that started it dies,
+# whatever killed it) it kills its whole session, setup.sh, colcon, make and the compilers. The build runs in
+# the background so that the shell takes the signal at once, not when the build ends.
+LEADER = """
+root=$1
+shift
+trap 'kill -KILL 0' TERM
+"$@" 2> "$root/stderr" &
+wait $!
+echo $? > "$root/rc.part" && mv "$root/rc.part" "$root/rc"
+"""
 
 
 def _in_background() -> None:
-    """Between fork and exec: die with the parent, and yield the CPU to every test process."""
-    die_with_parent()
+    """Between fork and exec: end with the parent, and yield the CPU to every test process."""
+    die_with_parent(signal.SIGTERM)  # the leader's trap ends the build's processes
     os.nice(BUILD_NICE)
     # In a session of its own the build is a scheduler autogroup of its own, which would share the CPU
     # equally with the session of the tests whatever its nice value (it did, on 2026-12-24): the group's
@@ -107,14 +128,13 @@ def start(session: Path, repo: Path) -> None:
         shutil.rmtree(part)
         return
     try:
-        argv, env = _prepare(root, repo)
+        argv, env = _prepare(Layout(root), repo)
     except (OSError, subprocess.SubprocessError) as exc:  # the test reports it
         (root / 'stderr').write_text(f'preparing the build failed: {exc}')
         (root / 'rc').write_text('1')
         return
-    script = f'"$@" 2> {root}/stderr; echo $? > {root}/rc.part && mv {root}/rc.part {root}/rc'
     _started = subprocess.Popen(
-        ['bash', '-c', script, 'build', *argv],
+        ['bash', '-c', LEADER, 'build', str(root), *argv],
         env=env,
         stdout=subprocess.DEVNULL,
         preexec_fn=_in_background,
@@ -147,6 +167,6 @@ def wait(session: Path, repo: Path, fallback: Path) -> Build:
         time.sleep(POLL_S)
     if (root / 'rc').is_file():
         return Build(root, int((root / 'rc').read_text()), (root / 'stderr').read_text())
-    argv, env = _prepare(fallback, repo)
+    argv, env = _prepare(Layout(fallback), repo)
     done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=BUILD_TIMEOUT_S)
     return Build(fallback, done.returncode, done.stderr)

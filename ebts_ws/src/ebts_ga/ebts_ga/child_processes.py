@@ -50,9 +50,12 @@ def installed_executable(package: str, name: str) -> str:
     return matches[0]
 
 
-def die_with_parent() -> None:
-    """In a child between fork and exec: ask the kernel to SIGKILL it when its parent dies (even by kill -9)."""
-    _libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+def die_with_parent(sig: int = signal.SIGKILL) -> None:
+    """In a child between fork and exec: ask the kernel to send it ``sig`` when its parent dies (even by kill -9).
+
+    SIGKILL unless the child must first end children of its own (a shell that traps the signal).
+    """
+    _libc.prctl(PR_SET_PDEATHSIG, sig, 0, 0, 0)
 
 
 def on_core(core: int) -> Callable[[], None]:
