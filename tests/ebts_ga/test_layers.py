@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from ebts_ga.core import COLLECTIVE
 from support.imports import imported_modules
 
 SRC = Path(__file__).resolve().parents[2] / 'ebts_ws' / 'src'
@@ -35,7 +36,6 @@ def test_the_core_imports_no_ros_no_physics_and_nothing_outside_itself():
     allowed_outside = {
         'numpy',
         'numba',  # portable_math: one compiled formula of sin, cos and atan2 for every host
-        'sympy',
         'math',
         're',
         'json',
@@ -99,3 +99,16 @@ def test_a_node_starts_without_the_libraries_of_its_last_outputs(module):
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == '[]'
+
+
+def test_writing_rules_imports_no_sympy():
+    # the minimiser is EBTS's own (core.sum_of_products): sympy's import alone took about 0.35 CPU s per finished run
+    code = (
+        'import sys, numpy as np; from ebts_ga.core import COLLECTIVE, BehaviorTable, readable_rules; '
+        'genome = np.random.default_rng(1).integers(0, 2, COLLECTIVE.genome_length); '
+        'rules = readable_rules(BehaviorTable(COLLECTIVE, genome)); '
+        'print(len(rules), "sympy" in sys.modules)'
+    )
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == [str(len(COLLECTIVE.actuators.fields)), 'False']

@@ -21,7 +21,6 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-sympy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
@@ -33,6 +32,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-sympy</test_depend>  <!-- the oracle of the rule minimiser's tests -->
   <!-- pip only: pytest-timeout, pytest-xdist, ruff, mypy; rosbags is also the tests' independent MCAP reader -->
 
   <export>

@@ -1,7 +1,6 @@
 """The ROS-free EBTS core: behavior tables, their files and rules, the simple GA, and the tasks.
 
-Pure numpy (sympy for rule minimisation, imported only when rules are
-written); importing it imports neither rclpy nor pybullet, so it runs
+Pure numpy (and numba for portable_math); importing it imports neither rclpy nor pybullet, so it runs
 anywhere: in a node, a worker, on a robot, in a notebook or a test.
 
 Row-index convention (used everywhere in EBTS): the n sensor bits S1..Sn of an

@@ -1,8 +1,9 @@
 """Readable rules: each actuator field as a minimised Boolean expression of the sensors.
 
 For every actuator field and each value it takes, the sum-of-products
-minimisation (Quine-McCluskey, sympy's ``SOPform``) of the rows that choose
-that value, over the sensor bit names. Rows that were never used (given a
+minimisation (Quine-McCluskey, as sympy's ``SOPform`` does it:
+:mod:`.sum_of_products`) of the rows that choose that value, over the sensor
+bit names. Rows that were never used (given a
 row-usage count) are don't-cares: whatever they hold cannot have mattered, so
 the minimiser may use them to shorten the expression.
 
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .sum_of_products import sum_of_products
 from .table import BehaviorTable, row_bits
 
 
@@ -23,14 +25,7 @@ def readable_rules(table: BehaviorTable, row_usage: np.ndarray | None = None) ->
     the used rows). A value no used row chooses is left out. ``True`` means
     every used row chooses the value.
     """
-    # sympy takes most of a second to import: only the processes that write rules pay it
-    from sympy import symbols
-    from sympy.logic import SOPform
-
     spec = table.spec
-    sensor_symbols = symbols(list(spec.sensors.names))
-    if spec.n == 1:
-        sensor_symbols = [sensor_symbols]
     used = np.ones(spec.rows, dtype=bool) if row_usage is None else np.asarray(row_usage) > 0
     dontcares = [row_bits(int(r), spec.n) for r in np.flatnonzero(~used)]
     values = spec.actuators.field_values(table.rows)
@@ -42,6 +37,6 @@ def readable_rules(table: BehaviorTable, row_usage: np.ndarray | None = None) ->
             minterms = [row_bits(int(r), spec.n) for r in np.flatnonzero(used & (values[f.name] == v))]
             if not minterms:
                 continue
-            by_value[f.label(v)] = str(SOPform(sensor_symbols, minterms, dontcares))
+            by_value[f.label(v)] = sum_of_products(spec.sensors.names, minterms, dontcares)
         rules[f.name] = by_value
     return rules
