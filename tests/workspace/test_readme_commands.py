@@ -12,6 +12,7 @@ that waits for such workers must end 0 once they are there.
 
 from __future__ import annotations
 
+import os
 import re
 import signal
 import subprocess
@@ -97,10 +98,10 @@ def test_every_command_in_readme_runs_as_typed(ros_env, procs, tmp_path):
                 proc = procs.start(['bash', '-c', command], f'line{number}', cwd=cwd)
                 background.append((command, proc, sign))
             else:
-                started = time.monotonic()
+                started, cpu = time.monotonic(), children_cpu()
                 done = run_cmd(['bash', '-c', command], env=ros_env, cwd=cwd, timeout=RUN_TIMEOUT_S)
                 with open(tmp_path / 'timings.txt', 'a') as log:  # where the test's time goes
-                    log.write(f'{time.monotonic() - started:6.1f} s  {command}\n')
+                    log.write(f'{time.monotonic() - started:6.1f} s {children_cpu() - cpu:6.1f} CPU s  {command}\n')
                 output = done.stdout + done.stderr
                 if done.returncode != 0 or 'Traceback' in output:
                     failures.append(f'{command}\n  exit {done.returncode}: {output[-1500:]}')
@@ -138,6 +139,12 @@ def settle(procs, background) -> list[str]:
         if proc.returncode != 0 or 'Traceback' in output:
             failures.append(f'{command}\n  exit {proc.returncode} after Ctrl-C: {output[-1500:]}')
     return failures
+
+
+def children_cpu() -> float:
+    """CPU seconds of this process's waited-for children so far (a line's, with what it started and waited for)."""
+    times = os.times()
+    return times.children_user + times.children_system
 
 
 def sign_or_exit(procs, proc, sign: str) -> bool:
