@@ -94,7 +94,7 @@ def test_importing_loads_nothing_from_a_lower_layer(module, forbidden):
     'module', ['ebts_ga.nodes.coordinator', 'ebts_ga.nodes.agent', 'ebts_sim.nodes.worker', 'ebts_sim.nodes.world']
 )
 def test_a_node_starts_without_the_libraries_of_its_last_outputs(module):
-    # sympy (rules) and matplotlib (the fitness plot) cost over a second each to import: paid when written
+    # matplotlib (the fitness plot) costs over half a second to import: paid when written; sympy is never imported
     code = f'import sys, {module}; print(sorted({{m.split(".")[0] for m in sys.modules}} & {{"sympy", "matplotlib"}}))'
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr

@@ -32,12 +32,13 @@ def test_random_functions_are_written_as_sympy_writes_them(n, seed, true_share, 
 
 
 @pytest.mark.parametrize('spec', [COLLECTIVE, HAND])
-def test_the_tasks_sensors_on_every_one_bit_function_of_a_pair_of_rows(spec):
-    # true rows 0 and every other row in turn, with and without the next row as a don't-care
+def test_the_tasks_sensors_on_row_0_and_each_other_row(spec):
+    # true on row 0 and one other row, without and with the row after that one as a don't-care (not row 0)
     names = spec.sensors.names
     for row in range(1, spec.rows):
-        for free in ([], [row_bits((row + 1) % spec.rows, spec.n)] if (row + 1) % spec.rows not in (0, row) else []):
-            true = [row_bits(0, spec.n), row_bits(row, spec.n)]
+        true = [row_bits(0, spec.n), row_bits(row, spec.n)]
+        frees = [[]] + ([[row_bits(row + 1, spec.n)]] if row + 1 < spec.rows else [])
+        for free in frees:
             assert sum_of_products(names, true, free) == sympy_text(names, true, free)
 
 

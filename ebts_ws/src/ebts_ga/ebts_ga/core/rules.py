@@ -3,9 +3,9 @@
 For every actuator field and each value it takes, the sum-of-products
 minimisation (Quine-McCluskey, as sympy's ``SOPform`` does it:
 :mod:`.sum_of_products`) of the rows that choose that value, over the sensor
-bit names. Rows that were never used (given a
-row-usage count) are don't-cares: whatever they hold cannot have mattered, so
-the minimiser may use them to shorten the expression.
+bit names. Rows that were never used (given a row-usage count) are
+don't-cares: whatever they hold cannot have mattered, so the minimiser may
+use them to shorten the expression.
 
 Notation of the expressions: ``&`` and, ``|`` or, ``~`` not.
 """

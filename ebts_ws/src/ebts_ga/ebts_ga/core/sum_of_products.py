@@ -35,8 +35,6 @@ def sum_of_products(names: Sequence[str], minterms: Sequence[Sequence[int]], don
 
 def _prime_implicants(terms: list[Term]) -> list[Term]:
     """Merge terms (sympy's ``_simplified_pairs``): those that differ in one bit, again and again, in order."""
-    if not terms:
-        return []
     merged: list[Term] = []
     todo: list[int | None] = list(range(len(terms)))
     by_ones: dict[int, list[int]] = defaultdict(list)
@@ -71,8 +69,6 @@ def _one_difference(a: Term, b: Term) -> int:
 
 def _essential(primes: list[Term], rows: list[Term]) -> list[Term]:
     """The primes left once dominated rows and columns go, greedy where none do (sympy's ``_rem_redundancy``)."""
-    if not rows:
-        return []
     n_rows, n_primes = len(rows), len(primes)
     chart = [[0] * n_primes for _ in range(n_rows)]
     col_count = [0] * n_primes
