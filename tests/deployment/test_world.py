@@ -121,17 +121,16 @@ def test_a_realtime_world_runs_at_its_rate_with_the_latest_commands(procs, ros_e
         client.close()
 
 
-def test_a_fingertip_agent_that_must_compile_its_kernels_answers_the_first_frame_in_time(procs, tmp_path):
-    """The agent builds what its first command needs before it subscribes, so a lockstep world never waits on it.
+def test_a_fingertip_agent_answers_the_first_frame_in_time(procs, tmp_path):
+    """The agent computes one command before it subscribes, so a lockstep world never waits on its first one.
 
-    With an empty numba cache the build takes over a second here; the world's 0.3 s timeout would
-    reuse the previous command (a stale frame) if the agent built it on the first frame.
+    The world's 0.3 s timeout would reuse the previous command (a stale frame) if the agent's first
+    command took longer: it did while numba built the kernels on first use, over a second here.
     """
     record = TableRecord(BehaviorTable(HAND, np.ones(256, np.uint8)), None, {}, None, HandParams().readings())
     table = save_table(tmp_path / 'finger.json', record)
-    agent_env = {**procs.env, 'NUMBA_CACHE_DIR': str(tmp_path / 'empty_numba_cache')}
     args = ['ros2', 'run', 'ebts_ga', 'agent', '--ros-args', '-r', '__ns:=/finger1', '-p', f'table:={table}']
-    procs.start([*args, '-p', 'finger:=1'], 'agent', env=agent_env)
+    procs.start([*args, '-p', 'finger:=1'], 'agent')
     world = start_world(procs, task='hand', frames='10', command_timeout='0.3', markers='false')
     wait_for(lambda: world.poll() is not None, 60, what='the world to simulate 10 frames')
     out = procs.output(world)

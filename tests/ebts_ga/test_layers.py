@@ -35,7 +35,6 @@ def test_ebts_ga_never_imports_ebts_sim():
 def test_the_core_imports_no_ros_no_physics_and_nothing_outside_itself():
     allowed_outside = {
         'numpy',
-        'numba',  # portable_math: one compiled formula of sin, cos and atan2 for every host
         'math',
         're',
         'json',

@@ -3,7 +3,7 @@
 The numpy model below is the evaluator's former arithmetic (complex arrays,
 one call per step over all arenas), with its directions and distances from
 ``portable_math``. numpy's complex product is the kernels' fused one
-(``frame_numerics._times``) where numpy dispatches to FMA3, as on every
+(``_times`` in ebts_ws/src/ebts_sim/kernels/frame_numerics.py) where numpy dispatches to FMA3, as on every
 x86-64-v3 host: the model is a second, independent writing of the kernels'
 formulas there, and not elsewhere.
 """

@@ -3,10 +3,13 @@
 Both tasks with 1, 2 and 4 agents: random tables, and the table whose every
 actuator bit is 1 (robots drive into the object and into each other,
 fingertips push it), each with its trace (every pose of every frame). One
-line per task and agent count: ``<task> <agents> <sha256 of the bits>``.
+line per task and agent count: ``<task> <agents> <sha256 of the bits>``;
+then ``numba imported: <bool>`` (whether any of it imported numba).
 """
 
 from __future__ import annotations
+
+import sys
 
 import numpy as np
 
@@ -31,3 +34,4 @@ if __name__ == '__main__':
     for task in ('collective', 'hand'):
         for agents in (1, 2, 4):
             print(task, agents, digest(task, agents), flush=True)
+    print('numba imported:', 'numba' in sys.modules)

@@ -1,4 +1,4 @@
-"""package.xml declares what each package really imports, and nothing it does not; the licence file exists."""
+"""package.xml declares what each package imports, to run and to build, and nothing else; the licence file exists."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from conftest import REPO, WORKSPACE
-from support.imports import imported_modules
+from support.imports import imported_modules, imports_of
 
 # imported top-level module -> the dependency that provides it (rosdep key, or 'pip:<name>')
 PROVIDERS = {
@@ -21,6 +21,7 @@ PROVIDERS = {
     'tqdm': 'python3-tqdm',
     'PIL': 'python3-pil',
     'numba': 'python3-numba',
+    'setuptools': 'python3-setuptools',
     'llvmlite': 'python3-llvmlite',
     'pybullet': 'pip:pybullet',
     'mcap': 'pip:mcap',
@@ -47,33 +48,53 @@ PROVIDERS = {
     'rcl_interfaces': 'rcl_interfaces',
     'ament_index_python': 'ament_index_python',
 }
+# imported by the packages' setup.py only (numba's ahead-of-time build of the kernels), never at run time
+BUILD_HELPERS = {'ebts_ga/kernel_build.py'}
 
 
-def declared(package: str) -> set[str]:
+def declared(package: str, tags: tuple[str, ...] = ('depend', 'exec_depend')) -> set[str]:
     text = (WORKSPACE / 'src' / package / 'package.xml').read_text()
     root = ET.fromstring(text)
-    keys = {e.text for tag in ('depend', 'exec_depend') for e in root.iter(tag)}
-    # pip-only dependencies are named in a comment of the run-time block
-    runtime = text.split('<test_depend>')[0]
-    keys |= {
-        f'pip:{name.strip()}'
-        for comment in re.findall(r'<!--\s*pip only[^:]*:([^>]*)-->', runtime)
-        for name in re.sub(r'\([^)]*\)', '', comment).split(',')
-    }
+    keys = {e.text for tag in tags for e in root.iter(tag)}
+    if 'exec_depend' in tags:  # pip-only dependencies are named in a comment of the run-time block
+        runtime = text.split('<test_depend>')[0]
+        keys |= {
+            f'pip:{name.strip()}'
+            for comment in re.findall(r'<!--\s*pip only[^:]*:([^>]*)-->', runtime)
+            for name in re.sub(r'\([^)]*\)', '', comment).split(',')
+        }
     return {k for k in keys if k}
 
 
-def needed(package: str) -> set[str]:
-    names = {n.split('.')[0] for f in imported_modules(WORKSPACE / 'src' / package / package).values() for n in f}
-    names -= set(sys.stdlib_module_names) | {package, '__future__'}
+def providers(package: str, modules: set[str]) -> set[str]:
+    names = {n.split('.')[0] for n in modules} - set(sys.stdlib_module_names) - {package, '__future__'}
     unknown = names - set(PROVIDERS)
     assert not unknown, f'{package} imports {sorted(unknown)}: add them to PROVIDERS and package.xml'
     return {PROVIDERS[n] for n in names}
 
 
+def needed(package: str) -> set[str]:
+    files = imported_modules(WORKSPACE / 'src' / package / package)
+    return providers(package, {n for f, names in files.items() if f not in BUILD_HELPERS for n in names})
+
+
+def needed_to_build(package: str) -> set[str]:
+    """What setup.py, the kernel sources beside it (kernels/) and the build helpers of the package import."""
+    source = WORKSPACE / 'src' / package
+    files = [source / 'setup.py', *sorted((source / 'kernels').glob('*.py'))]
+    modules = {n for path in files for n in imports_of(path, path.relative_to(source))}
+    modules |= {n for f, names in imported_modules(source / package).items() if f in BUILD_HELPERS for n in names}
+    return providers(package, modules)
+
+
 @pytest.mark.parametrize('package', ['ebts_ga', 'ebts_sim'])
 def test_run_dependencies_are_exactly_the_imports(package):
     assert declared(package) == needed(package)
+
+
+@pytest.mark.parametrize('package', ['ebts_ga', 'ebts_sim'])
+def test_build_dependencies_are_exactly_the_imports_of_the_build(package):
+    assert declared(package, ('depend', 'build_depend')) == needed_to_build(package)
 
 
 def test_ebts_sim_depends_on_ebts_ga_and_not_the_reverse():

@@ -7,6 +7,11 @@
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- setup.py: numba compiles the kernels ahead of time (ebts_ga/kernel_build.py); nothing imports it at run time -->
+  <build_depend>python3-setuptools</build_depend>
+  <build_depend>python3-numpy</build_depend>
+  <build_depend>python3-numba</build_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ebts_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
@@ -20,7 +25,6 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -1,8 +1,14 @@
 """ament_python build of ebts_ga: the EBTS core, the coordinator and agent nodes and the table tool."""
 
+import sys
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))  # the kernels import ebts_ga.core, and the build its kernel_build, from these sources
+from ebts_ga.kernel_build import BuildKernels, kernel_extension  # noqa: E402
 
 PACKAGE = 'ebts_ga'
 
@@ -18,7 +24,10 @@ setup(
         ('share/' + PACKAGE + '/fallback/bin', glob('fallback/*')),
     ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    # numba compiles the kernels ahead of time: no process imports numba at run time
+    ext_modules=[kernel_extension(HERE / 'kernels' / 'portable_trig.py', 'ebts_ga.core._portable_trig')],
+    cmdclass={'build_ext': BuildKernels},
+    zip_safe=False,
     maintainer='EBTS developers',
     maintainer_email='ebts@example.com',
     description='EBTS core, the GA coordinator and agent nodes, and the table tool.',

@@ -7,6 +7,13 @@
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- setup.py: numba compiles the kernels ahead of time (ebts_ga.kernel_build); nothing imports it at run time -->
+  <build_depend>ebts_ga</build_depend>
+  <build_depend>python3-setuptools</build_depend>
+  <build_depend>python3-numpy</build_depend>
+  <build_depend>python3-numba</build_depend>
+  <build_depend>python3-llvmlite</build_depend>
+
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ebts_msgs</exec_depend>
   <exec_depend>ebts_ga</exec_depend>
@@ -18,8 +25,6 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-llvmlite</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <!-- pip only (no rosdep key; pinned in requirements.txt): pybullet -->
 

@@ -1,6 +1,12 @@
 """ament_python build of ebts_sim: PyBullet evaluators, the simulator worker node, evolve and render."""
 
+from pathlib import Path
+
 from setuptools import find_packages, setup
+
+from ebts_ga.kernel_build import BuildKernels, kernel_extension  # from the built ebts_ga (build_depend)
+
+HERE = Path(__file__).resolve().parent
 
 PACKAGE = 'ebts_sim'
 
@@ -13,7 +19,10 @@ setup(
         ('share/' + PACKAGE, ['package.xml']),
     ],
     install_requires=['setuptools'],
-    zip_safe=True,
+    # numba compiles the kernels ahead of time: no process imports numba at run time
+    ext_modules=[kernel_extension(HERE / 'kernels' / 'frame_numerics.py', 'ebts_sim.collective.frame_numerics')],
+    cmdclass={'build_ext': BuildKernels},
+    zip_safe=False,
     maintainer='EBTS developers',
     maintainer_email='ebts@example.com',
     description='PyBullet evaluators of the EBTS tasks, the simulator worker node, evolve and render.',

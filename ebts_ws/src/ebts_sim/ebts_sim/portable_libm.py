@@ -4,11 +4,15 @@ Why: PyBullet calls libm's sin, cos, acos, atan2, exp, pow (a multibody's
 joints turn through them). glibc picks each of those at load time by the
 CPU: an FMA build on hosts with FMA and AVX2, another on FMA4 hosts, the
 SSE2 one elsewhere, and they may round the last bit differently. The hand
-task's numbers were seen to change with that choice alone. The glibc
-tunable ``glibc.cpu.hwcaps=-FMA,-FMA4`` makes every host take the SSE2
-build; it changes nothing else that EBTS runs (numpy, OpenBLAS and numba
-read the CPU themselves, and EBTS's own trigonometry is
-``ebts_ga.core.portable_math``). A tunable is read once, when a process
+task's numbers were seen to change with that choice alone. glibc picks
+an FMA build only where both FMA and AVX2 are usable, so the glibc tunable
+``glibc.cpu.hwcaps=-AVX2,-FMA4`` makes every host take the SSE2 build (or
+its AVX compilation: the same C code, the same bits). FMA itself stays
+usable: EBTS's compiled kernels call libm's ``fma``, exactly rounded
+either way, and glibc's software one made the collective task 2 to 3 times
+as slow (docs/determinism.md, 2026-12-24). The tunable changes nothing else
+that EBTS runs (numpy and OpenBLAS read the CPU themselves, and EBTS's own
+trigonometry is ``ebts_ga.core.portable_math``). A tunable is read once, when a process
 starts, so a process that simulates starts itself again with it
 (:func:`restart_with_portable_libm`) before anything else.
 """
@@ -21,7 +25,7 @@ import sys
 from collections.abc import Mapping
 
 TUNABLE = 'glibc.cpu.hwcaps'
-MASK = '-FMA,-FMA4'  # the CPU features whose libm builds glibc must not pick
+MASK = '-AVX2,-FMA4'  # the CPU features whose libm builds glibc must not pick
 ENV = 'GLIBC_TUNABLES'
 
 
@@ -33,7 +37,7 @@ def _applies() -> bool:
 def _masked(tunables: str) -> bool:
     for item in tunables.split(':'):
         name, _, value = item.partition('=')
-        if name == TUNABLE and {'-FMA', '-FMA4'} <= set(value.split(',')):
+        if name == TUNABLE and set(MASK.split(',')) <= set(value.split(',')):
             return True
     return False
 

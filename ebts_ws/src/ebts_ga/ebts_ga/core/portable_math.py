@@ -13,13 +13,13 @@ rounded once, so they give the same bits wherever they run, in Python or
 compiled by numba without fast-math, which fuses and reorders nothing
 (``tests/ebts_ga/core/test_portable_math.py`` checks them against libm to
 within an ulp or two, and the suite checks whole evaluations under every
-CPU dispatch this host has and under numba's generic x86-64 target).
+CPU dispatch this host has).
 
 The scalar functions ``sin_cos``, ``atan2_scalar``, ``acos_scalar`` and
 ``hypot_scalar`` are plain Python, for set-up; kernels compile ``sin_cos``
-and ``hypot_scalar`` (``njit(sin_cos)``: the same bits); ``sin`` and ``cos`` are numpy ufuncs over arrays,
-compiled on first use (``_portable_ufuncs``: a process that never calls
-them never imports numba); ``hypot`` and ``unit_vectors`` work on arrays
+and ``hypot_scalar`` (``njit(sin_cos)``: the same bits); ``sin`` and ``cos`` work over arrays,
+compiled by numba ahead of time (``_portable_trig``, from ``kernels/portable_trig.py``
+beside setup.py: no process imports numba at run time); ``hypot`` and ``unit_vectors`` work on arrays
 with numpy's elementwise arithmetic. Arguments of sin and cos are reduced by
 pi/2 in three parts; they are within 1 ulp of libm for ``|x| < 1.6e6``
 rad (atan2 and acos within 2)
@@ -29,6 +29,7 @@ rad (atan2 and acos within 2)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -158,17 +159,23 @@ def acos_scalar(x: float) -> float:
 
 
 def sin(x: npt.ArrayLike) -> Any:
-    """The sine of x [rad], elementwise (a compiled ufunc: the bits of ``sin_cos``)."""
-    from . import _portable_ufuncs
+    """The sine of x [rad], elementwise (compiled: the bits of ``sin_cos``), in float64, shaped as x."""
+    from . import _portable_trig  # compiled at build time, after this module (setup.py reads it)
 
-    return _portable_ufuncs.sin(x)
+    return _elementwise(_portable_trig.sin, x)
 
 
 def cos(x: npt.ArrayLike) -> Any:
-    """The cosine of x [rad], elementwise (a compiled ufunc: the bits of ``sin_cos``)."""
-    from . import _portable_ufuncs
+    """The cosine of x [rad], elementwise (compiled: the bits of ``sin_cos``), in float64, shaped as x."""
+    from . import _portable_trig
 
-    return _portable_ufuncs.cos(x)
+    return _elementwise(_portable_trig.cos, x)
+
+
+def _elementwise(kernel: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]], x: npt.ArrayLike) -> Any:
+    """``kernel`` (1-D, contiguous) applied to every element of x, in x's shape (as a numpy ufunc would)."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    return kernel(a.reshape(-1)).reshape(a.shape)[()]
 
 
 def hypot(x: npt.ArrayLike, y: npt.ArrayLike) -> Any:

@@ -199,10 +199,11 @@ class FingertipCodec:
         return {self.JOINTS_TOPIC: joints, self.TACTILE_TOPIC: tactile}
 
     def prepare(self) -> None:
-        """Compute one command at the start pose, so that the compiled kernels it needs are built now.
+        """Compute one command at the start pose, so that everything the commands use is loaded now.
 
-        Built on the first frame instead, they made that frame's command seconds late on a loaded host,
-        and a lockstep world reused the previous command (CI: a stale first frame of a deployment).
+        Loaded on the first frame instead (it was numba's build of the kernels, before they were compiled
+        ahead of time), it made that frame's command late on a loaded host, and a lockstep world reused
+        the previous command (CI: a stale first frame of a deployment).
         """
         q = self.params.start_joint_angles(self.finger + 1)[self.finger]
         finger_joint_velocities(q, np.zeros(4, dtype=np.uint8), self.params, self.finger)

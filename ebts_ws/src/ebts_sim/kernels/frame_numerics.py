@@ -1,4 +1,8 @@
-"""The collective task's per-frame arithmetic, compiled (numba): the rays to cast, the sensor bits, the drive.
+"""The collective task's per-frame arithmetic: the rays to cast, the sensor bits, the drive.
+
+The source of the compiled module ``ebts_sim.collective.frame_numerics``:
+setup.py has numba compile the kernels of ``EXPORTS`` ahead of time
+(:mod:`ebts_ga.kernel_build`), so that no process imports numba at run time.
 
 Why compiled: a frame of a batch did about 65 numpy calls on arrays of a
 few hundred numbers, and each costs microseconds whatever its size. A worker
@@ -15,7 +19,7 @@ numbers a b is ``(fma(ar, br, -(ai bi)), fma(ar, bi, ai br))``
 (:func:`_times`; a fused multiply-add is exactly rounded wherever it runs,
 in hardware or not); a distance is ``portable_math.hypot_scalar``. numba
 compiles without fast-math, so nothing else is fused or reordered; the
-suite checks the bits under numba's generic x86-64 target as well.
+compiled module holds baseline x86-64 code, the same on every host.
 
 Positions are complex numbers x + iy [px], as in the evaluator.
 """
@@ -46,18 +50,29 @@ def _llvm_fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
     return types.float64(types.float64, types.float64, types.float64), codegen
 
 
+# what setup.py compiles, with the types the evaluator passes (arrays of any layout)
+EXPORTS = {
+    'ir_rays': 'i8(f8[:,:], c16[:,:], c16[:], f8, f8, f8, f8, f8[:], f8[:,:], f8[:], b1, f8[:,:,:], c16[:,:], b1[:])',
+    'sensor_bits': 'void(f8[:, :, :], c16[:, :], c16[:, :], c16[:], f8, f8, f8, u1[:, :, :], f8[:, :, :])',
+    'block_robots': 'void(c16[:, :], f8[:], f8[:], f8, f8, b1, b1[:, :])',
+    'robots_touch': 'void(c16[:, :], i8, f8, b1[:])',
+    'drive': 'void(f8[:, :, :], f8[:, :], f8[:], f8[:])',
+    'store_positions': 'void(f8[:, :], f8, c16[:, :])',
+}
+
+
 _fma = cast(Callable[[float, float, float], float], _llvm_fma)  # how compiled code calls it
-sin_cos = njit(cache=True, inline='always')(portable_math.sin_cos)
-hypot_scalar = njit(cache=True, inline='always')(portable_math.hypot_scalar)
+sin_cos = njit(inline='always')(portable_math.sin_cos)
+hypot_scalar = njit(inline='always')(portable_math.hypot_scalar)
 
 
-@njit(cache=True, inline='always')
+@njit(inline='always')
 def _times(ar: float, ai: float, br: float, bi: float) -> tuple[float, float]:
     """(ar + i ai)(br + i bi), each part with one rounding of a fused multiply-add."""
     return _fma(ar, br, -(ai * bi)), _fma(ar, bi, ai * br)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def ir_rays(
     heading: np.ndarray,
     bodies: np.ndarray,
@@ -119,7 +134,7 @@ def ir_rays(
     return chosen
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def sensor_bits(
     fraction: np.ndarray,
     facing: np.ndarray,
@@ -171,7 +186,7 @@ def sensor_bits(
                 photo_distance[a, i, s] = nearest
 
 
-@njit(cache=True, inline='always')
+@njit(inline='always')
 def _hidden(bodies: np.ndarray, a: int, i: int, k: int, dr: float, di: float, radius: float) -> bool:
     """Whether a robot of arena ``a`` other than ``i`` lies across the line from robot i to i + (dr, di)."""
     length2 = dr * dr + di * di
@@ -187,7 +202,7 @@ def _hidden(bodies: np.ndarray, a: int, i: int, k: int, dr: float, di: float, ra
     return False
 
 
-@njit(cache=True, inline='always')
+@njit(inline='always')
 def _sweep(gr: float, gi: float, dr: float, di: float, contact: float) -> float:
     """How much (0..1) of the move (dr, di) a robot can make from (gr, gi) off another before they touch.
 
@@ -209,7 +224,7 @@ def _sweep(gr: float, gi: float, dr: float, di: float, contact: float) -> float:
     return min(1.0, (-closing - math.sqrt(discriminant)) / move2)
 
 
-@njit(cache=True, inline='always')
+@njit(inline='always')
 def _meet(
     bodies: np.ndarray,
     vx: np.ndarray,
@@ -234,7 +249,7 @@ def _meet(
     return end_r * end_r + end_i * end_i < limit * (1.0 - 1e-9)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def block_robots(
     bodies: np.ndarray,
     vx: np.ndarray,
@@ -310,7 +325,7 @@ def block_robots(
                 vy[a * k + i] *= share[i]
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def robots_touch(bodies: np.ndarray, k: int, reach: float, touch: np.ndarray) -> None:
     """Whether two robots of each arena have their centres at most ``reach`` apart: ``touch`` (A,)."""
     for a in range(bodies.shape[0]):
@@ -322,7 +337,7 @@ def robots_touch(bodies: np.ndarray, k: int, reach: float, touch: np.ndarray) ->
                     touch[a] = True
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def drive(actions: np.ndarray, heading: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> None:
     """Each robot's velocity for this frame (vx, vy: (A k,) [m/s]), then its heading after it.
 
@@ -338,7 +353,7 @@ def drive(actions: np.ndarray, heading: np.ndarray, vx: np.ndarray, vy: np.ndarr
             heading[a, i] += actions[a, i, 0]
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def store_positions(xyz: np.ndarray, px_per_m: float, bodies: np.ndarray) -> None:
     """The bodies' positions read back (xyz: (A (k + 1), 3) [m]) into ``bodies`` (A, >= k + 1) [px], in order."""
     arenas = bodies.shape[0]

@@ -1,0 +1,6 @@
+# The compiled module setup.py builds from kernels/portable_trig.py (ebts_ga.kernel_build).
+import numpy as np
+import numpy.typing as npt
+
+def sin(x: npt.NDArray[np.float64], /) -> npt.NDArray[np.float64]: ...
+def cos(x: npt.NDArray[np.float64], /) -> npt.NDArray[np.float64]: ...
