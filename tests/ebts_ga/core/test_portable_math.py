@@ -28,6 +28,16 @@ def test_sine_and_cosine_are_within_one_ulp_of_libm_and_the_same_bits_in_python_
     assert python[:, 0].tobytes() == pm.sin(x[:2000]).tobytes() and python[:, 1].tobytes() == pm.cos(x[:2000]).tobytes()
 
 
+def test_sine_and_cosine_keep_their_arguments_shape_as_a_ufunc_would():
+    x = np.linspace(-3.0, 3.0, 12).reshape(3, 4)
+    for mine in (pm.sin, pm.cos):
+        whole = mine(x)
+        assert whole.shape == (3, 4) and mine(x.T).tobytes() == whole.T.copy().tobytes()
+        assert mine(x[:, ::2]).tobytes() == whole[:, ::2].copy().tobytes()  # a strided view
+        assert np.shape(mine(x[1, 2])) == () and mine(x[1, 2]) == whole[1, 2]  # a scalar gives a scalar
+        assert np.shape(mine(0.5)) == () and mine([0.5, 1]).shape == (2,)
+
+
 def test_atan2_and_acos_are_within_an_ulp_or_two_of_libm_in_every_quadrant():
     rng = np.random.default_rng(7)
     y, x = rng.normal(size=(2, 20_000)) * rng.choice([1e-12, 1.0, 1e12], (2, 20_000))

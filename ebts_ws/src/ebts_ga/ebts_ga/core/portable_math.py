@@ -174,8 +174,8 @@ def cos(x: npt.ArrayLike) -> Any:
 
 def _elementwise(kernel: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]], x: npt.ArrayLike) -> Any:
     """``kernel`` (1-D, contiguous) applied to every element of x, in x's shape (as a numpy ufunc would)."""
-    a = np.ascontiguousarray(x, dtype=np.float64)
-    return kernel(a.reshape(-1)).reshape(a.shape)[()]
+    a = np.asarray(x, dtype=np.float64)  # (not ascontiguousarray: it makes a scalar 1-D)
+    return kernel(np.ascontiguousarray(a.reshape(-1))).reshape(a.shape)[()]
 
 
 def hypot(x: npt.ArrayLike, y: npt.ArrayLike) -> Any:
