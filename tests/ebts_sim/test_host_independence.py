@@ -77,7 +77,8 @@ def test_the_compiled_kernels_hold_baseline_x86_64_code_only(kernels):
     objdump = shutil.which('objdump')
     assert objdump, 'objdump (binutils) is needed to read the kernels'
     listing = subprocess.run([objdump, '-d', '--no-show-raw-insn', kernels.__file__], capture_output=True, text=True)
-    mnemonics = [line.split('\t')[1].split()[0] for line in listing.stdout.splitlines() if line.count('\t') >= 1]
+    instructions = [line.split('\t')[1].split() for line in listing.stdout.splitlines() if '\t' in line]
+    mnemonics = [words[0] for words in instructions if words]
     assert len(mnemonics) > 1000 and 'mulsd' in mnemonics, listing.stdout[:2000]
     beyond = sorted({m for m in mnemonics if m.startswith('v')} | set(re.findall(r'%[yz]mm\d+', listing.stdout)))
     assert beyond == [], beyond

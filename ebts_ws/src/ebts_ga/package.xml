@@ -3,7 +3,7 @@
 <package format="3">
   <name>ebts_ga</name>
   <version>0.1.0</version>
-  <description>EBTS core (behavior tables, the simple GA and the two tasks' definitions; numpy and numba, no ROS), the GA coordinator node that runs an evolution over simulator workers and records it as a rosbag2 bag (MCAP), the agent node that drives a robot or fingertip with an evolved table from its standard sensor topics, and the table tool.</description>
+  <description>EBTS core (behavior tables, the simple GA and the two tasks' definitions; numpy, no ROS; kernels compiled by numba at build), the GA coordinator node that runs an evolution over simulator workers and records it as a rosbag2 bag (MCAP), the agent node that drives a robot or fingertip with an evolved table from its standard sensor topics, and the table tool.</description>
   <maintainer email="ebts@example.com">EBTS developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -37,6 +37,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-sympy</test_depend>  <!-- the oracle of the rule minimiser's tests -->
+  <test_depend>python3-numba</test_depend>  <!-- the tests compile sin_cos just in time, beside the built kernels -->
   <!-- pip only: pytest-timeout, pytest-xdist, ruff, mypy; rosbags is also the tests' independent MCAP reader -->
 
   <export>

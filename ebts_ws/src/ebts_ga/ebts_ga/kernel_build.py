@@ -12,7 +12,9 @@ libm's ``fma``, which is exactly rounded in hardware or not
 
 A kernel source module (``kernels/*.py`` beside a package's setup.py, not
 installed) defines its kernels with ``numba.njit`` and names the ones to
-export, with their numba signatures, in ``EXPORTS``.
+export, with their numba signatures, in ``EXPORTS``. ``ALLOCATES = False``
+there says that no kernel allocates an array, so the module is built without
+numba's runtime (one C++ compile less).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ def kernel_extension(source: Path, module: str) -> Extension:
     kernels = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(kernels)
     compiler = CC(module.rpartition('.')[2], source_module=kernels)
+    compiler.use_nrt = getattr(kernels, 'ALLOCATES', True)  # numba's runtime, only where a kernel allocates arrays
     for name, signature in kernels.EXPORTS.items():
         compiler.export(name, signature)(getattr(kernels, name).py_func)
     extension: Extension = compiler.distutils_extension()

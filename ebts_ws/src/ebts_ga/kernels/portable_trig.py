@@ -12,24 +12,21 @@ from numba import njit
 
 from ebts_ga.core.portable_math import sin_cos
 
-EXPORTS = {'sin': 'f8[::1](f8[::1])', 'cos': 'f8[::1](f8[::1])'}
+EXPORTS = {'sin': 'void(f8[::1], f8[::1])', 'cos': 'void(f8[::1], f8[::1])'}
+ALLOCATES = False  # each kernel writes into the array it is given
 
 _sin_cos = njit(nogil=True)(sin_cos)
 
 
 @njit(nogil=True)
-def sin(x: np.ndarray) -> np.ndarray:
-    """The sine of each element of x [rad]."""
-    out = np.empty(x.shape[0])
+def sin(x: np.ndarray, out: np.ndarray) -> None:
+    """The sine of each element of x [rad], into ``out`` (as long as x)."""
     for i in range(x.shape[0]):
         out[i] = _sin_cos(x[i])[0]
-    return out
 
 
 @njit(nogil=True)
-def cos(x: np.ndarray) -> np.ndarray:
-    """The cosine of each element of x [rad]."""
-    out = np.empty(x.shape[0])
+def cos(x: np.ndarray, out: np.ndarray) -> None:
+    """The cosine of each element of x [rad], into ``out`` (as long as x)."""
     for i in range(x.shape[0]):
         out[i] = _sin_cos(x[i])[1]
-    return out

@@ -172,10 +172,12 @@ def cos(x: npt.ArrayLike) -> Any:
     return _elementwise(_portable_trig.cos, x)
 
 
-def _elementwise(kernel: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]], x: npt.ArrayLike) -> Any:
-    """``kernel`` (1-D, contiguous) applied to every element of x, in x's shape (as a numpy ufunc would)."""
+def _elementwise(kernel: Callable[[npt.NDArray[np.float64], npt.NDArray[np.float64]], None], x: npt.ArrayLike) -> Any:
+    """``kernel`` (1-D, contiguous, into its second argument) on every element of x, shaped as x (as a ufunc)."""
     a = np.asarray(x, dtype=np.float64)  # (not ascontiguousarray: it makes a scalar 1-D)
-    return kernel(np.ascontiguousarray(a.reshape(-1))).reshape(a.shape)[()]
+    out = np.empty(a.shape)
+    kernel(np.ascontiguousarray(a.reshape(-1)), out.reshape(-1))
+    return out[()]
 
 
 def hypot(x: npt.ArrayLike, y: npt.ArrayLike) -> Any:
