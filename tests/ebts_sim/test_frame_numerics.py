@@ -10,17 +10,19 @@ formulas there, and not elsewhere.
 
 from __future__ import annotations
 
+import importlib.util
+
 import numpy as np
 import pytest
 from numpy._core._multiarray_umath import __cpu_features__
 
+from conftest import WORKSPACE
 from ebts_ga.core.portable_math import hypot, unit_vectors
 from ebts_sim.collective import CollectiveEvaluator
+from ebts_sim.collective import evaluator as collective_evaluator
 from ebts_sim.collective.frame_numerics import drive, ir_rays, sensor_bits, store_positions
 
-pytestmark = pytest.mark.skipif(
-    not __cpu_features__.get('FMA3'), reason="numpy's complex product is the kernels' only with FMA3"
-)
+KERNEL_SOURCE = WORKSPACE / 'src' / 'ebts_sim' / 'kernels' / 'frame_numerics.py'
 
 
 def random_state(ev: CollectiveEvaluator, arenas: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -74,6 +76,7 @@ def numpy_bits(ev: CollectiveEvaluator, fraction: np.ndarray, facing: np.ndarray
     return bits, np.where(seen, dist, np.inf).min(axis=-1)
 
 
+@pytest.mark.skipif(not __cpu_features__.get('FMA3'), reason="numpy's complex product is the kernels' only with FMA3")
 @pytest.mark.parametrize('agents', [1, 2, 4])
 def test_rays_bits_drive_and_positions_have_the_bits_of_the_numpy_formulas(agents):
     ev = CollectiveEvaluator(agents)
@@ -121,3 +124,44 @@ def test_rays_bits_drive_and_positions_have_the_bits_of_the_numpy_formulas(agent
         assert stored[:, agents + 1].tobytes() == bodies[:, agents + 1].tobytes()  # the goal is not a body
     finally:
         ev.close()
+
+
+def exported_types():
+    """Each kernel's argument types as kernels/frame_numerics.py exports them (numba types)."""
+    from numba.core import sigutils
+
+    spec = importlib.util.spec_from_file_location('frame_numerics_source', KERNEL_SOURCE)
+    source = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(source)
+    return {name: sigutils.normalize_signature(signature)[0] for name, signature in source.EXPORTS.items()}
+
+
+def test_the_evaluator_passes_every_kernel_the_dtypes_and_dimensions_it_was_compiled_for(monkeypatch):
+    # The compiled kernels do not check their arrays: one of another dtype is read as if it had theirs.
+    import numba
+
+    wanted, calls = exported_types(), []
+
+    def checked(name):
+        kernel = getattr(collective_evaluator, name)
+
+        def call(*args):
+            for index, (arg, want) in enumerate(zip(args, wanted[name], strict=True)):
+                if isinstance(want, numba.types.Array):
+                    got = numba.typeof(arg)
+                    assert (got.dtype, got.ndim) == (want.dtype, want.ndim), (name, index, got, want)
+                else:
+                    assert isinstance(arg, (bool, int, float, np.bool_, np.integer, np.floating)), (name, index, arg)
+            calls.append(name)
+            return kernel(*args)
+
+        return call
+
+    for name in wanted:
+        monkeypatch.setattr(collective_evaluator, name, checked(name))
+    for agents in (1, 2, 4):
+        ev = CollectiveEvaluator(agents)
+        genomes = [np.ones(ev.spec.genome_length, np.uint8), np.zeros(ev.spec.genome_length, np.uint8)]
+        ev.evaluate_episodes(genomes, [[0, 3], [5]], record=True)
+        ev.close()
+    assert set(calls) == set(wanted), sorted(set(calls))

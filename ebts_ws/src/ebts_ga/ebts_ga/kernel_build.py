@@ -14,7 +14,9 @@ A kernel source module (``kernels/*.py`` beside a package's setup.py, not
 installed) defines its kernels with ``numba.njit`` and names the ones to
 export, with their numba signatures, in ``EXPORTS``. ``ALLOCATES = False``
 there says that no kernel allocates an array, so the module is built without
-numba's runtime (one C++ compile less).
+numba's runtime (one C++ compile less). A compiled kernel checks how many
+arguments it gets, not the dtype or dimensions of an array (it reads the
+memory as the signature's type): callers pass exactly the exported types.
 """
 
 from __future__ import annotations

@@ -50,7 +50,8 @@ def _llvm_fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
     return types.float64(types.float64, types.float64, types.float64), codegen
 
 
-# what setup.py compiles, with the types the evaluator passes (arrays of any layout)
+# what setup.py compiles, with the types the evaluator passes (arrays of any layout); the compiled module does
+# not check an array's dtype or dimensions, so every caller must pass exactly these
 EXPORTS = {
     'ir_rays': 'i8(f8[:,:], c16[:,:], c16[:], f8, f8, f8, f8, f8[:], f8[:,:], f8[:], b1, f8[:,:,:], c16[:,:], b1[:])',
     'sensor_bits': 'void(f8[:, :, :], c16[:, :], c16[:, :], c16[:], f8, f8, f8, u1[:, :, :], f8[:, :, :])',
