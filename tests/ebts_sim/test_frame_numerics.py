@@ -10,14 +10,13 @@ formulas there, and not elsewhere.
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 from numpy._core._multiarray_umath import __cpu_features__
 
 from conftest import WORKSPACE
 from ebts_ga.core.portable_math import hypot, unit_vectors
+from ebts_ga.kernel_build import kernel_source
 from ebts_sim.collective import CollectiveEvaluator
 from ebts_sim.collective import evaluator as collective_evaluator
 from ebts_sim.collective.frame_numerics import drive, ir_rays, sensor_bits, store_positions
@@ -130,10 +129,8 @@ def exported_types():
     """Each kernel's argument types as kernels/frame_numerics.py exports them (numba types)."""
     from numba.core import sigutils
 
-    spec = importlib.util.spec_from_file_location('frame_numerics_source', KERNEL_SOURCE)
-    source = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(source)
-    return {name: sigutils.normalize_signature(signature)[0] for name, signature in source.EXPORTS.items()}
+    exports = kernel_source(KERNEL_SOURCE).EXPORTS
+    return {name: sigutils.normalize_signature(signature)[0] for name, signature in exports.items()}
 
 
 def test_the_evaluator_passes_every_kernel_the_dtypes_and_dimensions_it_was_compiled_for(monkeypatch):

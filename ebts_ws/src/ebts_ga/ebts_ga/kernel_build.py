@@ -36,10 +36,7 @@ def kernel_extension(source: Path, module: str) -> Extension:
         warnings.simplefilter('ignore')
         from numba.pycc import CC
 
-    spec = importlib.util.spec_from_file_location(f'kernel_source_{source.stem}', source)
-    assert spec is not None and spec.loader is not None, source
-    kernels = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(kernels)
+    kernels = kernel_source(source)
     compiler = CC(module.rpartition('.')[2], source_module=kernels)
     compiler.use_nrt = getattr(kernels, 'ALLOCATES', True)  # numba's runtime, only where a kernel allocates arrays
     for name, signature in kernels.EXPORTS.items():
@@ -47,6 +44,15 @@ def kernel_extension(source: Path, module: str) -> Extension:
     extension: Extension = compiler.distutils_extension()
     extension.name = module
     return extension
+
+
+def kernel_source(source: Path) -> Any:
+    """The kernel source module at ``source`` (not an installed module: loaded from its file), with its EXPORTS."""
+    spec = importlib.util.spec_from_file_location(f'kernel_source_{source.stem}', source)
+    assert spec is not None and spec.loader is not None, source
+    kernels = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(kernels)
+    return kernels
 
 
 class BuildKernels(build_ext):
