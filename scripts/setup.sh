@@ -110,5 +110,8 @@ cd "$ws"
 colcon="$(command -v colcon)" || { log "no colcon found (EBTS_ROS=$ros)"; exit 1; }
 "$venv/bin/python" "$colcon" build --event-handlers console_direct- \
   --cmake-args -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF >&2
+# setuptools byte-compiles what it installs only where Python may write bytecode; under
+# PYTHONDONTWRITEBYTECODE=1 every EBTS process would compile EBTS's modules again at its start
+"$venv/bin/python" -m compileall -q "$ws/install" >/dev/null
 echo "$src_hash" > "$build_stamp"
 log "done: source $ws/install/setup.bash"

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import struct
 import subprocess
+from pathlib import Path
 
 import pytest
 
@@ -41,3 +44,21 @@ def test_setup_is_idempotent_and_quick_the_second_time():
     assert result.returncode == 0, result.stderr
     assert 'requirements up to date' in result.stderr
     assert 'workspace up to date' in result.stderr
+
+
+def test_every_installed_module_of_ebts_has_its_bytecode_for_its_present_source():
+    """setup.sh byte-compiles the install: setuptools does not where PYTHONDONTWRITEBYTECODE is set (as here).
+
+    Without it every process would compile EBTS's modules again at its start. The header of a .pyc names the
+    interpreter (its magic number) and the source's modification time and size it was compiled from.
+    """
+    sources = sorted((WORKSPACE / 'install').glob('ebts_*/lib/python*/site-packages/ebts_*/**/*.py'))
+    assert len(sources) > 100, sources
+    stale = []
+    for source in sources:
+        cached = Path(importlib.util.cache_from_source(str(source)))
+        stat = source.stat()
+        expected = importlib.util.MAGIC_NUMBER + struct.pack('<III', 0, int(stat.st_mtime), stat.st_size)
+        if not cached.is_file() or cached.read_bytes()[:16] != expected:
+            stale.append(str(source.relative_to(WORKSPACE)))
+    assert not stale, stale

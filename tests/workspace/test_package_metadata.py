@@ -49,7 +49,7 @@ PROVIDERS = {
     'ament_index_python': 'ament_index_python',
 }
 # imported by the packages' setup.py only (numba's ahead-of-time build of the kernels), never at run time
-BUILD_HELPERS = {'ebts_ga/kernel_build.py'}
+BUILD_HELPERS = {'ebts_ga/kernel_build.py', 'ebts_ga/script_build.py'}
 
 
 def declared(package: str, tags: tuple[str, ...] = ('depend', 'exec_depend')) -> set[str]:

@@ -14,16 +14,23 @@ from conftest import WORKSPACE, run_cmd
 PACKAGES = ('ebts_ga', 'ebts_sim')
 
 
-def declared_executables(package: str) -> list[str]:
-    """console_scripts names from the package's setup.py, read without running it."""
+def declared_entry_points(package: str) -> dict[str, str]:
+    """console_scripts of the package's setup.py, name -> 'module:function', read without running it."""
     tree = ast.parse((WORKSPACE / 'src' / package / 'setup.py').read_text())
-    names = []
+    entry_points = {}
     for node in ast.walk(tree):
         if isinstance(node, ast.Dict):
             for key, value in zip(node.keys, node.values, strict=True):
                 if isinstance(key, ast.Constant) and key.value == 'console_scripts':
-                    names += [elt.value.split('=')[0].strip() for elt in value.elts]
-    return names
+                    for elt in value.elts:
+                        name, _, target = elt.value.partition('=')
+                        entry_points[name.strip()] = target.strip()
+    return entry_points
+
+
+def declared_executables(package: str) -> list[str]:
+    """console_scripts names from the package's setup.py, read without running it."""
+    return list(declared_entry_points(package))
 
 
 ALL = [(pkg, exe) for pkg in PACKAGES for exe in declared_executables(pkg)]
@@ -40,6 +47,22 @@ def test_declared_executable_runs_through_ros2_run(package, executable):
     result = run_cmd(['ros2', 'run', package, executable, '--help'])
     assert result.returncode == 0, result.stderr
     assert 'usage' in result.stdout.lower()
+
+
+@pytest.mark.parametrize('package,executable', ALL)
+def test_an_installed_executable_imports_its_entry_point_without_looking_up_metadata(package, executable):
+    """Its statements are the declared import and call (setuptools' own script scans sys.path's metadata first)."""
+    script = WORKSPACE / 'install' / package / 'lib' / package / executable
+    shebang, *lines = script.read_text().splitlines()
+    assert shebang.startswith('#!') and shebang.endswith('python')
+    module, _, function = declared_entry_points(package)[executable].partition(':')
+    statements = [line for line in lines if line.strip() and not line.startswith('#')]
+    assert statements == [
+        'import sys',
+        f'from {module} import {function}',
+        "if __name__ == '__main__':",
+        f'    sys.exit({function}())',
+    ], script.read_text()
 
 
 def test_arguments_and_ros_args_pass_through_untouched():

@@ -9,6 +9,7 @@ from setuptools import find_packages, setup
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))  # the kernels import ebts_ga.core, and the build its kernel_build, from these sources
 from ebts_ga.kernel_build import BuildKernels, kernel_extension  # noqa: E402
+from ebts_ga.script_build import InstallLeanScripts  # noqa: E402
 
 PACKAGE = 'ebts_ga'
 
@@ -26,7 +27,8 @@ setup(
     install_requires=['setuptools'],
     # numba compiles the kernels ahead of time: no process imports numba at run time
     ext_modules=[kernel_extension(HERE / 'kernels' / 'portable_trig.py', 'ebts_ga.core._portable_trig')],
-    cmdclass={'build_ext': BuildKernels},
+    # console scripts that import their function, without a metadata lookup at every start
+    cmdclass={'build_ext': BuildKernels, 'install_scripts': InstallLeanScripts},
     zip_safe=False,
     maintainer='EBTS developers',
     maintainer_email='ebts@example.com',

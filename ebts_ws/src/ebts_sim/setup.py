@@ -5,6 +5,7 @@ from pathlib import Path
 from setuptools import find_packages, setup
 
 from ebts_ga.kernel_build import BuildKernels, kernel_extension  # from the built ebts_ga (build_depend)
+from ebts_ga.script_build import InstallLeanScripts  # from the built ebts_ga (build_depend)
 
 HERE = Path(__file__).resolve().parent
 
@@ -21,7 +22,8 @@ setup(
     install_requires=['setuptools'],
     # numba compiles the kernels ahead of time: no process imports numba at run time
     ext_modules=[kernel_extension(HERE / 'kernels' / 'frame_numerics.py', 'ebts_sim.collective.frame_numerics')],
-    cmdclass={'build_ext': BuildKernels},
+    # console scripts that import their function, without a metadata lookup at every start
+    cmdclass={'build_ext': BuildKernels, 'install_scripts': InstallLeanScripts},
     zip_safe=False,
     maintainer='EBTS developers',
     maintainer_email='ebts@example.com',
