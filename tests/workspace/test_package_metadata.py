@@ -48,7 +48,7 @@ PROVIDERS = {
     'rcl_interfaces': 'rcl_interfaces',
     'ament_index_python': 'ament_index_python',
 }
-# imported by the packages' setup.py only (numba's ahead-of-time build of the kernels), never at run time
+# imported by the packages' setup.py only (the kernels' ahead-of-time build, the console scripts), never at run time
 BUILD_HELPERS = {'ebts_ga/kernel_build.py', 'ebts_ga/script_build.py'}
 
 

@@ -28,16 +28,11 @@ def declared_entry_points(package: str) -> dict[str, str]:
     return entry_points
 
 
-def declared_executables(package: str) -> list[str]:
-    """console_scripts names from the package's setup.py, read without running it."""
-    return list(declared_entry_points(package))
-
-
-ALL = [(pkg, exe) for pkg in PACKAGES for exe in declared_executables(pkg)]
+ALL = [(pkg, exe) for pkg in PACKAGES for exe in declared_entry_points(pkg)]
 
 
 def test_every_package_declares_its_executables():
-    assert declared_executables('ebts_ga'), 'ebts_ga declares no console scripts'
+    assert declared_entry_points('ebts_ga'), 'ebts_ga declares no console scripts'
 
 
 @pytest.mark.parametrize('package,executable', ALL)

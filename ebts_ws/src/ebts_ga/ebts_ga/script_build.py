@@ -18,6 +18,7 @@ executables`` and colcon see nothing else.
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import Any
 
 from setuptools.command.install_scripts import install_scripts
@@ -33,10 +34,10 @@ def lean_script(shebang: str, name: str, target: str) -> str:
         f"# console script '{name}' = {target}, written by ebts_ga.script_build (an import, not a metadata lookup)\n"
         'import sys\n'
         '\n'
-        f'from {module.strip()} import {function.strip()}\n'
+        f'from {module} import {function}\n'
         '\n'
         "if __name__ == '__main__':\n"
-        f'    sys.exit({function.strip()}())\n'
+        f'    sys.exit({function}())\n'
     )
 
 
@@ -45,18 +46,18 @@ class InstallLeanScripts(install_scripts):
 
     def write_script(self, script_name: str, contents: str, mode: str = 't', *ignored: Any) -> None:
         """Write ``script_name``; an entry-point script of this distribution is replaced by its lean form."""
-        targets = dict(_parse(spec) for spec in self._console_scripts())
         shebang, _, rest = contents.partition('\n')
-        if script_name in targets and MARKER in rest:
-            contents = lean_script(shebang, script_name, targets[script_name])
+        if script_name in self._targets and MARKER in rest:
+            contents = lean_script(shebang, script_name, self._targets[script_name])
         super().write_script(script_name, contents, mode, *ignored)
 
-    def _console_scripts(self) -> list[str]:
-        entry_points = self.distribution.entry_points or {}
-        specs = entry_points.get('console_scripts', [])
-        return [specs] if isinstance(specs, str) else list(specs)
-
-
-def _parse(spec: str) -> tuple[str, str]:
-    name, _, target = spec.partition('=')
-    return name.strip(), target.strip()
+    @cached_property
+    def _targets(self) -> dict[str, str]:
+        """The distribution's console scripts: name -> 'module:function' (spaces around ':' removed)."""
+        specs = (self.distribution.entry_points or {}).get('console_scripts', [])
+        targets = {}
+        for spec in [specs] if isinstance(specs, str) else specs:
+            name, _, target = spec.partition('=')
+            module, _, function = target.partition(':')
+            targets[name.strip()] = f'{module.strip()}:{function.strip()}'
+        return targets
